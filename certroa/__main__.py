@@ -1,0 +1,5 @@
+import sys
+
+from certroa.cli import main
+
+sys.exit(main())

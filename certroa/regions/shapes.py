@@ -1,0 +1,112 @@
+"""Elementary regions: l2 ball, axis box, quadratic sublevel set, and unions of regions."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from certroa.regions.base import Region, register
+
+
+@register
+class Ball(Region):
+    """`{x : ||x - center||_2 <= radius}`."""
+
+    type_name = "ball"
+
+    def __init__(self, radius: float, n: int, center=None, name="ball", kind="reference", status="inconclusive",
+                 evidence=None):
+        super().__init__(n, name, kind, status, evidence)
+        self.radius = float(radius)
+        self.center = np.zeros(n) if center is None else np.asarray(center, float)
+
+    def _contains(self, X):
+        return np.sum((X - self.center) ** 2, axis=1) <= self.radius**2
+
+    def _arrays(self):
+        return {"radius": self.radius}, {"center": self.center}
+
+    @classmethod
+    def _from_arrays(cls, params, arrays, common):
+        return cls(params["radius"], common["n"], arrays["center"], common["name"], common["kind"],
+                   common["status"], common["evidence"])
+
+
+@register
+class Box(Region):
+    """`{x : lo <= x <= hi}` elementwise."""
+
+    type_name = "box"
+
+    def __init__(self, lo, hi, name="box", kind="reference", status="inconclusive", evidence=None):
+        lo, hi = np.asarray(lo, float), np.asarray(hi, float)
+        super().__init__(lo.size, name, kind, status, evidence)
+        self.lo, self.hi = lo, hi
+
+    def _contains(self, X):
+        return np.all((X >= self.lo) & (X <= self.hi), axis=1)
+
+    def _arrays(self):
+        return {}, {"lo": self.lo, "hi": self.hi}
+
+    @classmethod
+    def _from_arrays(cls, params, arrays, common):
+        return cls(arrays["lo"], arrays["hi"], common["name"], common["kind"], common["status"], common["evidence"])
+
+
+@register
+class QuadraticSublevel(Region):
+    """`{x : x^T P x <= c}` for a symmetric positive-definite `P` `(n, n)`."""
+
+    type_name = "quadratic_sublevel"
+
+    def __init__(self, P, c: float, name="quadratic", kind="verified", status="verified", evidence=None):
+        P = np.asarray(P, float)
+        super().__init__(P.shape[0], name, kind, status, evidence)
+        self.P, self.c = 0.5 * (P + P.T), float(c)
+
+    def value(self, X: np.ndarray) -> np.ndarray:
+        return np.einsum("mi,ij,mj->m", X, self.P, X)
+
+    def _contains(self, X):
+        return self.value(X) <= self.c
+
+    def _arrays(self):
+        return {"c": self.c}, {"P": self.P}
+
+    @classmethod
+    def _from_arrays(cls, params, arrays, common):
+        return cls(arrays["P"], params["c"], common["name"], common["kind"], common["status"], common["evidence"])
+
+
+@register
+class Union(Region):
+    """Union of member regions (e.g. a probabilistic readout together with its verified core)."""
+
+    type_name = "union"
+
+    def __init__(self, members: list[Region], name="union", kind="probabilistic", status="estimated", evidence=None):
+        super().__init__(members[0].n, name, kind, status, evidence)
+        self.members = list(members)
+
+    def _contains(self, X):
+        out = np.zeros(X.shape[0], dtype=bool)
+        for r in self.members:
+            out |= r.contains(X)
+        return out
+
+    def _arrays(self):
+        metas, arrays = [], {}
+        for k, r in enumerate(self.members):
+            meta, arr = r.state()
+            metas.append(meta)
+            arrays.update({f"m{k}__{key}": v for key, v in arr.items()})
+        return {"members": metas}, arrays
+
+    @classmethod
+    def _from_arrays(cls, params, arrays, common):
+        members = []
+        for k, meta in enumerate(params["members"]):
+            prefix = f"m{k}__"
+            members.append(Region.from_state(meta, {key[len(prefix):]: v for key, v in arrays.items()
+                                                    if key.startswith(prefix)}))
+        return cls(members, common["name"], common["kind"], common["status"], common["evidence"])

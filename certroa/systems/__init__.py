@@ -1,0 +1,10 @@
+"""Models: one CasADi expression per system, evaluated by numpy, torch and interval backends."""
+
+from certroa.systems.case_file import builtin_cases, from_dict, load_case
+from certroa.systems.generic import from_equations, generic
+from certroa.systems.network import Line, Unit, network
+from certroa.systems.smib import smib
+from certroa.systems.system import EvaluationSettings, System
+
+__all__ = ["System", "EvaluationSettings", "load_case", "from_dict", "builtin_cases", "smib", "network",
+           "Unit", "Line", "generic", "from_equations"]

@@ -1,0 +1,62 @@
+"""A system from any user vector field written with CasADi operations.
+
+Two ways in:
+    * `generic(lambda x: ca.vertcat(x[1], -ca.sin(x[0]) - 0.5 * x[1]), n=2)` in Python;
+    * a case file with `kind = "generic"`, `equations = ["x2", "-sin(x1) - 0.5*x2"]` and an optional
+      `[system.params]` table; each equation is parsed with only the names below in scope.
+The origin must be the equilibrium of interest (shift coordinates before).
+"""
+
+from __future__ import annotations
+
+from typing import Callable
+
+import casadi as ca
+
+from certroa.errors import CaseError
+from certroa.systems.system import EvaluationSettings, System, symbols
+
+FUNCTIONS = {name: getattr(ca, name) for name in ("sin", "cos", "tan", "exp", "log", "sqrt", "tanh", "atan", "fabs")}
+FUNCTIONS.update(abs=ca.fabs, pi=ca.pi)
+
+
+def generic(field: Callable[[ca.SX], ca.SX], n: int, name: str = "generic",
+            evaluation: EvaluationSettings | None = None, settings: dict | None = None,
+            state_names: list[str] | None = None) -> System:
+    """Wrap `field(x) -> (n, 1) SX` for an `(n, 1)` SX state as a System."""
+    x = symbols(n)
+    f = field(x)
+    if isinstance(f, (list, tuple)):
+        f = ca.vertcat(*f)
+    f = ca.SX(f)
+    return System(x, f, name, state_names=state_names, evaluation=evaluation,
+                  meta={"kind": "generic"}, settings=settings)
+
+
+def from_equations(equations: list[str], params: dict[str, float] | None = None, name: str = "generic",
+                   evaluation: EvaluationSettings | None = None, settings: dict | None = None) -> System:
+    """System from strings such as `"x2"`, `"-sin(x1) - D*x2"` (states are x1..xn)."""
+    if not equations or not all(isinstance(e, str) for e in equations):
+        raise CaseError(f"{name}: 'equations' must be a non-empty list of strings, one per state")
+    n = len(equations)
+    params = dict(params or {})
+    for k, v in params.items():
+        if not isinstance(v, (int, float)):
+            raise CaseError(f"{name}: parameter {k!r} must be a number, got {v!r}")
+
+    def field(x):
+        ns = dict(FUNCTIONS)
+        ns.update(params)
+        ns.update({f"x{i + 1}": x[i] for i in range(n)})
+        rows = []
+        for i, eq in enumerate(equations):
+            try:
+                rows.append(ca.SX(eval(eq, {"__builtins__": {}}, ns)))  # noqa: S307 - restricted namespace
+            except Exception as exc:  # any parse/name error is the user's equation
+                raise CaseError(f"{name}: cannot parse equation {i + 1} {eq!r}: {exc}. Use x1..x{n}, "
+                                f"parameters from [system.params] and {sorted(FUNCTIONS)}") from None
+        return ca.vertcat(*rows)
+
+    sys_ = generic(field, n, name, evaluation, settings)
+    sys_.meta.update({"equations": list(equations), "params": params})
+    return sys_

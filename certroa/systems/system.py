@@ -1,0 +1,170 @@
+"""`System`: an autonomous vector field `x' = f(x)` with its SEP at the origin.
+
+One CasADi SX expression is the single source of truth; numpy, torch and interval evaluators of
+f, its Jacobian Df and its second derivatives D2f are all replays of that one graph (`Tape`).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from functools import cached_property
+from typing import Any
+
+import casadi as ca
+import numpy as np
+
+from certroa.errors import ModelError
+from certroa.systems.tape import Tape
+
+
+@dataclass(frozen=True)
+class EvaluationSettings:
+    """Where a case is evaluated (paper Section IV; NOTES.md).
+
+    Attributes:
+        window: half-width w of every 2-D slice window `[-w, w]^2` and of the box `[-w, w]^n`.
+        samples: Monte-Carlo samples per slice window.
+        slices: coordinate pairs `(i, j)` (0-based) that make up the slice tables.
+    """
+
+    window: float = 0.8
+    samples: int = 100_000
+    slices: tuple[tuple[int, int], ...] = ()
+
+    @staticmethod
+    def slice_name(pair: tuple[int, int]) -> str:
+        return f"x{pair[0] + 1},x{pair[1] + 1}"
+
+
+class System:
+    """Autonomous system `x' = f(x)`, `x` in R^n, `f(0) = 0`, in SEP-shifted coordinates.
+
+    Args:
+        x: `(n, 1)` CasADi SX symbol of the state.
+        f: `(n, 1)` SX expression of the vector field.
+        name: case name used in results files.
+        state_names: one label per coordinate (default `x1..xn`).
+        evaluation: the case's evaluation windows.
+        meta: model description (kind, parameters, SEP in original angles...) for `certroa info`.
+        settings: per-stage settings tables from the case file (`oracle`, `neural`, ...), validated
+            by the stage that reads them.
+    """
+
+    def __init__(self, x: ca.SX, f: ca.SX, name: str, state_names: list[str] | None = None,
+                 evaluation: EvaluationSettings | None = None, meta: dict[str, Any] | None = None,
+                 settings: dict[str, dict] | None = None, check_equilibrium: bool = True):
+        if f.shape != (x.numel(), 1):
+            raise ModelError(f"vector field has shape {f.shape}, expected ({x.numel()}, 1)")
+        self.x_sym, self.f_expr = x, f
+        self.name = name
+        self.n = int(x.numel())
+        self.state_names = state_names or [f"x{i + 1}" for i in range(self.n)]
+        n_slices = tuple((i, j) for i in range(self.n) for j in range(i + 1, self.n))
+        self.evaluation = evaluation or EvaluationSettings(slices=n_slices)
+        if not self.evaluation.slices:
+            self.evaluation = EvaluationSettings(self.evaluation.window, self.evaluation.samples, n_slices)
+        self.meta = dict(meta or {})
+        self.settings = dict(settings or {})
+        if check_equilibrium:
+            self._check_sep()
+
+    # -- tapes (built lazily: Hessians of big networks take a moment) ---------------------------
+    @cached_property
+    def _tape_f(self) -> Tape:
+        return Tape(self.x_sym, self.f_expr)
+
+    @cached_property
+    def jac_expr(self) -> ca.SX:
+        return ca.jacobian(self.f_expr, self.x_sym)
+
+    @cached_property
+    def _tape_jac(self) -> Tape:
+        return Tape(self.x_sym, self.jac_expr)
+
+    @cached_property
+    def _tape_hess(self) -> Tape:
+        # Rows k*n + i, columns j: d^2 f_k / dx_i dx_j
+        rows = [ca.jacobian(self.jac_expr[k, :].T, self.x_sym) for k in range(self.n)]
+        return Tape(self.x_sym, ca.vertcat(*rows))
+
+    # -- evaluators --------------------------------------------------------------------------
+    def f(self, X: np.ndarray) -> np.ndarray:
+        """Vector field on an `(m, n)` float64 array of SEP-shifted states; returns `(m, n)`."""
+        return self._tape_f.numpy(self._as_states(X))
+
+    def f_torch(self, X):
+        """Vector field on an `(m, n)` torch tensor, differentiable; returns `(m, n)`."""
+        return self._tape_f.torch(X)
+
+    def jacobian(self, X: np.ndarray) -> np.ndarray:
+        """Exact Jacobian `Df` at each state: `(m, n)` in, `(m, n, n)` out, `[k, i, j] = d f_i / d x_j`."""
+        return self._tape_jac.numpy(self._as_states(X))
+
+    def hessian(self, X: np.ndarray) -> np.ndarray:
+        """Second derivatives: `(m, n)` in, `(m, n, n, n)` out, `[k, i, j, l] = d^2 f_i / dx_j dx_l`."""
+        X = self._as_states(X)
+        return self._tape_hess.numpy(X).reshape(X.shape[0], self.n, self.n, self.n)
+
+    def f_interval(self, lo: np.ndarray, hi: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Guaranteed enclosure of f over each box `[lo_k, hi_k]` (`(m, n)` each); returns `(lo, hi)` `(m, n)`."""
+        return self._tape_f.interval(*self._as_boxes(lo, hi))
+
+    def jacobian_interval(self, lo: np.ndarray, hi: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Guaranteed enclosure of Df over each box; returns `(lo, hi)` of shape `(m, n, n)`."""
+        return self._tape_jac.interval(*self._as_boxes(lo, hi))
+
+    def hessian_interval(self, lo: np.ndarray, hi: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Guaranteed enclosure of D2f over each box; returns `(lo, hi)` of shape `(m, n, n, n)`."""
+        lo, hi = self._as_boxes(lo, hi)
+        a, b = self._tape_hess.interval(lo, hi)
+        shape = (lo.shape[0], self.n, self.n, self.n)
+        return a.reshape(shape), b.reshape(shape)
+
+    # -- linearisation -----------------------------------------------------------------------
+    @cached_property
+    def A(self) -> np.ndarray:
+        """Jacobian at the SEP, `(n, n)`."""
+        return self.jacobian(np.zeros((1, self.n)))[0]
+
+    @cached_property
+    def eigenvalues(self) -> np.ndarray:
+        return np.linalg.eigvals(self.A)
+
+    @property
+    def slowest_decay_rate(self) -> float:
+        """`min_k -Re(lambda_k)` of the linearisation (1/s)."""
+        return float(-np.max(self.eigenvalues.real))
+
+    # -- checks ------------------------------------------------------------------------------
+    def _as_states(self, X) -> np.ndarray:
+        X = np.asarray(X, dtype=np.float64)
+        if X.ndim == 1 and X.shape[0] == self.n:
+            X = X[None, :]
+        if X.ndim != 2 or X.shape[1] != self.n:
+            raise ModelError(f"{self.name}: expected an (m, {self.n}) array of states, got shape {X.shape}")
+        return X
+
+    def _as_boxes(self, lo, hi):
+        lo, hi = self._as_states(lo), self._as_states(hi)
+        if lo.shape != hi.shape or np.any(lo > hi):
+            raise ModelError("box bounds must have equal shapes and lo <= hi elementwise")
+        return lo, hi
+
+    def _check_sep(self) -> None:
+        r = float(np.max(np.abs(self.f(np.zeros((1, self.n))))))
+        if not r < 1e-9:
+            raise ModelError(f"{self.name}: the origin is not an equilibrium (|f(0)| = {r:.3g}); "
+                             "write the vector field in SEP-shifted coordinates")
+        ev = self.eigenvalues
+        if np.max(ev.real) >= 0:
+            raise ModelError(f"{self.name}: the equilibrium is not asymptotically stable (linearisation "
+                             f"eigenvalues {np.round(ev, 6).tolist()}); certroa needs a Hurwitz Jacobian at the SEP "
+                             "(check damping and operating point)")
+
+    def __repr__(self) -> str:
+        return f"System(name={self.name!r}, n={self.n})"
+
+
+def symbols(n: int) -> ca.SX:
+    """Fresh `(n, 1)` state symbol named x1..xn."""
+    return ca.vertcat(*[ca.SX.sym(f"x{i + 1}") for i in range(n)])
