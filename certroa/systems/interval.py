@@ -93,6 +93,10 @@ class Interval:
         with np.errstate(divide="ignore", invalid="ignore"):
             lo = np.where(bad, -np.inf, _down(1.0 / self.hi))
             hi = np.where(bad, np.inf, _up(1.0 / self.lo))
+        # 1/x overflowing to +-inf for a tiny |x|: the exact value is finite, so the far end stays open
+        big = np.finfo(np.float64).max
+        lo = np.where(lo == np.inf, big, lo)
+        hi = np.where(hi == -np.inf, -big, hi)
         return Interval(lo, hi)
 
     def __truediv__(self, o):

@@ -1,0 +1,183 @@
+"""Rigorous per-box bounds of the neural V, its gradient, its Hessian and its Lie derivative.
+
+Forward-mode interval propagation through the tanh MLP (float64 numpy, outward rounded; no sampling).
+For every box `[lo_k, hi_k]` it encloses, layer by layer, the pre-activations `z`, their Jacobians `Dz`
+`(m, h, n)` and second derivatives `D2z` `(m, h, n, n)`:
+
+    a = tanh(z),  Da = s1 Dz,  D2a = s2 (Dz (x) Dz) + s1 D2z,
+    s1 = tanh'(z) = 1 - a^2,   s2 = tanh''(z) = -2 a (1 - a^2),
+
+then, with `r = phi(x) - phi(0)` and `J = Dphi`,
+
+    V = ||r||^2 + eps ||x||^2,   grad V = 2 J^T r + 2 eps x,   Hess V = 2 (J^T J + sum_p r_p D2phi_p + eps I).
+
+Linear layers use the centre-radius form `W [c - d, c + d] = [Wc - |W| d, Wc + |W| d]` plus a bound of the
+float round-off of the dot products (`(k + 4) eps_mach (|W| (|c| + d) + |b|)`); elementwise products use the
+outward-rounded `certroa.systems.interval.Interval`.  Two refinements are intersected with the natural
+enclosure (both rigorous by the mean-value theorem, `w` = the box half-widths, `x_c` its centre):
+
+    V(x)    in V(x_c) +- sum_i sup|d_i V| w_i,
+    Vdot(x) <= Vdot(x_c) + sum_i sup|d_i Vdot| w_i,   grad Vdot = Hess V f + Df^T grad V,
+
+with `V(x_c)`, `Vdot(x_c)` themselves enclosed by the same interval pass on the degenerate box `[x_c, x_c]`.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from certroa.certificates.neural.network import NetworkArrays
+from certroa.systems.interval import Interval, _down, _up
+
+_EPS = np.finfo(np.float64).eps
+_TINY = 1e-300
+_T_CRIT = 1.0 / np.sqrt(3.0)          # tanh'' is extremal where tanh = +-1/sqrt(3)
+_S2_PEAK = 4.0 / (3.0 * np.sqrt(3.0)) * (1 + 1e-12)  # max |tanh''|, rounded up
+_SVD_SLACK = 1e-12
+
+
+def _linear(W: np.ndarray, X: Interval, b: np.ndarray | None = None) -> Interval:
+    """Enclosure of `W x (+ b)` for x in the interval `X` `(m, in, ...)` along axis 1."""
+    mid = 0.5 * (X.lo + X.hi)
+    rad = _up(np.maximum(X.hi - mid, mid - X.lo))
+    absW = np.abs(W)
+    c = np.einsum("oi,mi...->mo...", W, mid)
+    r = np.einsum("oi,mi...->mo...", absW, rad)
+    mag = np.einsum("oi,mi...->mo...", absW, np.abs(mid) + rad)
+    if b is not None:
+        shape = (1, -1) + (1,) * (c.ndim - 2)
+        c = c + b.reshape(shape)
+        mag = mag + np.abs(b).reshape(shape)
+    err = (W.shape[1] + 4) * _EPS * mag + (W.shape[1] + 4) * _TINY
+    return Interval(_down(c - r - err, 2), _up(c + r + err, 2))
+
+
+def _isum(X: Interval, axis: int) -> Interval:
+    """Outward-rounded sum of an interval array along `axis`."""
+    k = X.lo.shape[axis]
+    err_lo = k * _EPS * np.sum(np.abs(X.lo), axis=axis) + k * _TINY
+    err_hi = k * _EPS * np.sum(np.abs(X.hi), axis=axis) + k * _TINY
+    return Interval(_down(np.sum(X.lo, axis=axis) - err_lo), _up(np.sum(X.hi, axis=axis) + err_hi))
+
+
+def _tanh_dd(t: Interval) -> Interval:
+    """Enclosure of `q(t) = -2 t (1 - t^2)` (= tanh''(z) with t = tanh(z)) over `t`."""
+    def q(v):
+        p = Interval(v, v)
+        return (p * p * p) * 2.0 - p * 2.0
+    ql, qh = q(t.lo), q(t.hi)
+    lo, hi = np.minimum(ql.lo, qh.lo), np.maximum(ql.hi, qh.hi)
+    tol = 1e-9
+    has_min = (t.lo <= _T_CRIT + tol) & (t.hi >= _T_CRIT - tol)    # q(+1/sqrt3) = -peak
+    has_max = (t.lo <= -_T_CRIT + tol) & (t.hi >= -_T_CRIT - tol)  # q(-1/sqrt3) = +peak
+    lo = np.where(has_min, -_S2_PEAK, lo)
+    hi = np.where(has_max, _S2_PEAK, hi)
+    return Interval(np.maximum(lo, -_S2_PEAK), np.minimum(hi, _S2_PEAK))
+
+
+def forward(net: NetworkArrays, lo: np.ndarray, hi: np.ndarray, second: bool = True):
+    """Interval enclosures of `phi` `(m, p)`, `Dphi` `(m, p, n)` and (if `second`) `D2phi` `(m, p, n, n)`."""
+    m, n = lo.shape
+    a = Interval(lo, hi)
+    J = Interval(np.broadcast_to(np.eye(n), (m, n, n)).copy())
+    H = None
+    L = len(net.Ws)
+    for k, (W, b) in enumerate(zip(net.Ws, net.bs)):
+        z = _linear(W, a, b)
+        Jz = _linear(W, J)
+        Hz = _linear(W, H) if (second and H is not None) else None
+        if k == L - 1:
+            return z, Jz, Hz
+        a = z.tanh()
+        s1 = Interval(1.0) - a.sq()
+        s1 = Interval(np.maximum(s1.lo, 0.0), np.minimum(s1.hi, 1.0))
+        J = Interval(s1.lo[:, :, None], s1.hi[:, :, None]) * Jz
+        if second:
+            s2 = _tanh_dd(a)
+            outer = Interval(Jz.lo[:, :, :, None], Jz.hi[:, :, :, None]) * Interval(Jz.lo[:, :, None, :],
+                                                                                   Jz.hi[:, :, None, :])
+            H = Interval(s2.lo[:, :, None, None], s2.hi[:, :, None, None]) * outer
+            if Hz is not None:
+                H = H + Interval(s1.lo[:, :, None, None], s1.hi[:, :, None, None]) * Hz
+    raise AssertionError("unreachable")
+
+
+@dataclass
+class NetEnclosure:
+    """Interval enclosures over boxes: V `(m,)`, grad V `(m, n)`, Hess V `(m, n, n)` (None if not asked)."""
+
+    v: Interval
+    grad: Interval
+    hess: Interval | None
+
+
+def enclose(net: NetworkArrays, lo: np.ndarray, hi: np.ndarray, second: bool = True) -> NetEnclosure:
+    """Natural interval enclosures of V, grad V (and Hess V) over each box `[lo_k, hi_k]` (`(m, n)` each)."""
+    lo, hi = np.asarray(lo, float), np.asarray(hi, float)
+    n = lo.shape[1]
+    phi, J, Hphi = forward(net, lo, hi, second)
+    phi0 = forward(net, np.zeros((1, n)), np.zeros((1, n)), second=False)[0]
+    r = phi - Interval(phi0.lo, phi0.hi)
+    x = Interval(lo, hi)
+    v = _isum(r.sq(), 1) + _isum(x.sq(), 1) * net.eps
+    rr = Interval(r.lo[:, :, None], r.hi[:, :, None])
+    grad = (_isum(J * rr, 1) + x * net.eps) * 2.0
+    hess = None
+    if second:
+        JtJ = _isum(Interval(J.lo[:, :, :, None], J.hi[:, :, :, None]) * Interval(J.lo[:, :, None, :],
+                                                                                   J.hi[:, :, None, :]), 1)
+        rH = _isum(Interval(r.lo[:, :, None, None], r.hi[:, :, None, None]) * Hphi, 1)
+        hess = (JtJ + rH + Interval(net.eps * np.eye(n))) * 2.0
+    return NetEnclosure(v, grad, hess)
+
+
+def spectral_sup(M: Interval) -> np.ndarray:
+    """`(m,)` upper bounds of `||A||_2` over all A in the interval matrices `M` `(m, n, n)`.
+
+    The smaller of `|| |A|_max ||_2` and `||mid||_2 + ||rad||_2`, each with a LAPACK backward-error slack.
+    """
+    mag = M.mag
+    mid = 0.5 * (M.lo + M.hi)
+    rad = _up(np.maximum(M.hi - mid, mid - M.lo))
+
+    def norm2(A):
+        s = np.linalg.norm(A, ord=2, axis=(1, 2))
+        fro = np.sqrt(np.sum(A * A, axis=(1, 2)))
+        return np.minimum(s * (1 + _SVD_SLACK) + A.shape[1] * _EPS * fro, fro * (1 + 1e-15))
+
+    return np.minimum(norm2(mag), (norm2(mid) + norm2(rad)) * (1 + 1e-15))
+
+
+def vec_norm_sup(X: Interval) -> np.ndarray:
+    """`(m,)` upper bounds of `||x||_2` over the interval vectors `X` `(m, n)`."""
+    return np.sqrt(np.sum(X.mag**2, axis=1)) * (1 + 1e-15) + _TINY
+
+
+def value_interval(net: NetworkArrays, lo: np.ndarray, hi: np.ndarray, enc: NetEnclosure | None = None) -> Interval:
+    """Enclosure of V over each box: the natural one intersected with the mean-value form."""
+    enc = enclose(net, lo, hi, second=False) if enc is None else enc
+    c = 0.5 * (lo + hi)
+    w = _up(np.maximum(hi - c, c - lo))
+    vc = enclose(net, c, c, second=False).v
+    spread = _up(np.sum(enc.grad.mag * w, axis=1) * (1 + 4 * _EPS))
+    return Interval(np.maximum(enc.v.lo, _down(vc.lo - spread)), np.minimum(enc.v.hi, _up(vc.hi + spread)))
+
+
+def lie_upper(net: NetworkArrays, system, lo: np.ndarray, hi: np.ndarray, enc: NetEnclosure | None = None) -> np.ndarray:
+    """`(m,)` guaranteed upper bounds of `Vdot = grad V . f` over each box (centred form, see module doc)."""
+    lo, hi = np.asarray(lo, float), np.asarray(hi, float)
+    enc = enclose(net, lo, hi, second=True) if enc is None or enc.hess is None else enc
+    f = Interval(*system.f_interval(lo, hi))
+    Df = Interval(*system.jacobian_interval(lo, hi))  # [k, i, j] = d f_i / d x_j
+    natural = _isum(enc.grad * f, 1).hi
+    hf = _isum(enc.hess * Interval(f.lo[:, None, :], f.hi[:, None, :]), 2)           # (Hess V f)_i
+    dg = Interval(enc.grad.lo[:, :, None], enc.grad.hi[:, :, None])
+    dfg = _isum(Df * dg, 1)                                                           # (Df^T grad V)_j
+    grad_g = hf + dfg
+    c = 0.5 * (lo + hi)
+    w = _up(np.maximum(hi - c, c - lo))
+    gc = _isum(enclose(net, c, c, second=False).grad * Interval(*system.f_interval(c, c)), 1).hi
+    centred = _up(gc + _up(np.sum(grad_g.mag * w, axis=1) * (1 + 4 * _EPS)))
+    return np.minimum(natural, centred)
