@@ -113,7 +113,8 @@ class Interval:
         return Interval(np.maximum(_down(lo), 0.0), _up(np.maximum(lo2, hi2)))
 
     def sqrt(self):
-        return Interval(np.sqrt(np.maximum(_down(np.maximum(self.lo, 0.0), 2), 0.0)), _up(np.sqrt(np.maximum(self.hi, 0.0)), 2))
+        lo = np.maximum(_down(np.sqrt(np.maximum(self.lo, 0.0)), 2), 0.0)
+        return Interval(lo, _up(np.sqrt(np.maximum(self.hi, 0.0)), 2))
 
     def exp(self):
         return Interval(np.maximum(_down(np.exp(self.lo), 2), 0.0), _up(np.exp(self.hi), 2))

@@ -9,7 +9,6 @@ to drift out of sync.  Batching comes for free: each work variable is an array o
 
 from __future__ import annotations
 
-
 from typing import Any, Callable
 
 import casadi as ca

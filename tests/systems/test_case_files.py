@@ -58,7 +58,8 @@ def test_case2_parameters_are_table_ii(cases):
     units = cases["case2"].meta["units"]
     assert [u["H"] for u in units] == [8, 6, 5]
     assert [u["P"] for u in units] == [0.7163, 1.63, 0.85]
-    assert [(ln["src"], ln["dst"], ln["R"], ln["X"]) for ln in cases["case2"].meta["lines"]][2] == (2, 3, 0.1733, 0.8852)
+    lines = [(ln["src"], ln["dst"], ln["R"], ln["X"]) for ln in cases["case2"].meta["lines"]]
+    assert lines[2] == (2, 3, 0.1733, 0.8852)
 
 
 def test_user_network_file_loads_like_a_builtin(tmp_path):

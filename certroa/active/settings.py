@@ -1,0 +1,118 @@
+"""`ExpansionSettings`: every number of the probabilistic expansion (paper Sections III-C, III-D).
+
+Paper presets (NOTES.md): beta = 3, gamma = 0.9, N_a = 50, N_m = 40, q = 0.1, xi = 0.85,
+eps_sigma = 0.05, d_div = 0.15.  The paper leaves the rest open; certroa's choices are documented
+field by field below.  Lengths are in the SEP-shifted state units; `domain_scale` and `far_scale`
+are multiples of the case's evaluation window half-width `w` (`System.evaluation.window`).
+"""
+
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass, fields
+
+from certroa.errors import ConfigError
+
+
+@dataclass(frozen=True)
+class ExpansionSettings:
+    """Settings of the GP expansion loop, the UGFS explorer and the LCB readout.
+
+    Attributes:
+        beta, gamma: LCB readout `mu - beta sigma >= gamma` (paper presets 3, 0.9).
+        n_archive (N_a), n_probes (N_m), q, xi, eps_sigma, d_div: UGFS presets of Section III-D.
+        alpha: fixed GP observation noise = soft-label margin of eq. (gpmean).  It decides most of the
+            outcome (issue 6, pitfall 5): small alpha lets oracle labels dominate the pseudo-labels and
+            lets sigma collapse near data; 1e-4 is the default after the sensitivity study in
+            `benchmarks/results/expansion.md`.
+        batch (N_b): oracle queries per round.
+        n_traj (N_traj): points subsampled, equally spaced in time, along each stable trajectory.
+        q_s (Q_s): consecutive rounds with `max J < eps_sigma` that stop the loop (eq. stop).
+        min_rounds: rounds with queries that must happen before the stop rule may fire (guards the
+            first-fit pitfall: a first fit with a huge length scale makes every J tiny).
+        iterations: UGFS iterations (each N_m probes) per round.
+        n_init_probes: uniform samples of Omega_sr that, with the current positives, seed the archive.
+        budget: oracle query budget (a query = one simulated initial state; inherited points are free).
+        domain_scale: the search domain Omega_sr is the box `[-s, s]^n`, `s = domain_scale * w`, so it
+            covers every evaluation slice window; probes outside are radially projected onto it.
+        n_core: positive samples drawn from the verified core for D_0.
+        n_far, far_scale: negative pseudo-labels on the surface of the box `[-r, r]^n`,
+            `r = far_scale * w`, i.e. just outside Omega_sr (see `initial_data.far_field`).
+        thin_radius: an inherited point closer than this to a point already in the data is dropped;
+            the data set is then capped at `max_points` (oldest inherited points thinned first).
+        lengthscale_bounds, outputscale_bounds: box constraints of the MLL refit (the upper length
+            scale bound is the other half of the first-fit guard).
+        fit_iters, fit_lr: Adam iterations and step of each MLL refit (warm-started from the last fit).
+        readout_max_depth: bisection depth of the rigorous per-piece LCB check in the readout.
+        grid_history: points per axis of the slice grids on which the per-round ROA size is recorded.
+        seed: seeds every random step of the loop.
+    """
+
+    beta: float = 3.0
+    gamma: float = 0.9
+    n_archive: int = 50
+    n_probes: int = 40
+    q: float = 0.1
+    xi: float = 0.85
+    eps_sigma: float = 0.05
+    d_div: float = 0.15
+    alpha: float = 1e-4
+    batch: int = 5
+    n_traj: int = 40
+    q_s: int = 2
+    min_rounds: int = 1
+    iterations: int = 25
+    n_init_probes: int = 2000
+    budget: int = 220
+    domain_scale: float = 1.0
+    n_core: int = 30
+    n_far: int = 0
+    far_scale: float = 1.5
+    thin_radius: float = 0.03
+    max_points: int = 1500
+    lengthscale_bounds: tuple[float, float] = (0.02, 1.0)
+    outputscale_bounds: tuple[float, float] = (0.05, 4.0)
+    fit_iters: int = 60
+    fit_lr: float = 0.05
+    readout_max_depth: int = 14
+    grid_history: int = 81
+    seed: int = 0
+
+    def __post_init__(self):
+        pos = ("beta", "alpha", "n_archive", "n_probes", "q", "xi", "eps_sigma", "batch", "q_s", "iterations",
+               "budget", "domain_scale", "far_scale", "fit_iters", "fit_lr", "max_points", "grid_history")
+        for name in pos:
+            if not getattr(self, name) > 0:
+                raise ConfigError(f"ExpansionSettings.{name} must be > 0, got {getattr(self, name)!r}")
+        for name in ("d_div", "thin_radius", "n_traj", "n_core", "n_far", "min_rounds", "n_init_probes"):
+            if getattr(self, name) < 0:
+                raise ConfigError(f"ExpansionSettings.{name} must be >= 0, got {getattr(self, name)!r}")
+        if not 0 < self.gamma < 1:
+            raise ConfigError(f"gamma is a membership level of a 0/1 label; need 0 < gamma < 1, got {self.gamma}")
+        if not 0 < self.xi < 1:
+            raise ConfigError(f"xi is a contraction coefficient; need 0 < xi < 1, got {self.xi}")
+        if self.n_archive < 2:
+            raise ConfigError("n_archive must be >= 2 (the bandwidth divides by N_a - 1)")
+        if self.far_scale <= self.domain_scale:
+            raise ConfigError(f"far_scale ({self.far_scale}) must exceed domain_scale ({self.domain_scale}) so the "
+                              "pseudo-negatives lie outside the search domain")
+        for name in ("lengthscale_bounds", "outputscale_bounds"):
+            lo, hi = getattr(self, name)
+            if not 0 < lo < hi:
+                raise ConfigError(f"{name} must be (lo, hi) with 0 < lo < hi, got {(lo, hi)}")
+
+    @classmethod
+    def from_system(cls, system, **overrides) -> "ExpansionSettings":
+        """Defaults, then the case file's `[expansion]` table, then `overrides`."""
+        table = dict(system.settings.get("expansion", {}))
+        table.update(overrides)
+        known = {f.name for f in fields(cls)}
+        unknown = sorted(set(table) - known)
+        if unknown:
+            raise ConfigError(f"unknown expansion settings {unknown}; known: {sorted(known)}")
+        for name in ("lengthscale_bounds", "outputscale_bounds"):
+            if name in table:
+                table[name] = tuple(table[name])
+        return cls(**table)
+
+    def to_dict(self) -> dict:
+        return {k: (list(v) if isinstance(v, tuple) else v) for k, v in asdict(self).items()}

@@ -1,0 +1,108 @@
+"""Checking a certificate on given states: which states a region claims, and which of those are really stable.
+
+    >>> result = check_region(load_region("out/regions/proposed.npz"), X, system=load_case("case1"))
+    >>> result.claimed            # (m,) bool: the region says "in the ROA"
+    >>> result.claimed_unstable   # (m,) bool: claimed, but the oracle's simulation says unstable
+
+States come as an `(m, n)` array or a file (`load_points`: `.npy`, `.npz`, `.csv`/`.txt` with an optional
+header row).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from certroa.errors import ConfigError
+
+
+@dataclass
+class CheckResult:
+    """Outcome of `check_region` on `m` states.
+
+    Attributes:
+        X: `(m, n)` the states checked.
+        claimed: `(m,)` bool, `region.contains(X)`.
+        labels: `(m,)` int8 oracle labels of the *claimed* states (1 stable, 0 unstable, -1 not simulated),
+            or None when no oracle was used.
+        queries: oracle simulations run (= number of claimed states, 0 without oracle).
+    """
+
+    X: np.ndarray
+    claimed: np.ndarray
+    labels: np.ndarray | None
+    queries: int
+
+    @property
+    def claimed_unstable(self) -> np.ndarray:
+        """`(m,)` bool: claimed by the region but labelled unstable (a false inclusion)."""
+        if self.labels is None:
+            return np.zeros_like(self.claimed)
+        return self.claimed & (self.labels == 0)
+
+    def summary(self) -> dict:
+        d = {"states": int(self.claimed.size), "claimed": int(self.claimed.sum()), "queries": self.queries}
+        if self.labels is not None:
+            d["claimed_stable"] = int(np.sum(self.claimed & (self.labels == 1)))
+            d["claimed_unstable"] = int(self.claimed_unstable.sum())
+        return d
+
+
+def load_points(path: str | Path, n: int | None = None) -> np.ndarray:
+    """Read states from `.npy`, `.npz` (key `X`, else the first array) or `.csv`/`.txt` (comma or blank separated,
+    an optional non-numeric header row); returns an `(m, n)` float64 array."""
+    path = Path(path)
+    if not path.exists():
+        raise ConfigError(f"points file {str(path)!r} does not exist")
+    if path.suffix == ".npy":
+        X = np.load(path, allow_pickle=False)
+    elif path.suffix == ".npz":
+        with np.load(path, allow_pickle=False) as z:
+            X = z["X"] if "X" in z.files else z[z.files[0]]
+    else:
+        text = path.read_text().strip().splitlines()
+        delim = "," if text and "," in text[0] else None
+        try:
+            float((text[0].split(delim) if text else ["0"])[0])
+            skip = 0
+        except ValueError:
+            skip = 1  # header row
+        X = np.loadtxt(path, delimiter=delim, skiprows=skip, ndmin=2)
+    X = np.asarray(X, dtype=np.float64)
+    if X.ndim == 1:
+        X = X[None, :]
+    if X.ndim != 2 or (n is not None and X.shape[1] != n):
+        raise ConfigError(f"{path}: expected an (m, {n or 'n'}) array of states, got shape {X.shape}")
+    return X
+
+
+def check_region(region, X, system=None, oracle=None) -> CheckResult:
+    """Which states `region` claims and, with an oracle, which claimed states are really stable.
+
+    Args:
+        region: a Region (e.g. from `certroa.load_region`).
+        X: `(m, n)` SEP-shifted states, or a path accepted by `load_points`.
+        system: if given (and no `oracle`), the case's default oracle simulates the claimed states.
+        oracle: any object with the Oracle contract `label(X) -> result.labels`.
+    """
+    if isinstance(X, (str, Path)):
+        X = load_points(X, region.n)
+    X = np.asarray(X, dtype=np.float64)
+    if X.ndim == 1:
+        X = X[None, :]
+    if X.shape[1] != region.n:
+        raise ConfigError(f"region {region.name!r} lives in R^{region.n}; the states have {X.shape[1]} columns")
+    claimed = region.contains(X)
+    if oracle is None and system is not None:
+        from certroa.pipeline_stages import default_oracle
+
+        oracle = default_oracle(system)
+    if oracle is None:
+        return CheckResult(X, claimed, None, 0)
+    labels = np.full(X.shape[0], -1, dtype=np.int8)
+    idx = np.flatnonzero(claimed)
+    if idx.size:
+        labels[idx] = np.asarray(oracle.label(X[idx]).labels, dtype=np.int8)
+    return CheckResult(X, claimed, labels, int(idx.size))
