@@ -110,7 +110,7 @@ def _clean(obj):
         try:
             obj = obj.item()
         except (ValueError, AttributeError):
-            obj = obj.tolist()
+            return _clean(obj.tolist())
     if isinstance(obj, float) and not math.isfinite(obj):
         return None
     return obj

@@ -42,8 +42,13 @@ class ExpansionSettings:
         lengthscale_bounds, outputscale_bounds: box constraints of the MLL refit (the upper length
             scale bound is the other half of the first-fit guard).
         fit_iters, fit_lr: Adam iterations and step of each MLL refit (warm-started from the last fit).
-        readout_max_depth: bisection depth of the rigorous per-piece LCB check in the readout.
-        grid_history: points per axis of the slice grids on which the per-round ROA size is recorded.
+        readout_base, readout_depth: the readout's quadtree on each slice plane starts from
+            `base x base` cells of `[-s, s]^2` and splits undecided cells `depth` times (raster
+            `base 2^depth` per axis; 64, 4 -> 1024, cells of 2s/1024).
+        history_every: the per-round ROA size of the history is computed (same raster as the readout)
+            every this many rounds and at the last round; other rounds record None.  It is the costly
+            part of a round (a rigorous readout of every slice).
+        readout_max_depth: bisection depth of the radial rule for states off every slice plane.
         seed: seeds every random step of the loop.
     """
 
@@ -65,7 +70,7 @@ class ExpansionSettings:
     budget: int = 220
     domain_scale: float = 1.0
     n_core: int = 30
-    n_far: int = 0
+    n_far: int = 40
     far_scale: float = 1.5
     thin_radius: float = 0.03
     max_points: int = 1500
@@ -73,17 +78,21 @@ class ExpansionSettings:
     outputscale_bounds: tuple[float, float] = (0.05, 4.0)
     fit_iters: int = 60
     fit_lr: float = 0.05
+    readout_base: int = 64
+    readout_depth: int = 4
+    history_every: int = 1
     readout_max_depth: int = 14
-    grid_history: int = 81
     seed: int = 0
 
     def __post_init__(self):
         pos = ("beta", "alpha", "n_archive", "n_probes", "q", "xi", "eps_sigma", "batch", "q_s", "iterations",
-               "budget", "domain_scale", "far_scale", "fit_iters", "fit_lr", "max_points", "grid_history")
+               "budget", "domain_scale", "far_scale", "fit_iters", "fit_lr", "max_points", "readout_base",
+               "history_every")
         for name in pos:
             if not getattr(self, name) > 0:
                 raise ConfigError(f"ExpansionSettings.{name} must be > 0, got {getattr(self, name)!r}")
-        for name in ("d_div", "thin_radius", "n_traj", "n_core", "n_far", "min_rounds", "n_init_probes"):
+        for name in ("d_div", "thin_radius", "n_traj", "n_core", "n_far", "min_rounds", "n_init_probes",
+                     "readout_depth", "readout_max_depth"):
             if getattr(self, name) < 0:
                 raise ConfigError(f"ExpansionSettings.{name} must be >= 0, got {getattr(self, name)!r}")
         if not 0 < self.gamma < 1:

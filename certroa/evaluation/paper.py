@@ -25,11 +25,11 @@ _COLS = ("lqr", "lipschitz", "proposed")
 
 #: case -> column -> {"slices": {slice: pct}, "mean_pct": published mean}
 PAPER: dict[str, dict[str, dict]] = {
-    "case1": {c: {"slices": {"x1,x2": v}, "mean_pct": v} for c, v in zip(_COLS, (2.23, 13.80, 44.63))},
+    "case1": {c: {"slices": {"x1,x2": v}, "mean_pct": v} for c, v in zip(_COLS, (2.23, 13.80, 44.63), strict=True)},
     "case2": {c: {"slices": {s: v[k] for s, v in _CASE2.items()}, "mean_pct": m}
-              for k, (c, m) in enumerate(zip(_COLS, (4.54, 5.86, 24.03)))},
+              for k, (c, m) in enumerate(zip(_COLS, (4.54, 5.86, 24.03), strict=True))},
     "case3": {c: {"slices": {s: v[k] for s, v in _CASE3.items()}, "mean_pct": m}
-              for k, (c, m) in enumerate(zip(_COLS, (1.93, 4.04, 17.80)))},
+              for k, (c, m) in enumerate(zip(_COLS, (1.93, 4.04, 17.80), strict=True))},
 }
 PAPER_QUERIES = {"case1": 50, "case2": 220, "case3": 220}
 

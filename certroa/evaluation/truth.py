@@ -5,6 +5,8 @@ stable set T, sampled on points `x_k` with equal weights (a slice grid or unifor
 
     truth_pct           = 100 * mean(T)                   size of the true ROA in % of the window
     claimed_pct         = 100 * mean(R)                   the region's size on the same points
+
+(means weighted by area: trapezoid weights on the oracle's edge-to-edge slice grids, equal on box samples)
     coverage_pct        = 100 * |R ∩ T| / |T|             share of the true ROA the region covers
     false_inclusion_pct = 100 * |R \\ T| / |window|       area claimed that is really unstable, % of window
 
@@ -52,8 +54,19 @@ class TruthMap:
         return self.slice.grid(self.axis)
 
     @property
+    def weights(self) -> np.ndarray:
+        """`(k*k,)` area weights summing to 1: trapezoid weights (half at the window edges) when the axis runs
+        edge to edge (`linspace(-w, w, k)`, the oracle's maps), else equal weights (cell-centred grids).
+        Equal weights on an edge-to-edge grid would shrink every area by `((k - 1) / k)^2`."""
+        w1 = np.ones(self.axis.size)
+        if np.isclose(self.axis[0], -self.slice.window) and np.isclose(self.axis[-1], self.slice.window):
+            w1[0] = w1[-1] = 0.5
+        W = np.outer(w1, w1).ravel()
+        return W / W.sum()
+
+    @property
     def truth_pct(self) -> float:
-        return 100.0 * float(np.mean(self.labels == 1))
+        return 100.0 * float(np.sum(self.weights * (self.labels.ravel() == 1)))
 
     @classmethod
     def from_npz(cls, path: str | Path, sl: Slice) -> "TruthMap":
@@ -85,23 +98,24 @@ class TruthComparison:
                 "false_inclusion_pct": self.false_inclusion_pct, "n_points": self.n_points, "n_false": self.n_false}
 
 
-def compare_labels(claimed: np.ndarray, labels: np.ndarray) -> TruthComparison:
-    """Compare `(m,)` bool claims with `(m,)` oracle labels (1 stable) on equally weighted points."""
+def compare_labels(claimed: np.ndarray, labels: np.ndarray, weights: np.ndarray | None = None) -> TruthComparison:
+    """Compare `(m,)` bool claims with `(m,)` oracle labels (1 stable); `weights` `(m,)` are area weights
+    (default equal)."""
     claimed = np.asarray(claimed, dtype=bool).ravel()
     stable = np.asarray(labels).ravel() == 1
     if claimed.shape != stable.shape:
         raise ConfigError(f"claims {claimed.shape} and labels {stable.shape} must have the same length")
     m = claimed.size
-    n_true = int(stable.sum())
-    n_false = int(np.sum(claimed & ~stable))
-    coverage = 100.0 * float(np.sum(claimed & stable)) / n_true if n_true else float("nan")
-    return TruthComparison(100.0 * n_true / m, 100.0 * float(claimed.mean()), coverage, 100.0 * n_false / m, m,
-                           n_false)
+    w = np.full(m, 1.0 / m) if weights is None else np.asarray(weights, float) / np.sum(weights)
+    t = float(np.sum(w * stable))
+    coverage = 100.0 * float(np.sum(w * (claimed & stable))) / t if t > 0 else float("nan")
+    return TruthComparison(100.0 * t, 100.0 * float(np.sum(w * claimed)), coverage,
+                           100.0 * float(np.sum(w * (claimed & ~stable))), m, int(np.sum(claimed & ~stable)))
 
 
 def compare_slice(region, truth: TruthMap) -> TruthComparison:
     """Region `region` against the truth map of one slice."""
-    return compare_labels(contains_batched(region, truth.points), truth.labels.ravel())
+    return compare_labels(contains_batched(region, truth.points), truth.labels.ravel(), truth.weights)
 
 
 def compare_box(region, X: np.ndarray, labels: np.ndarray) -> TruthComparison:

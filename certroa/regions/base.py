@@ -103,6 +103,9 @@ class Region(ABC):
     def from_state(meta: dict, arrays: dict[str, np.ndarray]) -> "Region":
         cls = _REGISTRY.get(meta.get("type"))
         if cls is None:
+            _import_providers()
+            cls = _REGISTRY.get(meta.get("type"))
+        if cls is None:
             raise RegionFileError(f"unknown region type {meta.get('type')!r}; known: {sorted(_REGISTRY)} "
                                   "(import the module that defines it first)")
         common = {k: meta[k] for k in ("n", "name", "kind", "status", "evidence")}
@@ -110,6 +113,22 @@ class Region(ABC):
 
     def __repr__(self) -> str:
         return f"{type(self).__name__}(name={self.name!r}, n={self.n}, kind={self.kind!r}, status={self.status!r})"
+
+
+#: modules of the higher layers that register Region types (certificates, readouts); imported lazily,
+#: only when a file names a type not yet registered, so layer 0 never imports them eagerly
+_PROVIDERS = ("certroa.certificates", "certroa.certificates.neural", "certroa.certificates.neural.region",
+              "certroa.active")
+
+
+def _import_providers() -> None:
+    import importlib
+
+    for mod in _PROVIDERS:
+        try:
+            importlib.import_module(mod)
+        except ImportError:
+            pass
 
 
 def load_region(path: str | Path) -> Region:

@@ -78,19 +78,33 @@ def _tanh_dd(t: Interval) -> Interval:
 
 
 def forward(net: NetworkArrays, lo: np.ndarray, hi: np.ndarray, second: bool = True):
-    """Interval enclosures of `phi` `(m, p)`, `Dphi` `(m, p, n)` and (if `second`) `D2phi` `(m, p, n, n)`."""
+    """Interval enclosures of `phi` `(m, p)`, `Dphi` `(m, p, n)` and (if `second`) `D2phi` `(m, p, n, n)`.
+
+    Each pre-activation enclosure is intersected with its mean-value form `z(x_c) +- |Dz| w`, where `z(x_c)`
+    comes from the same interval pass on the degenerate box at the centre (this keeps the wrapping effect of
+    naive interval propagation from compounding over the layers).
+    """
     m, n = lo.shape
-    a = Interval(lo, hi)
+    xc = 0.5 * (lo + hi)
+    w = _up(np.maximum(hi - xc, xc - lo))
+    point = bool(np.all(lo == hi))
+    a, ac = Interval(lo, hi), Interval(xc, xc)
     J = Interval(np.broadcast_to(np.eye(n), (m, n, n)).copy())
     H = None
     L = len(net.Ws)
     for k, (W, b) in enumerate(zip(net.Ws, net.bs)):
         z = _linear(W, a, b)
         Jz = _linear(W, J)
+        if not point:
+            zc = _linear(W, ac, b)
+            spread = _up(np.einsum("mhn,mn->mh", Jz.mag, w) * (1 + 4 * _EPS) + _TINY)
+            z = Interval(np.maximum(z.lo, _down(zc.lo - spread)), np.minimum(z.hi, _up(zc.hi + spread)))
         Hz = _linear(W, H) if (second and H is not None) else None
         if k == L - 1:
             return z, Jz, Hz
         a = z.tanh()
+        if not point:
+            ac = zc.tanh()
         s1 = Interval(1.0) - a.sq()
         s1 = Interval(np.maximum(s1.lo, 0.0), np.minimum(s1.hi, 1.0))
         J = Interval(s1.lo[:, :, None], s1.hi[:, :, None]) * Jz

@@ -52,10 +52,10 @@ class NetworkArrays:
     def phi_jac(self, X: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """`phi(X)` `(m, p)` and its Jacobian `(m, p, n)`."""
         a = np.asarray(X, float)
-        J = np.broadcast_to(np.eye(self.n), (a.shape[0], self.n, self.n))
+        J = None
         for k, (W, b) in enumerate(zip(self.Ws, self.bs)):
             z = a @ W.T + b
-            J = np.einsum("ij,mjn->min", W, J)
+            J = np.broadcast_to(W, (a.shape[0], *W.shape)) if J is None else np.matmul(W, J)
             if k < len(self.Ws) - 1:
                 a = np.tanh(z)
                 J = (1.0 - a * a)[:, :, None] * J
@@ -70,11 +70,17 @@ class NetworkArrays:
         return np.sum(r * r, axis=1) + self.eps * np.sum(X * X, axis=1)
 
     def grad(self, X: np.ndarray) -> np.ndarray:
-        """`(m, n)` gradients `grad V = 2 J^T (phi(x) - phi(0)) + 2 eps x`."""
+        """`(m, n)` gradients `grad V = 2 J^T (phi(x) - phi(0)) + 2 eps x` (reverse mode, plain matmuls)."""
         X = np.asarray(X, float)
-        p, J = self.phi_jac(X)
-        r = p - self.phi_jac(np.zeros((1, self.n)))[0]
-        return 2.0 * np.einsum("mpn,mp->mn", J, r) + 2.0 * self.eps * X
+        acts, a = [], X
+        for W, b in zip(self.Ws[:-1], self.bs[:-1]):
+            a = np.tanh(a @ W.T + b)
+            acts.append(a)
+        r = a @ self.Ws[-1].T + self.bs[-1] - self.phi_jac(np.zeros((1, self.n)))[0]
+        d = r @ self.Ws[-1]
+        for W, a in zip(self.Ws[-2::-1], acts[::-1]):
+            d = (d * (1.0 - a * a)) @ W
+        return 2.0 * d + 2.0 * self.eps * X
 
 
 class LyapunovNet(torch.nn.Module):

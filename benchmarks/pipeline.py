@@ -1,0 +1,82 @@
+"""Benchmark of `certroa run`: wall time per stage and per case, oracle queries, ROA size versus queries.
+
+    python benchmarks/pipeline.py --cases case1 case2 case3 [--truth] [--smoke] [--out runs/bench]
+        [--md benchmarks/results/pipeline.md]
+
+Runs the full pipeline (`certroa.pipeline.run_pipeline`, default settings unless `--smoke`) once per case and
+writes a markdown report: per-method wall time, the evaluation / truth / figure stages, the expansion's queries
+and its per-round ROA size (the coverage-versus-queries curve as a table), and the final ROA sizes.
+"""
+
+from __future__ import annotations
+
+import argparse
+import platform
+import time
+from datetime import date
+from pathlib import Path
+
+
+def _row(doc: dict) -> list[str]:
+    t = doc["timings"]
+    lines = [f"### {doc['case']} (n = {doc['n']}){' — smoke' if doc['smoke'] else ''}", "",
+             "| stage | wall (s) | status | queries | mean ROA size (%) | coverage of truth (%) | "
+             "worst false incl. (%) |", "|---|---|---|---|---|---|---|"]
+    for m, e in doc["methods"].items():
+        cov = fi = "—"
+        if e.get("truth"):
+            c = [v["coverage_pct"] for v in e["truth"]["slices"].values() if v["coverage_pct"] is not None]
+            cov = f"{sum(c) / len(c):.2f}" if c else "—"
+            fi = f"{max(v['false_inclusion_pct'] for v in e['truth']['slices'].values()):.3f}"
+        mp = "—" if e["mean_pct"] is None else f"{e['mean_pct']:.2f}"
+        lines.append(f"| {m} | {t['methods'].get(m, 0):.1f} | {e['status']} | {e['queries'] or '—'} | {mp} | "
+                     f"{cov} | {fi} |")
+    for s, v in t["stages"].items():
+        lines.append(f"| ({s}) | {v:.1f} | | | | | |")
+    if doc.get("truth"):
+        lines.append(f"| (ground truth, {doc['truth']['grid']}² per slice) | | | | {doc['truth']['mean_pct']:.2f} "
+                     "| 100 | 0 |")
+    lines.append(f"| **total** | **{t['total_s']:.1f}** | | | | | |")
+    hist = [h for h in ((doc["methods"].get("proposed") or {}).get("history") or []) if h["mean_pct"] is not None]
+    if hist:
+        lines += ["", "ROA size of the expansion after each round (readout raster of the history, mean over slices):",
+                  "", "| queries | " + " | ".join(str(h["queries"]) for h in hist) + " |",
+                  "|---|" + "---|" * len(hist),
+                  "| ROA size (%) | " + " | ".join(f"{h['mean_pct']:.1f}" for h in hist) + " |"]
+    return lines + [""]
+
+
+def main(argv=None) -> int:
+    import torch
+
+    from certroa.pipeline import run_pipeline
+    from certroa.pipeline_config import PipelineConfig
+
+    torch.set_num_threads(1)
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("--cases", nargs="+", default=["case1", "case2", "case3"])
+    p.add_argument("--truth", action="store_true")
+    p.add_argument("--smoke", action="store_true")
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--out", default="runs/bench")
+    p.add_argument("--md", default="benchmarks/results/pipeline.md")
+    args = p.parse_args(argv)
+    lines = ["# Pipeline benchmark (`certroa run`)", "",
+             f"Machine: 2-core CPU, 24 GB, Python {platform.python_version()}, {date.today().isoformat()}; torch one "
+             "thread; serial oracle.", "",
+             f"Command: `python benchmarks/pipeline.py --cases {' '.join(args.cases)}"
+             f"{' --truth' if args.truth else ''}{' --smoke' if args.smoke else ''}`", ""]
+    for case in args.cases:
+        t0 = time.perf_counter()
+        doc = run_pipeline(case, Path(args.out) / case, PipelineConfig.build(seed=args.seed, truth=args.truth,
+                                                                             smoke=args.smoke, progress=False))
+        lines += _row(doc)
+        print(f"{case}: {time.perf_counter() - t0:.1f} s")
+    Path(args.md).parent.mkdir(parents=True, exist_ok=True)
+    Path(args.md).write_text("\n".join(lines))
+    print(f"wrote {args.md}")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,80 @@
+"""Initial data D_0 without any oracle call (paper Section III-C.1).
+
+* Positives: uniform samples of the verified core `Omega_base` (every state there is stable by proof),
+  by rejection sampling from a bounding box of the core (`core_bounding_box`), plus the SEP itself.
+* Negatives: pseudo-labels 0 on the surface of the box `[-r, r]^n` with `r = far_scale * w`, just outside
+  the search domain `[-s, s]^n` (`s = domain_scale * w < r`).  Why there: far deviations lose
+  synchronism, but the placement must not contradict oracle evidence inside the domain, where the readout
+  lives; being outside Omega_sr they are never queried and never read out, they only pull mu down at
+  the rim, which keeps `J = sigma 1{mu > 1/2}` from steering probes to the domain's edge before evidence
+  exists.  They are soft (noise alpha), so later oracle labels nearby override them.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from certroa.errors import ConfigError
+from certroa.regions import Region
+
+
+def core_bounding_box(core: Region, rng: np.random.Generator, n_rays: int = 256) -> tuple[np.ndarray, np.ndarray]:
+    """`(lo, hi)` `(n,)` of a box containing the core.
+
+    Exact for a quadratic sublevel set `x^T P x <= c` (`|x_i| <= sqrt(c (P^-1)_ii)`); else the ball of the
+    `evidence` radius (`radius` or `R`: certificates record the verified ball they live in); else an estimate
+    by stepping out along `n_rays` random rays until they leave the core, enlarged by 1.5 (rejection
+    sampling then only loses the part of the core outside this estimate, which costs positives, not soundness).
+    """
+    n = core.n
+    if hasattr(core, "P") and hasattr(core, "c"):
+        half = np.sqrt(core.c * np.diag(np.linalg.inv(core.P)))
+        return -half, half
+    for key in ("radius", "R"):
+        r = core.evidence.get(key)
+        if isinstance(r, (int, float)) and r > 0:
+            return -np.full(n, float(r)), np.full(n, float(r))
+    U = rng.standard_normal((n_rays, n))
+    U /= np.linalg.norm(U, axis=1, keepdims=True)
+    t = np.geomspace(1e-6, 10.0, 400)
+    inside = np.stack([core.contains(U * ti) for ti in t], axis=1)  # (rays, t)
+    if not inside[:, 0].any():
+        raise ConfigError("the core region does not contain the SEP's neighbourhood; cannot sample positives")
+    first_out = np.where(inside.all(axis=1), len(t) - 1, np.argmin(inside, axis=1))
+    half = 1.5 * np.max(np.abs(U) * t[first_out][:, None], axis=0)
+    return -half, half
+
+
+def core_samples(core: Region, m: int, rng: np.random.Generator, max_rounds: int = 200) -> np.ndarray:
+    """`(m + 1, n)` states in the core: the SEP and `m` uniform samples by rejection from the bounding box."""
+    lo, hi = core_bounding_box(core, rng)
+    out = [np.zeros((1, core.n))]
+    got = 0
+    for _ in range(max_rounds):
+        if got >= m:
+            break
+        Z = rng.uniform(lo, hi, size=(max(4 * m, 64), core.n))
+        Z = Z[core.contains(Z)][: m - got]
+        out.append(Z)
+        got += len(Z)
+    if got < m:
+        raise ConfigError(f"drew only {got} of {m} core samples; the core's bounding box is far too loose")
+    return np.concatenate(out)
+
+
+def far_field(n: int, m: int, half_width: float, rng: np.random.Generator) -> np.ndarray:
+    """`(m, n)` points on the surface of `[-half_width, half_width]^n` (random directions, radially projected)."""
+    if m == 0:
+        return np.zeros((0, n))
+    U = rng.standard_normal((m, n))
+    return half_width * U / np.max(np.abs(U), axis=1, keepdims=True)
+
+
+def initial_data(core: Region, window: float, n_core: int, n_far: int, far_scale: float,
+                 rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
+    """D_0: `(X (M, n), y (M,))` with positives from the core and far-field pseudo-negatives."""
+    pos = core_samples(core, n_core, rng)
+    neg = far_field(core.n, n_far, far_scale * window, rng)
+    X = np.concatenate([pos, neg])
+    y = np.concatenate([np.ones(len(pos)), np.zeros(len(neg))])
+    return X, y

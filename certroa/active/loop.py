@@ -1,0 +1,155 @@
+"""The expansion loop (paper Sections III-C, III-D): D_0 -> [fit, UGFS, query, inherit] -> readout.
+
+    D_0 (no oracle call) -> fit GP -> round r = 1, 2, ...:
+        UGFS search -> N_b queries (budget permitting) -> oracle labels + inherited points -> refit
+    until `max J < eps_sigma` for Q_s consecutive rounds (eq. stop) or the query budget is spent.
+
+First-fit guard (issue 6, pitfall 5): the stop rule only counts after `min_rounds` rounds with queries;
+while fewer have run, a round whose candidate set H is empty queries the best probes with `J > 0`
+(`mu > 1/2`) instead.  The length-scale upper bound of the refit is the other half of the guard.
+
+`oracle` is anything with `.label(X, safe_region=..., n_traj=...)` returning `labels (m,)`,
+`inherited (k, n)` and `queries` (certroa's `SimulationOracle` or `FunctionOracle`).
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field, replace
+
+import numpy as np
+import torch
+
+from certroa.active.dataset import CORE, FAR, QUERY, LabelledData
+from certroa.active.initial_data import core_samples, far_field
+from certroa.active.readout import LCBReadout, certify_slice
+from certroa.active.settings import ExpansionSettings
+from certroa.active.surrogate import GPSurrogate
+from certroa.active.ugfs import frontier_search
+from certroa.errors import ConfigError
+
+
+@dataclass
+class ExpansionResult:
+    """Outcome of `expand`.
+
+    Attributes:
+        readout: the final `LCBReadout` (kind `probabilistic`, status `estimated`).
+        history: one dict per round (round 0 = D_0 only): `queries_used` (cumulative), `labels` (this
+            round), `inherited` (kept this round), `points`, `outputscale`, `lengthscale`, `mll`, `max_J`,
+            `candidates`, `roa_percent` (per slice, % of the window), `roa_mean`, `seconds`.
+        data: the final training set.  queries: oracle queries spent.  stop_reason: `uncertainty` |
+            `budget` | `no_candidates`.  settings: `ExpansionSettings.to_dict()`.  seconds: wall time.
+    """
+
+    readout: LCBReadout
+    history: list[dict]
+    data: LabelledData
+    queries: int
+    stop_reason: str
+    settings: dict
+    seconds: float
+    queried: np.ndarray = field(default_factory=lambda: np.zeros((0, 0)))
+
+
+def build_readout(post, core, system, st: ExpansionSettings, base: int, depth: int, evidence=None) -> LCBReadout:
+    s = st.domain_scale * system.evaluation.window
+    pairs = list(system.evaluation.slices)
+    rasters = [certify_slice(post, core, p, s, st.beta, st.gamma, base, depth) for p in pairs]
+    return LCBReadout(post, core, pairs, np.stack(rasters), s, st.beta, st.gamma, st.readout_max_depth,
+                      name=f"{system.name}_lcb_readout", evidence=evidence)
+
+
+def _roa_percent(readout: LCBReadout, window: float) -> list[float]:
+    return [100.0 * readout.slice_fraction(k, window) for k in range(len(readout.pairs))]
+
+
+def expand(system, core, oracle, settings: ExpansionSettings | None = None, progress=None) -> ExpansionResult:
+    """Grow the verified `core` (a Region of kind `verified`) with GP + UGFS + oracle queries.
+
+    Args:
+        system: the `System` (window, slices and `n` are taken from it).
+        core: verified core `Omega_base`; positives of D_0 are drawn from it, and it is passed to the oracle
+            as `safe_region` (early stable exit).
+        oracle: see module docstring.
+        settings: `ExpansionSettings` (default: `ExpansionSettings.from_system(system)`).
+        progress: optional callable receiving each history row.
+    """
+    st = settings or ExpansionSettings.from_system(system)
+    if core.kind != "verified":
+        raise ConfigError(f"the expansion grows a verified core; got a region of kind {core.kind!r}")
+    if core.n != system.n:
+        raise ConfigError(f"core lives in R^{core.n}, system in R^{system.n}")
+    t0 = time.perf_counter()
+    torch.manual_seed(st.seed)
+    rng = np.random.default_rng(st.seed)
+    w = system.evaluation.window
+    s = st.domain_scale * w
+    pos = core_samples(core, st.n_core, rng)
+    data = LabelledData(pos, np.ones(len(pos)), np.full(len(pos), CORE))
+    data.add(far_field(system.n, st.n_far, st.far_scale * w, rng), np.zeros(st.n_far), FAR)
+    gp = GPSurrogate(st.alpha, st.lengthscale_bounds, st.outputscale_bounds, st.fit_iters, st.fit_lr)
+    post = gp.fit(data.X, data.y)
+    history: list[dict] = []
+    queried = np.zeros((0, system.n))
+    used, calm, rounds_with_queries, stop_reason = 0, 0, 0, "budget"
+
+    last = {}  # the readout of the latest history row that has one, with the posterior it was built from
+
+    def record(r, labels, kept, search):
+        roa = None
+        if r % st.history_every == 0:
+            last["readout"], last["post"] = build_readout(post, core, system, st, st.readout_base,
+                                                          st.readout_depth), post
+            roa = _roa_percent(last["readout"], w)
+        row = {"round": r, "queries_used": used, "labels": [int(v) for v in labels], "inherited": int(kept),
+               "points": len(data), **{k: gp.info[k] for k in ("outputscale", "lengthscale", "mll")},
+               "max_J": None if search is None else search.max_J,
+               "candidates": None if search is None else search.n_candidates,
+               "roa_percent": roa, "roa_mean": None if roa is None else float(np.mean(roa)), "seconds": time.perf_counter() - t0}
+        history.append(row)
+        if progress:
+            progress(row)
+
+    record(0, [], 0, None)
+    r = 0
+    while used < st.budget:
+        r += 1
+        seeds = np.vstack([rng.uniform(-s, s, size=(st.n_init_probes, system.n)),
+                           data.X[data.y > 0.5][rng.permutation(int((data.y > 0.5).sum()))[:500]]])
+        k = min(st.batch, st.budget - used)
+        search = frontier_search(gp.predict, seeds, s, st, rng, avoid=queried, k=k)
+        if search.max_J < st.eps_sigma and rounds_with_queries >= st.min_rounds:
+            calm += 1
+            record(r, [], 0, search)
+            if calm >= st.q_s:
+                stop_reason = "uncertainty"
+                break
+            continue
+        calm = 0
+        if len(search.queries) == 0:  # first-fit guard: query the best mu > 1/2 probes anyway
+            search = frontier_search(gp.predict, seeds, s, replace(st, eps_sigma=1e-12), rng, avoid=queried, k=k)
+        if len(search.queries) == 0:
+            stop_reason = "no_candidates"
+            record(r, [], 0, search)
+            break
+        res = oracle.label(search.queries, safe_region=core, n_traj=st.n_traj)
+        used += int(res.queries)
+        rounds_with_queries += 1
+        queried = np.vstack([queried, search.queries])
+        data.add(search.queries, np.asarray(res.labels, float), QUERY)
+        kept = data.add_inherited(res.inherited, st.thin_radius)
+        data.cap(st.max_points)
+        post = gp.fit(data.X, data.y)
+        record(r, res.labels, kept, search)
+    evidence = {"method": "GP LCB readout (eq. final) after UGFS", "queries": used, "rounds": r,
+                "stop_reason": stop_reason, "hyperparameters": dict(gp.info), "settings": st.to_dict()}
+    if last.get("post") is post:
+        readout = last["readout"]
+        readout.evidence.update(evidence)
+    else:
+        readout = build_readout(post, core, system, st, st.readout_base, st.readout_depth, evidence)
+        history[-1]["roa_percent"] = _roa_percent(readout, w)
+        history[-1]["roa_mean"] = float(np.mean(history[-1]["roa_percent"]))
+    return ExpansionResult(readout, history, data, used, stop_reason, st.to_dict(), time.perf_counter() - t0,
+                           queried)

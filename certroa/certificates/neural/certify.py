@@ -1,0 +1,149 @@
+"""Entry point: train a neural V, verify it (CEGIS), and return the verified base ROA as a Region.
+
+    region = certify_neural(system)                      # settings: defaults < case [neural] table < kwargs
+    region = certify_neural(system, R=0.5, widths=(16, 16), steps=1500)
+
+Steps.
+1. Warm start: fit V to the quadratic `x^T P x` (P from `P=`, else the Lyapunov function of the linearisation).
+2. Train on B_R (`train.Trainer`).  Then `c* = ` a guaranteed lower bound of `min_{||x|| = R} V` (`sphere.py`).
+3. Falsify by sampling (`falsify_samples` states of B_R); any state of `{V <= c*}` with `Vdot >= 0` goes
+   back into training without a verifier call.  Otherwise ask the shared verifier (`verify_level`) for `Vdot < 0` on `{V <= c*}` inside the domain box `[-R, R]^n`,
+   minus the verified SEP neighbourhood.  Refuted or inconclusive: feed the counterexample cells back
+   (their centres and `cex_per_cell` uniform states in each), train `steps // 2` more, repeat, up to
+   `cegis_rounds` times.
+4. If `c*` still does not verify, bisect `c` in `(0, c*)` (`levels` steps) for the largest verified level.
+5. The answer is a `NeuralSublevel` of kind `verified` only when a level verified; otherwise a region of
+   kind `reference`, status `refuted`/`inconclusive`, with the same evidence.
+
+Every level claimed is at most c*, so the set `{V <= c} ∩ [-R, R]^n` lies in B_R (paper eq. base); the
+verifier also proves `V > c` on the faces of the domain box (it does not know the ball).
+"""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+import torch
+
+from certroa.certificates.neural.candidate import NeuralCandidate
+from certroa.certificates.neural.region import NeuralSublevel
+from certroa.certificates.neural.settings import NeuralSettings
+from certroa.certificates.neural.sphere import sphere_min_lower
+from certroa.certificates.neural.train import Trainer, falsify
+from certroa.certificates.sep_neighbourhood import lyapunov_matrix, sep_neighbourhood
+from certroa.certificates.verifier import VerifierSettings, verify_level
+
+CEX_PER_CELL = 16
+
+
+def _verify(system, cand, c, exclude, R, vs):
+    dom = (-R * np.ones(system.n), R * np.ones(system.n))
+    return verify_level(system, cand, c, exclude=exclude, domain=dom, settings=vs)
+
+
+def _cex_states(verdict, rng, per_cell: int) -> np.ndarray:
+    lo, hi = np.asarray(verdict.counterexample_lo), np.asarray(verdict.counterexample_hi)
+    pts = [np.asarray(verdict.counterexamples).reshape(-1, lo.shape[1] if lo.size else 0)] if lo.size else []
+    for a, b in zip(lo, hi):
+        pts.append(rng.uniform(a, b, (per_cell, a.size)))
+    return np.vstack(pts) if pts else np.zeros((0, 0))
+
+
+def certify_neural(system, **kwargs) -> NeuralSublevel:
+    """Train, verify and return the neural base ROA (see module docstring and `_certify` for the arguments).
+
+    numpy's BLAS is held to one thread meanwhile: the batches are many small matrix products, for which
+    extra BLAS threads only contend (5x slower measured on the shared 2-core machine).
+    """
+    try:
+        from threadpoolctl import threadpool_limits
+    except ImportError:  # optional; only speed depends on it
+        return _certify(system, **kwargs)
+    with threadpool_limits(limits=1, user_api="blas"):
+        return _certify(system, **kwargs)
+
+
+def _certify(system, *, P=None, exclude=None, verifier: VerifierSettings | None = None,
+             progress: bool = True, curve_path=None, **overrides) -> NeuralSublevel:
+    """Train, verify and return the neural base ROA.
+
+    Args:
+        system: the `System`.
+        P: `(n, n)` quadratic warm start (e.g. the optimised quadratic certificate's P); None: Lyapunov of A.
+        exclude: verified SEP neighbourhood (None: `sep_neighbourhood(system)`).
+        verifier: `VerifierSettings` of every verifier call (None: defaults with `time_limit` per call of
+            the setting `verify_time_limit`).
+        progress: tqdm bars while training.
+        curve_path: where to save the training curve (`.npz`), or None.
+        **overrides: any `NeuralSettings` field.
+    """
+    torch.set_num_threads(1)
+    s = NeuralSettings.for_system(system, **overrides)
+    if P is None:
+        P = lyapunov_matrix(system.A, np.eye(system.n))
+    exclude = sep_neighbourhood(system) if exclude is None else exclude
+    vs = verifier or VerifierSettings(time_limit=s.verify_time_limit)
+    rng = np.random.default_rng(s.seed + 1)
+
+    t0 = time.perf_counter()
+    trainer = Trainer(system, s, P, progress=progress)
+    trainer.train(desc=f"{system.name} neural V")
+    t_train, t_verify = time.perf_counter() - t0, 0.0
+    history = []
+    verdict, history = None, []
+    for rnd in range(s.cegis_rounds + 1):
+        cand = NeuralCandidate(trainer.net.arrays())
+        t1 = time.perf_counter()
+        c_lb, c_ub, _ = sphere_min_lower(cand, s.R)
+        last = rnd == s.cegis_rounds
+        X = falsify(cand.net, system, c_lb, s.R, rng, s.falsify_samples)
+        if X.shape[0] and not last:  # cheap sampled counterexamples first: no verifier call needed
+            history.append({"round": rnd, "c_star": c_lb, "status": "falsified", "states": int(X.shape[0])})
+            t_verify += time.perf_counter() - t1
+        else:
+            verdict = _verify(system, cand, c_lb, exclude, s.R, vs)
+            t_verify += time.perf_counter() - t1
+            history.append({"round": rnd, "c_star": c_lb, "c_star_upper": c_ub, "status": verdict.status,
+                            "reason": verdict.reason, "cells": verdict.n_cells, "time_s": verdict.time_s})
+            if verdict.verified or last:
+                break
+            X = _cex_states(verdict, rng, CEX_PER_CELL)
+            if X.size == 0:  # nothing to learn from (e.g. the time limit hit before any failing cell)
+                break
+        trainer.add_counterexamples(X)
+        t2 = time.perf_counter()
+        trainer.train(max(1, s.steps // 2), desc=f"{system.name} CEGIS {rnd + 1}")
+        t_train += time.perf_counter() - t2
+
+    best_c, best = (c_lb, verdict) if verdict.verified else (0.0, None)
+    if best is None:  # bisection for the largest verified level below c*
+        t1 = time.perf_counter()
+        lo_c, hi_c = 0.0, c_lb
+        for _ in range(s.levels):
+            mid = 0.5 * (lo_c + hi_c)
+            v = _verify(system, cand, mid, exclude, s.R, vs)
+            history.append({"round": "bisection", "c": mid, "status": v.status, "reason": v.reason,
+                            "cells": v.n_cells, "time_s": v.time_s})
+            if v.verified:
+                lo_c, best_c, best = mid, mid, v
+            else:
+                hi_c = mid
+        t_verify += time.perf_counter() - t1
+
+    if curve_path is not None:
+        trainer.log.save(curve_path)
+    net = trainer.net.arrays()
+    final = best if best is not None else verdict
+    evidence = {"method": "neural Lyapunov, interval bounds through the network + shared verifier",
+                "level": best_c, "c_star": c_lb, "c_star_upper": c_ub, "R": s.R, "widths": list(s.widths),
+                "cells": final.n_cells, "cells_proven": final.n_proven, "cells_proven_direct": final.n_proven_direct,
+                "depth": final.depth_reached, "bounds": "forward-mode interval propagation (V, grad V, Hess V), "
+                "centred-form Lie-derivative bound, Lipschitz bound of the shared verifier",
+                "exclude": exclude.evidence, "train_time_s": t_train, "verify_time_s": t_verify,
+                "history": history, "settings": s.as_dict(), "verdict": final.evidence()}
+    lo, hi = -s.R * np.ones(system.n), s.R * np.ones(system.n)
+    if best is not None:
+        return NeuralSublevel(net, best_c, lo, hi, name=f"{system.name}_neural", evidence=evidence)
+    return NeuralSublevel(net, c_lb, lo, hi, name=f"{system.name}_neural", kind="reference",
+                          status=verdict.status, evidence=evidence)

@@ -1,0 +1,49 @@
+"""`certroa run CASE --out DIR`: every method on a case, the paper's tables and figures (docs/outputs.md)."""
+
+from __future__ import annotations
+
+import os
+
+from certroa.pipeline_config import METHODS
+
+
+def register(sub) -> None:
+    p = sub.add_parser("run", help="run every method on a case and write results.json, regions, tables, figures")
+    p.add_argument("case", help="case name (case1, case2, case3) or path to a TOML case file")
+    p.add_argument("--out", default=None, help="run directory (default: runs/<case>)")
+    p.add_argument("--seed", type=int, default=None, help="seed of every random step (default 0)")
+    p.add_argument("--budget", type=int, default=None, help="oracle query budget of the expansion "
+                   "(default: the case's [expansion] budget, 220)")
+    p.add_argument("--methods", default=None, help=f"comma-separated subset of {','.join(METHODS)} (default: all)")
+    p.add_argument("--truth", action="store_true", default=None,
+                   help="label every slice grid and box samples with the oracle; report coverage and false inclusion")
+    p.add_argument("--smoke", action="store_true", default=None,
+                   help="shrink every budget so the run takes about a minute (also CERTROA_SMOKE=1)")
+    p.add_argument("--samples", type=int, default=None, help="Monte-Carlo samples per slice (default: the case's)")
+    p.add_argument("--truth-grid", type=int, default=None, help="ground-truth grid points per axis (default 101)")
+    p.add_argument("--no-figures", action="store_true", help="skip the figures")
+    p.add_argument("--n-jobs", type=int, default=None, help="oracle worker processes (default 1)")
+    p.add_argument("--quiet", action="store_true", help="no progress bars")
+    p.set_defaults(func=run)
+
+
+def run(args) -> int:
+    import torch
+
+    from certroa.pipeline import run_pipeline
+    from certroa.pipeline_config import PipelineConfig
+    from certroa.pipeline_report import format_tables
+    from certroa.systems import load_case
+
+    torch.set_num_threads(1)  # small batches: one thread is fastest and leaves the other core free
+    system = load_case(args.case)
+    smoke = args.smoke or (os.environ.get("CERTROA_SMOKE", "") not in ("", "0")) or None
+    config = PipelineConfig.build(system, seed=args.seed, budget=args.budget, methods=args.methods,
+                                  truth=args.truth, smoke=smoke, samples=args.samples, truth_grid=args.truth_grid,
+                                  figures=False if args.no_figures else None, n_jobs=args.n_jobs,
+                                  progress=False if args.quiet else None)
+    out = args.out or os.path.join("runs", system.name)
+    doc = run_pipeline(system, out, config)
+    print(format_tables(doc))
+    print(f"wrote {out}/results.json, {out}/tables.md, {out}/regions/, {out}/figures/")
+    return 0

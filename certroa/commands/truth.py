@@ -1,0 +1,119 @@
+"""`certroa truth CASE`: ground-truth oracle labels of a 2-D slice grid (`--slice`) or box samples (`--box`).
+
+    certroa truth case2 --slice x1,x3 --grid 201 --out map.npz [--png [map.png]]
+    certroa truth case3 --box 100000 --out box.npz --n-jobs 2
+
+Slice npz: `labels` (grid, grid) int8 indexed `[i, j]` = (first coordinate = axis[i], second = axis[j]),
+`axis` (grid,), `pair` (2,) 0-based, `window`, `reasons`, `t_decide` (grid, grid), `settings` (JSON of the
+oracle settings) and its scalar entries (`rho_max`, `eps_s`, `t_max`, `rtol`, `atol`).
+Box npz: `X` (N, n), `labels` (N,) int8, `reasons`, `t_decide`, `window`, `seed`, `settings`...
+Unless `--no-safe-region`, trajectories stop early on entering the verified SEP neighbourhood
+(`certroa.certificates.sep_neighbourhood`), which lies inside the eps_s ball for the paper cases.
+"""
+
+from __future__ import annotations
+
+import json
+import time
+from dataclasses import replace
+from pathlib import Path
+
+import numpy as np
+
+from certroa.errors import ConfigError
+from certroa.systems import load_case
+
+
+def register(sub) -> None:
+    p = sub.add_parser("truth", help="ground-truth oracle labels of a slice grid or of box samples")
+    p.add_argument("case", help="case name (case1, case2, case3) or path to a TOML case file")
+    what = p.add_mutually_exclusive_group(required=True)
+    what.add_argument("--slice", help="coordinate pair, e.g. x1,x3 (other coordinates at 0)")
+    what.add_argument("--box", type=int, metavar="N", help="label N uniform samples of the window hypercube")
+    p.add_argument("--grid", type=int, default=201, help="points per axis of the slice grid (default 201)")
+    p.add_argument("--out", required=True, help="output .npz path")
+    p.add_argument("--png", nargs="?", const=True, default=None, metavar="PATH",
+                   help="also draw the slice (default path: OUT with .png)")
+    p.add_argument("--window", type=float, default=None,
+                   help="half-width w of the window [-w, w] (default: the case file's [evaluation] window, 0.8)")
+    p.add_argument("--seed", type=int, default=0, help="seed of the box samples (default 0)")
+    p.add_argument("--n-jobs", type=int, default=1, help="local worker processes (-1: all cores)")
+    p.add_argument("--chunk-size", type=int, default=2048, help="initial states per work unit")
+    p.add_argument("--dask", metavar="ADDRESS", default=None, help="run on the Dask scheduler at ADDRESS")
+    p.add_argument("--t-max", type=float, default=None, help="horizon in s (default: the decay-rate rule)")
+    p.add_argument("--no-safe-region", action="store_true", help="simulate every state to T_max or divergence")
+    p.set_defaults(func=run)
+
+
+def _pair(text: str, n: int) -> tuple[int, int]:
+    try:
+        a, b = (int(t.strip().lower().lstrip("x")) - 1 for t in text.split(","))
+    except ValueError:
+        raise ConfigError(f"--slice {text!r} is not of the form x1,x3") from None
+    if not (0 <= a < n and 0 <= b < n and a != b):
+        raise ConfigError(f"--slice {text!r} needs two different coordinates among x1..x{n}")
+    return a, b
+
+
+def run(args) -> int:
+    from certroa.certificates import sep_neighbourhood
+    from certroa.oracle import OracleSettings, SimulationOracle, truth_box, truth_slice
+    from certroa.oracle.executors import dask_executor
+
+    system = load_case(args.case)
+    settings = OracleSettings.for_system(system, **({"t_max": args.t_max} if args.t_max else {}))
+    client, executor = dask_executor(args.dask) if args.dask else (None, None)
+    safe = None if args.no_safe_region else sep_neighbourhood(system)
+    out = Path(args.out)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    t0 = time.perf_counter()
+    with SimulationOracle(system, settings, executor=executor, n_jobs=args.n_jobs,
+                          chunk_size=args.chunk_size) as oracle:
+        if args.slice:
+            pair = _pair(args.slice, system.n)
+            tm = truth_slice(oracle, system, pair, args.grid, args.window, safe_region=safe, progress=True)
+            res, g = tm.result, args.grid
+            arrays = {"labels": tm.labels, "axis": tm.axis, "pair": np.array(pair), "window": tm.window,
+                      "reasons": res.reasons.reshape(g, g), "t_decide": res.t_decide.reshape(g, g)}
+        else:
+            X, res = truth_box(oracle, system, args.box, args.window, args.seed, safe_region=safe, progress=True)
+            w = float(system.evaluation.window if args.window is None else args.window)
+            arrays = {"X": X, "labels": res.labels, "reasons": res.reasons, "t_decide": res.t_decide,
+                      "window": w, "seed": args.seed}
+    if client is not None:
+        client.close()
+    elapsed = time.perf_counter() - t0
+    meta = {**res.settings, "case": system.name, "safe_region": None if safe is None else safe.name,
+            "queries": res.queries, "seconds": elapsed}
+    scalars = {k: res.settings[k] for k in ("rho_max", "eps_s", "t_max", "rtol", "atol")}
+    np.savez_compressed(out, **arrays, **scalars, settings=json.dumps(meta))
+    print(f"{system.name}: {res.queries} states labelled in {elapsed:.1f} s "
+          f"({res.queries / max(elapsed, 1e-9):.0f} /s), stable {res.labels.mean():.4f}, "
+          f"T_max {res.settings['t_max']:.4g} s; {res.reason_counts()} -> {out}")
+    if args.png and args.slice:
+        png = out.with_suffix(".png") if args.png is True else Path(args.png)
+        _draw(tm, system, png)
+        print(f"drawn -> {png}")
+    elif args.png:
+        raise ConfigError("--png draws a slice; use it with --slice")
+    return 0
+
+
+def _draw(tm, system, path: Path) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    a, b = tm.pair
+    fig, ax = plt.subplots(figsize=(4.5, 4))
+    w, half = tm.window, (tm.axis[1] - tm.axis[0]) / 2
+    # labels[i, j] has x_a = axis[i] on the horizontal axis: transpose for imshow's [row=y, col=x].
+    ax.imshow(tm.labels.T, origin="lower", extent=(-w - half, w + half, -w - half, w + half), cmap="RdYlGn",
+              vmin=0, vmax=1, interpolation="nearest")
+    ax.set_xlabel(system.state_names[a])
+    ax.set_ylabel(system.state_names[b])
+    ax.set_title(f"{system.name} oracle truth ({tm.labels.mean() * 100:.1f}% stable)")
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)

@@ -1,0 +1,113 @@
+"""`Oracle`: the one interface every labeller implements (simulation, external EMT tool, lab bench).
+
+A subclass implements `_label_chunk(X, safe_region, n_traj) -> OracleResult` for an `(c, n)` chunk of
+initial states.  `label` validates the input once, cuts it into chunks of `chunk_size` rows, runs them
+serially, on a local process pool (`n_jobs`) or on any `concurrent.futures.Executor` (e.g. Dask), and
+joins the results in chunk order.  A subclass whose chunks are independent per state (every certroa oracle)
+therefore gives the same labels for any chunking, worker count or completion order.
+"""
+
+from __future__ import annotations
+
+import weakref
+from abc import ABC, abstractmethod
+
+import numpy as np
+
+from certroa.errors import ConfigError
+from certroa.oracle.executors import map_ordered, process_pool, resolve_n_jobs
+from certroa.oracle.result import OracleResult
+
+
+def _run_chunk(oracle: "Oracle", X: np.ndarray, safe_region, n_traj: int) -> OracleResult:
+    return oracle._label_chunk(X, safe_region, n_traj)
+
+
+class Oracle(ABC):
+    """Labels initial states stable (1) or unstable (0) (paper eq. oracle).
+
+    Args:
+        n: state dimension.
+        executor: any `concurrent.futures.Executor` (a Dask client's `get_executor()` included);
+            overrides `n_jobs`.
+        n_jobs: local worker processes when no executor is given (1: serial, -1: all cores).
+        chunk_size: initial states per unit of work.
+    """
+
+    def __init__(self, n: int, executor=None, n_jobs: int = 1, chunk_size: int = 2048):
+        if not isinstance(chunk_size, int) or chunk_size < 1:
+            raise ConfigError(f"chunk_size must be a positive integer, got {chunk_size!r}")
+        self.n, self.executor, self.chunk_size = int(n), executor, chunk_size
+        self.n_jobs = resolve_n_jobs(n_jobs)
+        self._pool = None
+
+    # -- subclass hooks -------------------------------------------------------------------------
+    @abstractmethod
+    def _label_chunk(self, X: np.ndarray, safe_region, n_traj: int) -> OracleResult:
+        """Labels of an `(c, n)` float64 chunk; `inherited_from` indexes rows of this chunk."""
+
+    def settings_dict(self) -> dict:
+        """JSON-able settings written into every result."""
+        return {}
+
+    # -- public call ----------------------------------------------------------------------------
+    def label(self, X, *, safe_region=None, n_traj: int = 0, progress: bool = False) -> OracleResult:
+        """Label the rows of `X`.
+
+        Args:
+            X: `(m, n)` float64 SEP-shifted initial states (a single `(n,)` state is accepted).
+            safe_region: a Region of kind `verified` that lies in the ROA (e.g. a verified certificate
+                sublevel set); a trajectory entering it is stable (early exit).
+            n_traj: states returned per stable trajectory (eq. inherit); they are not queries.
+            progress: progress bar over chunks on a terminal.
+
+        Returns:
+            `OracleResult` with `queries = m`.
+        """
+        X = np.asarray(X, dtype=np.float64)
+        if X.ndim == 1 and X.shape[0] == self.n:
+            X = X[None, :]
+        if X.ndim != 2 or X.shape[1] != self.n:
+            raise ConfigError(f"initial states must be an (m, {self.n}) array, got shape {X.shape}")
+        if not np.all(np.isfinite(X)):
+            raise ConfigError("initial states contain NaN or inf")
+        if not isinstance(n_traj, (int, np.integer)) or n_traj < 0:
+            raise ConfigError(f"n_traj must be a non-negative integer, got {n_traj!r}")
+        if safe_region is not None:
+            if getattr(safe_region, "kind", None) != "verified" or getattr(safe_region, "status", None) != "verified":
+                raise ConfigError("safe_region must be a Region of kind 'verified' (a proven subset of the ROA); "
+                                  f"got kind={getattr(safe_region, 'kind', None)!r}. Pass None to run to T_max")
+            if safe_region.n != self.n:
+                raise ConfigError(f"safe_region lives in R^{safe_region.n}, the oracle in R^{self.n}")
+        chunks = [(self, X[i:i + self.chunk_size], safe_region, int(n_traj))
+                  for i in range(0, X.shape[0], self.chunk_size)]
+        parts = map_ordered(_run_chunk, chunks, self._executor(len(chunks)), progress=progress)
+        return OracleResult.concatenate(parts, self.n, self.settings_dict())
+
+    # -- executors ------------------------------------------------------------------------------
+    def _executor(self, n_chunks: int):
+        if self.executor is not None:
+            return self.executor
+        if self.n_jobs == 1 or n_chunks <= 1:
+            return None
+        if self._pool is None:
+            self._pool = process_pool(self.n_jobs)
+            weakref.finalize(self, self._pool.shutdown, wait=False, cancel_futures=True)
+        return self._pool
+
+    def close(self) -> None:
+        """Shut down the local process pool, if one was started (a caller's executor is left alone)."""
+        if self._pool is not None:
+            self._pool.shutdown()
+            self._pool = None
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.close()
+
+    def __getstate__(self):
+        state = dict(self.__dict__)
+        state["executor"], state["_pool"] = None, None  # workers label their chunk serially
+        return state

@@ -1,0 +1,44 @@
+"""`SimulationOracle`: labels by batched time-domain simulation of the system's own ODE (paper eq. oracle)."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from certroa.oracle.base import Oracle
+from certroa.oracle.field import BatchField
+from certroa.oracle.integrator import integrate
+from certroa.oracle.result import OracleResult
+from certroa.oracle.settings import OracleSettings
+
+
+class SimulationOracle(Oracle):
+    """Batched Dormand-Prince simulation of `x' = f(x)` (see `certroa.oracle.integrator`).
+
+    Args:
+        system: the `System`; its `[oracle]` case-file table, if any, gives default settings.
+        settings: `OracleSettings` (None: the case table, else the paper preset); `t_max` None is resolved
+            by the decay-rate rule of `certroa.oracle.settings`.
+        executor, n_jobs, chunk_size: see `Oracle`.  2048 rows per chunk keeps the torch evaluator in its
+            fast regime (~50 ns per state and evaluation) while giving several chunks per worker.
+
+    Example:
+        >>> oracle = SimulationOracle(load_case("case2"))
+        >>> res = oracle.label(X, safe_region=sep_neighbourhood(system), n_traj=10)
+    """
+
+    def __init__(self, system, settings: OracleSettings | None = None, executor=None, n_jobs: int = 1,
+                 chunk_size: int = 2048):
+        super().__init__(system.n, executor=executor, n_jobs=n_jobs, chunk_size=chunk_size)
+        self.system_name = system.name
+        if settings is None:
+            self.settings = OracleSettings.for_system(system)
+        else:
+            self.settings = settings.resolved(system)
+        self.field = BatchField(system, backend=self.settings.backend)
+
+    def settings_dict(self) -> dict:
+        return {**self.settings.to_dict(), "oracle": "simulation", "method": "dopri5 per-trajectory steps",
+                "system": self.system_name}
+
+    def _label_chunk(self, X: np.ndarray, safe_region, n_traj: int) -> OracleResult:
+        return integrate(self.field, X, self.settings, safe_region=safe_region, n_traj=n_traj)

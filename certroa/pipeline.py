@@ -1,0 +1,160 @@
+"""End-to-end run: every method on a case, evaluated on the paper's metric and against the oracle's truth.
+
+    doc = run_pipeline("case1", "runs/case1", PipelineConfig.build(seed=0, truth=True))
+
+Writes into the run directory (docs/outputs.md): `results.json` (schema `certroa.results`), `regions/<method>.npz`
+(loadable by `certroa.load_region`), `truth/*.npz` (with `truth=True`), `tables.md`, `figures/*.png`.
+
+Stages run in this order: the oracle is built; the certificates (`lqr`, `quadratic`, `neural`); the expansion
+(`proposed`, grown from the best verified certificate); Monte-Carlo evaluation on the shared per-slice samples;
+the ground truth (slice grids + box samples) and each method's coverage and false inclusion; tables; figures.
+A method that fails is recorded (`failed`, with the error) and the run goes on.
+"""
+
+from __future__ import annotations
+
+import sys
+import time
+import traceback
+from pathlib import Path
+
+import numpy as np
+from tqdm.auto import tqdm
+
+from certroa import results
+from certroa.errors import CertroaError
+from certroa.evaluation import TruthMap, compare_box, compare_slice, evaluate_region, mean_pct, slices_of
+from certroa.pipeline_config import PipelineConfig
+from certroa.pipeline_stages import StageUnavailable, default_oracle
+from certroa.systems import load_case
+
+
+def _log(msg: str, config: PipelineConfig) -> None:
+    if config.progress:
+        tqdm.write(msg, file=sys.stderr)
+
+
+def _run_methods(system, config, impls, context, timings) -> tuple[dict, dict]:
+    outputs, errors = {}, {}
+    bar = tqdm(config.methods, desc=f"{system.name}: methods", disable=not config.progress, file=sys.stderr)
+    for name in bar:
+        bar.set_postfix_str(name)
+        t0 = time.perf_counter()
+        try:
+            out = impls[name](system, config, context)
+            outputs[name] = out
+            context["regions"][name] = out.region
+        except StageUnavailable as exc:
+            errors[name] = ("unavailable", str(exc))
+        except (CertroaError, ArithmeticError, ValueError, RuntimeError) as exc:
+            # keep the run going: the other methods are still worth reporting; the error is recorded
+            errors[name] = ("failed", f"{type(exc).__name__}: {exc}")
+            if config.progress:
+                traceback.print_exc(file=sys.stderr)
+        timings["methods"][name] = time.perf_counter() - t0
+        if name in errors:
+            _log(f"  {name}: {errors[name][0]}: {errors[name][1]}", config)
+    return outputs, errors
+
+
+def _truth(system, slices, oracle, config, out_dir, safe_region):
+    """Ground-truth maps of every slice and of box samples, saved under `truth/`."""
+    from certroa.oracle import truth_box, truth_slice
+
+    maps, tdir = {}, out_dir / "truth"
+    tdir.mkdir(parents=True, exist_ok=True)
+    bar = tqdm(slices, desc=f"{system.name}: ground truth", disable=not config.progress, file=sys.stderr)
+    for sl in bar:
+        bar.set_postfix_str(sl.name)
+        tm = truth_slice(oracle, system, sl.pair, grid=config.truth_grid, window=sl.window, safe_region=safe_region)
+        maps[sl.name] = TruthMap(sl, tm.axis, tm.labels, tm.result.settings)
+        np.savez_compressed(tdir / f"slice_{sl.name.replace(',', '_')}.npz", labels=tm.labels, axis=tm.axis,
+                            pair=np.array(sl.pair))
+    box = None
+    if config.truth_box > 0:
+        X, res = truth_box(oracle, system, config.truth_box, window=slices[0].window, seed=int(config.seed) + 1,
+                           safe_region=safe_region)
+        box = (X, res.labels)
+        np.savez_compressed(tdir / "box.npz", X=X, labels=res.labels)
+    return maps, box
+
+
+def run_pipeline(case, out, config: PipelineConfig | None = None, impls: dict | None = None, oracle=None) -> dict:
+    """Run every method of `config` on `case` (a name, a TOML path or a System); returns the results doc.
+
+    Args:
+        case: case name, case-file path, or a `System`.
+        out: run directory (created).
+        config: `PipelineConfig` (default: `PipelineConfig.build(system)`).
+        impls: `{method: run_fn}` replacing the stage adapters (tests, user methods); see `pipeline_methods`.
+        oracle: an Oracle to use instead of the case's `SimulationOracle`.
+    """
+    t_start = time.perf_counter()
+    system = load_case(case) if isinstance(case, (str, Path)) else case
+    config = config or PipelineConfig.build(system)
+    out_dir = Path(out)
+    (out_dir / "regions").mkdir(parents=True, exist_ok=True)
+    if impls is None:
+        from certroa.pipeline_methods import METHOD_IMPLS as impls
+    timings = {"stages": {}, "methods": {}}
+    oracle = oracle if oracle is not None else default_oracle(system, n_jobs=config.n_jobs)
+    context = {"regions": {}, "oracle": oracle, "outputs": {}}
+
+    outputs, errors = _run_methods(system, config, impls, context, timings)
+    context["outputs"] = outputs
+
+    t0 = time.perf_counter()
+    slices = slices_of(system)
+    samples = int(config.samples or system.evaluation.samples)
+    methods: dict = {}
+    for name in config.methods:
+        if name in errors:
+            methods[name] = results.empty_method(*errors[name])
+            continue
+        o = outputs[name]
+        path = o.region.save(out_dir / "regions" / f"{name}.npz")
+        ev = evaluate_region(o.region, slices, samples, config.seed, grid=config.grid, box_samples=config.box_samples)
+        methods[name] = {"status": o.region.status, "kind": o.region.kind, "region": str(path.relative_to(out_dir)),
+                         **ev, "queries": o.queries, "history": o.history, "summary": o.summary, "truth": None,
+                         "error": None}
+    timings["stages"]["evaluation"] = time.perf_counter() - t0
+
+    truth_doc, maps, box = None, {}, None
+    if config.truth:
+        t0 = time.perf_counter()
+        # early stable exit only into the foundation's SEP ellipsoid: never into a region under test, so a
+        # wrong certificate cannot bias the truth it is judged against
+        from certroa.certificates import sep_neighbourhood
+
+        maps, box = _truth(system, slices, oracle, config, out_dir, sep_neighbourhood(system))
+        truth_doc = {"slices": {s: m.truth_pct for s, m in maps.items()},
+                     "mean_pct": mean_pct({s: m.truth_pct for s, m in maps.items()}),
+                     "box_pct": None if box is None else 100.0 * float(np.mean(box[1] == 1)),
+                     "grid": config.truth_grid, "box_samples": config.truth_box,
+                     "files": sorted(str(p.relative_to(out_dir)) for p in (out_dir / "truth").glob("*.npz"))}
+        for name, o in outputs.items():
+            methods[name]["truth"] = {
+                "slices": {s: compare_slice(o.region, m).as_dict() for s, m in maps.items()},
+                "box": None if box is None else compare_box(o.region, *box).as_dict()}
+        timings["stages"]["truth"] = time.perf_counter() - t0
+
+    doc = {"schema": results.SCHEMA, "case": system.name, "n": system.n, "state_names": list(system.state_names),
+           "seed": int(config.seed), "smoke": bool(config.smoke),
+           "settings": {"pipeline": config.to_dict(), "samples": samples,
+                        "evaluation": {"window": system.evaluation.window, "slices": [s.name for s in slices]},
+                        "oracle": getattr(oracle, "settings_dict", dict)(),
+                        "methods": {name: o.settings for name, o in outputs.items()}},
+           "methods": methods, "truth": truth_doc, "timings": timings}
+
+    if config.figures:
+        t0 = time.perf_counter()
+        from certroa.pipeline_figures import draw_figures
+
+        draw_figures(system, doc, outputs, maps, oracle, out_dir / "figures", config)
+        timings["stages"]["figures"] = time.perf_counter() - t0
+    timings["total_s"] = time.perf_counter() - t_start
+    from certroa.pipeline_report import write_tables
+
+    write_tables(doc, out_dir / "tables.md")
+    results.write(doc, out_dir / "results.json")
+    return doc
