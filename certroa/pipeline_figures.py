@@ -39,26 +39,34 @@ def simulate(system, x0: np.ndarray, t_end: float, points: int = 1500):
     return sol.t, sol.y.T
 
 
-def pick_trajectories(system, region, sl, oracle, t_end: float = 30.0, directions: int = 24, margin: float = 0.04):
-    """Start states just inside / just outside `region` along the best ray of slice `sl`, with oracle labels."""
+def pick_trajectories(system, region, sl, oracle, t_end: float = 30.0, directions: int = 48, margin: float = 0.04):
+    """Start states just inside / just outside `region` along the best ray of slice `sl`, with oracle labels.
+
+    Rays whose boundary point lies on the window's edge are skipped (there the region is cut by the window, not
+    by its own boundary).  Among the rest, the ray with the farthest boundary where the oracle says inside
+    stable and outside unstable is taken; if there is none, the farthest boundary (the figure then shows that
+    the estimate is conservative there).  Returns `({"inside": (t, X, label), "outside": ...}, direction)`.
+    """
     angles = np.linspace(0, 2 * np.pi, directions, endpoint=False)
     D = np.column_stack([np.cos(angles), np.sin(angles)])
     radii = np.array([boundary_point(region, sl, d) for d in D])
-    ok = radii > 0
+    edge = np.max(np.abs(D * radii[:, None]), axis=1) >= (1 - margin) * sl.window / (1 + margin)
+    ok = (radii > 0) & ~edge
+    if not ok.any():
+        ok = radii > 0
     if not ok.any():
         return None
-    U_in, U_out = D * (radii * (1 - margin))[:, None], D * (radii * (1 + margin))[:, None]
-    labels = oracle.label(np.vstack([sl.embed(U_in[ok]), sl.embed(U_out[ok])])).labels
-    lab_in, lab_out = labels[:ok.sum()], labels[ok.sum():]
+    idx = np.flatnonzero(ok)
+    U_in, U_out = D[idx] * (radii[idx] * (1 - margin))[:, None], D[idx] * (radii[idx] * (1 + margin))[:, None]
+    labels = oracle.label(np.vstack([sl.embed(U_in), sl.embed(U_out)])).labels
+    lab_in, lab_out = labels[:idx.size], labels[idx.size:]
     good = (lab_in == 1) & (lab_out == 0)
-    idx_ok = np.flatnonzero(ok)
-    k = idx_ok[np.argmax(np.where(good, radii[ok], -1.0))] if good.any() else idx_ok[0]
-    j = int(np.flatnonzero(idx_ok == k)[0])
+    j = int(np.argmax(np.where(good, radii[idx], -1.0))) if good.any() else int(np.argmax(radii[idx]))
     out = {}
     for key, U, lab in (("inside", U_in, lab_in), ("outside", U_out, lab_out)):
-        t, X = simulate(system, sl.embed(U[k][None, :])[0], t_end)
+        t, X = simulate(system, sl.embed(U[j][None, :])[0], t_end)
         out[key] = (t, X, int(lab[j]))
-    return out, D[k]
+    return out, D[idx[j]]
 
 
 def draw_figures(system, doc: dict, outputs: dict, maps: dict, oracle, fig_dir, config) -> list:

@@ -10,6 +10,8 @@ Every adapter has the signature `(system, config, context) -> MethodOutput` (see
 
 from __future__ import annotations
 
+import numpy as np
+
 from certroa.pipeline_stages import MethodOutput, _settings_dict, known_fields, require
 
 #: verified cores the expansion may grow from, best first
@@ -30,28 +32,47 @@ def _history_rows(history: list[dict]) -> list[dict]:
     return rows
 
 
-def _certificate(fn_module: str, fn_name: str, issue: str, system, config, stage: str, settings_cls=None):
-    fn = require(fn_module, fn_name, issue)
-    kwargs = {}
-    if settings_cls is not None:
-        kwargs["settings"] = settings_cls.for_system(system, **config.stage_overrides(stage, known_fields(
-            settings_cls)))
-    cert = fn(system, **kwargs)
-    region = cert.region if hasattr(cert, "region") else cert
-    summary = {k: v for k, v in (getattr(region, "evidence", {}) or {}).items()
-               if k in ("level", "variant", "verdict", "R", "c_star") and not isinstance(v, (dict, list))}
-    st = _settings_dict(kwargs["settings"]) if "settings" in kwargs else {}
-    return MethodOutput(region=region, summary=summary, settings=st)
+def _quadratic_output(region, variant: str, settings: dict) -> MethodOutput:
+    region.name = variant
+    ev = region.evidence
+    summary = {"level": ev.get("level"), "variant": ev.get("method")}
+    return MethodOutput(region=region, summary=summary, settings=settings)
+
+
+def _verifier_settings(config):
+    VerifierSettings = require("certroa.certificates.verifier", "VerifierSettings", "the verifier, issue 4")
+    # smoke: cap each verifier call; the bisection then stops early (a smaller, still verified level)
+    return VerifierSettings(time_limit=10.0 if config.smoke else 120.0)
+
+
+def _rel_tol(config) -> float:
+    """Relative tolerance of the level bisection (smoke: coarse, fewer verifier calls)."""
+    return 0.25 if config.smoke else 0.03
 
 
 def run_lqr(system, config, context) -> MethodOutput:
-    return _certificate("certroa.certificates", "lqr_certificate", "quadratic certificates, issue 4", system,
-                        config, "quadratic")
+    """LQR baseline: `A^T P + P A = -I` (python-control `lyap`), largest verified level of `x^T P x`."""
+    lqr_matrix = require("certroa.certificates.lqr", "lqr_matrix", "LQR baseline, issue 4")
+    certify_quadratic = require("certroa.certificates.certificate", "certify_quadratic", "verifier, issue 4")
+    P = lqr_matrix(system, "lyap")
+    vs = _verifier_settings(config)
+    region = certify_quadratic(system, P, method="lqr (lyap, Q = I)", settings=vs, rel_tol=_rel_tol(config))
+    return _quadratic_output(region, "lqr", {"variant": "lyap", "Q": "identity", "time_limit": vs.time_limit,
+                                             "rel_tol": _rel_tol(config)})
 
 
 def run_quadratic(system, config, context) -> MethodOutput:
-    return _certificate("certroa.certificates", "optimised_quadratic_certificate", "quadratic certificates, issue 4",
-                        system, config, "quadratic")
+    """Optimised quadratic: P from sampled SDP rounds (cvxpy + clarabel) started at the LQR P, then verified."""
+    lqr_matrix = require("certroa.certificates.lqr", "lqr_matrix", "LQR baseline, issue 4")
+    optimise_quadratic = require("certroa.certificates.optimised", "optimise_quadratic", "quadratic baseline, issue 4")
+    certify_quadratic = require("certroa.certificates.certificate", "certify_quadratic", "verifier, issue 4")
+    rounds = 2 if config.smoke else 6
+    P, _ = optimise_quadratic(system, lqr_matrix(system, "lyap"), rounds=rounds, seed=int(config.seed))
+    vs = _verifier_settings(config)
+    region = certify_quadratic(system, P, method="optimised quadratic (sampled SDP)", settings=vs,
+                               rel_tol=_rel_tol(config))
+    return _quadratic_output(region, "quadratic", {"rounds": rounds, "seed": int(config.seed),
+                                                   "time_limit": vs.time_limit, "rel_tol": _rel_tol(config)})
 
 
 def run_neural(system, config, context) -> MethodOutput:
@@ -70,18 +91,25 @@ def run_neural(system, config, context) -> MethodOutput:
     return MethodOutput(region=region, summary=summary, settings=_settings_dict(st))
 
 
+def choose_core(system, regions: dict, seed: int = 0, samples: int = 5_000):
+    """The verified core the expansion grows from: the verified region (among `CORE_ORDER`) with the largest mean
+    slice ROA size (a quick Monte Carlo with `samples` per slice; evaluation only, no oracle call), else the
+    foundation's verified SEP ellipsoid.  Returns `(name, region)`."""
+    from certroa.evaluation import evaluate_region, slices_of
+
+    cands = [(m, regions[m]) for m in CORE_ORDER if m in regions and regions[m].kind == "verified"]
+    if not cands:
+        from certroa.certificates import sep_neighbourhood
+
+        return "sep_neighbourhood", sep_neighbourhood(system)
+    sizes = [evaluate_region(r, slices_of(system), samples, seed)["mean_pct"] for _, r in cands]
+    return cands[int(np.argmax(sizes))]
+
+
 def run_proposed(system, config, context) -> MethodOutput:
     expand = require("certroa.active", "expand", "GP expansion, issue 6")
     ExpansionSettings = require("certroa.active", "ExpansionSettings", "GP expansion, issue 6")
-    core_name = next((m for m in CORE_ORDER if m in context["regions"]
-                      and context["regions"][m].kind == "verified"), None)
-    if core_name is None:
-        # no certificate ran (or none verified): grow from the foundation's verified SEP ellipsoid
-        from certroa.certificates import sep_neighbourhood
-
-        core, core_name = sep_neighbourhood(system), "sep_neighbourhood"
-    else:
-        core = context["regions"][core_name]
+    core_name, core = choose_core(system, context["regions"], seed=int(config.seed))
     st = ExpansionSettings.from_system(system, **config.stage_overrides("expansion", known_fields(ExpansionSettings)))
     res = expand(system, core, context["oracle"], st)
     region = res.readout

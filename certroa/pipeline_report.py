@@ -20,7 +20,9 @@ def _cell(doc, method, slice_name=None) -> str:
         return m["status"]
     v = m["mean_pct"] if slice_name is None else m["slices"].get(slice_name)
     p = paper_value(doc["case"], method, slice_name)
-    return _f(v) + ("" if p is None else f" ({p:.2f})")
+    # a certificate the verifier did not prove is shown, but flagged: it is not a result
+    flag = "" if m["status"] in ("verified", "estimated") else "†"
+    return _f(v) + flag + ("" if p is None else f" ({p:.2f})")
 
 
 def _size_table(doc) -> list[str]:
@@ -86,7 +88,11 @@ def format_tables(doc: dict) -> str:
     head = [f"## {doc['case']} (n = {doc['n']}), seed {doc['seed']}" + (" — SMOKE RUN (shrunk budgets; not for "
                                                                          "reporting)" if doc.get("smoke") else ""), ""]
     q = PAPER_QUERIES.get(doc["case"])
-    tail = ["", f"Paper query budget for this case: {q}." if q else ""]
+    tail = [""]
+    if any(m["status"] in ("refuted", "inconclusive") for m in doc["methods"].values()):
+        tail.append("† the verifier did not prove this certificate (status refuted or inconclusive): its set is shown "
+                    "for comparison only and is not a region of attraction.")
+    tail.append(f"Paper query budget for this case: {q}." if q else "")
     t = doc.get("timings", {})
     if t.get("total_s") is not None:
         stages = ", ".join(f"{k} {v:.1f} s" for k, v in t.get("stages", {}).items())

@@ -69,3 +69,16 @@ def test_bad_flags_are_reported(tmp_path, capsys):
     assert main(["run", "case1", "--methods", "lqr,magic", "--out", str(tmp_path)]) == 2
     assert "methods must be" in capsys.readouterr().err
     assert main(["report", str(tmp_path / "nothing")]) == 2
+
+
+def test_same_seed_same_results_json(tmp_path):
+    """Two real runs (LQR certificate, Monte Carlo, truth) with the same flags agree up to wall times."""
+    docs = []
+    for k in range(2):
+        out = tmp_path / f"r{k}"
+        assert main(["run", "case1", "--out", str(out), "--smoke", "--truth", "--methods", "lqr", "--quiet",
+                     "--no-figures"]) == 0
+        docs.append(results.read(out))
+    assert results.comparable(docs[0]) == results.comparable(docs[1])
+    assert docs[0]["methods"]["lqr"]["status"] == "verified"
+    assert docs[0]["methods"]["lqr"]["truth"]["slices"]["x1,x2"]["false_inclusion_pct"] == 0.0

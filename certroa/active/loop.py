@@ -52,6 +52,33 @@ class ExpansionResult:
     queried: np.ndarray = field(default_factory=lambda: np.zeros((0, 0)))
 
 
+class StopRule:
+    """Eq. (stop) with the first-fit guard: stop once `max J < eps_sigma` held for `q_s` consecutive rounds,
+    counting only rounds after `min_rounds` rounds with queries; a round with `max J >= eps_sigma` resets."""
+
+    def __init__(self, eps_sigma: float, q_s: int, min_rounds: int):
+        self.eps, self.q_s, self.min_rounds = eps_sigma, q_s, min_rounds
+        self.calm, self.query_rounds = 0, 0
+
+    def armed(self) -> bool:
+        return self.query_rounds >= self.min_rounds
+
+    def calm_round(self, max_J: float) -> bool:
+        """True when this round's search counts toward the stop (no queries are made in it)."""
+        if max_J < self.eps and self.armed():
+            self.calm += 1
+            return True
+        self.calm = 0
+        return False
+
+    def queried(self) -> None:
+        self.query_rounds += 1
+
+    @property
+    def stop(self) -> bool:
+        return self.calm >= self.q_s
+
+
 def build_readout(post, core, system, st: ExpansionSettings, base: int, depth: int, evidence=None) -> LCBReadout:
     s = st.domain_scale * system.evaluation.window
     pairs = list(system.evaluation.slices)
@@ -92,7 +119,8 @@ def expand(system, core, oracle, settings: ExpansionSettings | None = None, prog
     post = gp.fit(data.X, data.y)
     history: list[dict] = []
     queried = np.zeros((0, system.n))
-    used, calm, rounds_with_queries, stop_reason = 0, 0, 0, "budget"
+    used, stop_reason = 0, "budget"
+    rule = StopRule(st.eps_sigma, st.q_s, st.min_rounds)
 
     last = {}  # the readout of the latest history row that has one, with the posterior it was built from
 
@@ -119,14 +147,12 @@ def expand(system, core, oracle, settings: ExpansionSettings | None = None, prog
                            data.X[data.y > 0.5][rng.permutation(int((data.y > 0.5).sum()))[:500]]])
         k = min(st.batch, st.budget - used)
         search = frontier_search(gp.predict, seeds, s, st, rng, avoid=queried, k=k)
-        if search.max_J < st.eps_sigma and rounds_with_queries >= st.min_rounds:
-            calm += 1
+        if rule.calm_round(search.max_J):
             record(r, [], 0, search)
-            if calm >= st.q_s:
+            if rule.stop:
                 stop_reason = "uncertainty"
                 break
             continue
-        calm = 0
         if len(search.queries) == 0:  # first-fit guard: query the best mu > 1/2 probes anyway
             search = frontier_search(gp.predict, seeds, s, replace(st, eps_sigma=1e-12), rng, avoid=queried, k=k)
         if len(search.queries) == 0:
@@ -135,7 +161,7 @@ def expand(system, core, oracle, settings: ExpansionSettings | None = None, prog
             break
         res = oracle.label(search.queries, safe_region=core, n_traj=st.n_traj)
         used += int(res.queries)
-        rounds_with_queries += 1
+        rule.queried()
         queried = np.vstack([queried, search.queries])
         data.add(search.queries, np.asarray(res.labels, float), QUERY)
         kept = data.add_inherited(res.inherited, st.thin_radius)

@@ -9,7 +9,8 @@ Connectedness rule (what `contains(X)` decides, in full n-D):
   through the SEP): a branch-and-bound quadtree over the square `[-s, s]^2` of the plane certifies cells;
   a certified cell of the finest raster is in R iff it is joined, through certified cells sharing an edge
   or a corner (closed cells, so the union is path-connected), to a certified cell that contains the SEP or
-  whose centre lies in the core.  `contains(x) = raster[pixel(x)] or core(x)`.  The slice tables are
+  whose centre lies in the core.  `contains(x) = raster[pixel(x)] or core(x)`.  (Cells that a first-order
+  extrapolation from the centre deems hopeless are not refined: a speed heuristic that only loses area.)  The slice tables are
   exactly this set (`slice_fraction`), so tables and `contains` agree by construction.
 * Elsewhere (radial rule): `x` is in R iff `x` is in the core, or `x in Omega_sr` and the segment from
   `t* x` to `x` is certified piece by piece (adaptive bisection), `t*` the largest `t in {k / 64}` with
@@ -37,6 +38,8 @@ def certify_slice(post: GPPosterior, core: Region, pair, half_width: float, beta
     n, (i0, i1) = post.n, pair
     G = base * 2**depth
     cert = np.zeros((G, G), dtype=bool)
+    plane = np.zeros((n, 2))
+    plane[i0, 0] = plane[i1, 1] = 1.0
     h = 2 * half_width / base
     I, J = np.meshgrid(np.arange(base), np.arange(base), indexing="ij")
     cells = np.stack([I.ravel(), J.ravel()], axis=1)
@@ -46,13 +49,17 @@ def certify_slice(post: GPPosterior, core: Region, pair, half_width: float, beta
         C = np.zeros((len(cells), n))
         C[:, i0] = -half_width + (cells[:, 0] + 0.5) * h
         C[:, i1] = -half_width + (cells[:, 1] + 0.5) * h
-        lo, hi = post.cell_bounds(C, h * np.sqrt(2) / 2, beta)
+        r = h * np.sqrt(2) / 2
+        lo, hi, mid, slope = post.cell_bounds(C, r, beta, basis=plane, centre=True)
         span = 2 ** (depth - level)
         level_cert = np.zeros((base * 2**level,) * 2, dtype=bool)
         good = cells[lo >= gamma]
         level_cert[good[:, 0], good[:, 1]] = True
         cert |= np.repeat(np.repeat(level_cert, span, axis=0), span, axis=1)
-        undecided = cells[(lo < gamma) & (hi >= gamma)]
+        # prune cells a doubled first-order extrapolation from the centre says cannot reach gamma anywhere:
+        # pruning can only lose area, never admit any (membership needs lo >= gamma)
+        hopeless = mid + 2 * r * slope < gamma
+        undecided = cells[(lo < gamma) & (hi >= gamma) & ~hopeless]
         cells = (2 * undecided[:, None, :] + np.array([[0, 0], [0, 1], [1, 0], [1, 1]])[None]).reshape(-1, 2)
         h /= 2
     # seeds: certified pixels containing the SEP (a pixel corner when G is even) or with a centre in the core
@@ -86,7 +93,8 @@ def certify_points_radial(post: GPPosterior, core: Region, X: np.ndarray, half_w
         if pts.size == 0:
             break
         mid = 0.5 * (a + b)
-        lo, hi = post.cell_bounds(X[pts] * mid[:, None], 0.5 * (b - a) * norms[pts], beta)
+        ray = (X[pts] / norms[pts, None])[:, :, None]
+        lo, hi = post.cell_bounds(X[pts] * mid[:, None], 0.5 * (b - a) * norms[pts], beta, basis=ray)
         failed = np.unique(pts[hi < gamma])
         ok[failed] = False
         split = (lo < gamma) & (hi >= gamma) & ok[pts]
@@ -164,8 +172,7 @@ class LCBReadout(Region):
 
     @classmethod
     def _from_arrays(cls, params, arrays, common):
-        post = GPPosterior(arrays["gp_X"], arrays["gp_a"], arrays["gp_L_inv"], params["outputscale"],
-                           params["lengthscale"], params["alpha"])
+        post = GPPosterior.from_saved(params, arrays)
         core = Region.from_state(params["core"], {k[6:]: v for k, v in arrays.items() if k.startswith("core__")})
         G = params["raster_size"]
         rasters = np.unpackbits(arrays["rasters"], axis=-1, count=G).astype(bool)

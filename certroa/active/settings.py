@@ -44,7 +44,7 @@ class ExpansionSettings:
         fit_iters, fit_lr: Adam iterations and step of each MLL refit (warm-started from the last fit).
         readout_base, readout_depth: the readout's quadtree on each slice plane starts from
             `base x base` cells of `[-s, s]^2` and splits undecided cells `depth` times (raster
-            `base 2^depth` per axis; 64, 4 -> 1024, cells of 2s/1024).
+            `base 2^depth` per axis; 32, 3 -> 256, cells of 2s/256).
         history_every: the per-round ROA size of the history is computed (same raster as the readout)
             every this many rounds and at the last round; other rounds record None.  It is the costly
             part of a round (a rigorous readout of every slice).
@@ -78,8 +78,8 @@ class ExpansionSettings:
     outputscale_bounds: tuple[float, float] = (0.05, 4.0)
     fit_iters: int = 60
     fit_lr: float = 0.05
-    readout_base: int = 64
-    readout_depth: int = 4
+    readout_base: int = 32
+    readout_depth: int = 3
     history_every: int = 1
     readout_max_depth: int = 14
     seed: int = 0

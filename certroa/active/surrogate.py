@@ -92,7 +92,8 @@ class GPSurrogate:
                 final_mll = float(mll(model(Xt), yt)) * X.shape[0]
         s2 = float(model.covar_module.outputscale.detach())
         ls = float(model.covar_module.base_kernel.lengthscale.detach().squeeze())
-        self._raw = (float(model.covar_module.raw_outputscale), float(model.covar_module.base_kernel.raw_lengthscale))
+        self._raw = (float(model.covar_module.raw_outputscale.detach()),
+                     float(model.covar_module.base_kernel.raw_lengthscale.detach().squeeze()))
         self.posterior = GPPosterior.from_data(X, y, s2, ls, self.alpha)
         self.info = {"outputscale": s2, "lengthscale": ls, "alpha": self.alpha, "mll": final_mll,
                      "points": int(X.shape[0]), "exact_cholesky": bool(exact_in_force)}

@@ -17,6 +17,7 @@ evaluation window (nothing is gained there).  Every random step takes `seed`.
 from __future__ import annotations
 
 import time
+import warnings
 
 import numpy as np
 
@@ -47,7 +48,7 @@ def sampled_level(system, P: np.ndarray, c_max: float, m: int, rng, exclude_radi
     return c / 2.0
 
 
-def optimise_quadratic(system, P0: np.ndarray, *, rounds: int = 6, growth: float = 1.5, samples: int = 4000,
+def optimise_quadratic(system, P0: np.ndarray, *, rounds: int = 8, growth: float = 1.5, samples: int = 8000,
                        eps: float = 1e-4, seed: int = 0, window: float | None = None) -> tuple[np.ndarray, list]:
     """Propose a P (module docstring) starting from `P0`; returns `(P, history)` (P normalised to level 1).
 
@@ -67,9 +68,11 @@ def optimise_quadratic(system, P0: np.ndarray, *, rounds: int = 6, growth: float
     r_sep = 1e-3 * w
     P = P / sampled_level(system, P, np.max(np.linalg.eigvalsh(P)) * w * w, 20 * samples, rng, r_sep)
     history = []
+    best, g = P, growth
     for k in range(rounds):
+        P = best
         t0 = time.perf_counter()
-        X = ellipsoid_samples(P, growth, samples, rng)
+        X = ellipsoid_samples(P, g, samples, rng)
         X = X[np.linalg.norm(X, axis=1) > r_sep]
         F = system.f(X)
         good = np.einsum("mi,ij,mj->m", X, P, F) < 0
@@ -78,20 +81,27 @@ def optimise_quadratic(system, P0: np.ndarray, *, rounds: int = 6, growth: float
         G = 0.5 * (G + G.transpose(0, 2, 1)).reshape(-1, n * n)
         H = np.einsum("mi,mj->mij", X[~good], X[~good]).reshape(-1, n * n)
         s = cp.vec(S, order="C")
-        cons = [2 * (G @ s) <= -eps * np.sum(X[good] ** 2, 1), S >> P / growth, S >> np.eye(n) / w**2,
+        cons = [2 * (G @ s) <= -eps * np.sum(X[good] ** 2, 1), S >> P / g, S >> np.eye(n) / w**2,
                 A.T @ S + S @ A << -eps * np.eye(n)]
         if H.shape[0]:
             cons.append(H @ s >= 1.0)
         prob = cp.Problem(cp.Minimize(cp.trace(S)), cons)
-        prob.solve(solver=cp.CLARABEL)
-        if prob.status not in ("optimal",) or S.value is None:
-            history.append({"round": k, "status": prob.status})
-            break
-        Pn = 0.5 * (S.value + S.value.T)
-        if np.linalg.eigvalsh(Pn)[0] <= 0:
-            break
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", UserWarning)  # "solution may be inaccurate": handled below
+            prob.solve(solver=cp.CLARABEL)
+        # an inaccurate solve is still a usable *proposal*: the verifier decides what it is worth
+        Pn = None if S.value is None else 0.5 * (S.value + S.value.T)
+        if prob.status not in ("optimal", "optimal_inaccurate") or Pn is None or np.linalg.eigvalsh(Pn)[0] <= 0:
+            g = 1 + 0.5 * (g - 1)
+            history.append({"round": k, "status": prob.status, "accepted": False, "growth": g})
+            continue
         lev = sampled_level(system, Pn, growth * 2, 20 * samples, rng, r_sep)
-        P = Pn / lev
-        history.append({"round": k, "status": prob.status, "trace": float(np.trace(P)), "sampled_level": lev,
-                        "good": int(good.sum()), "bad": int((~good).sum()), "time_s": time.perf_counter() - t0})
-    return P, history
+        accepted = np.trace(Pn / lev) < np.trace(best)  # keep only proposals that really grow the set
+        if accepted:
+            best = Pn / lev
+        else:
+            g = 1 + 0.5 * (g - 1)  # the samples missed a failure: grow more cautiously
+        history.append({"round": k, "status": prob.status, "trace": float(np.trace(Pn / lev)), "sampled_level": lev,
+                        "accepted": bool(accepted), "growth": g, "good": int(good.sum()), "bad": int((~good).sum()),
+                        "time_s": time.perf_counter() - t0})
+    return best, history

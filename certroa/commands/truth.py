@@ -15,7 +15,6 @@ from __future__ import annotations
 
 import json
 import time
-from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -38,7 +37,7 @@ def register(sub) -> None:
                    help="half-width w of the window [-w, w] (default: the case file's [evaluation] window, 0.8)")
     p.add_argument("--seed", type=int, default=0, help="seed of the box samples (default 0)")
     p.add_argument("--n-jobs", type=int, default=1, help="local worker processes (-1: all cores)")
-    p.add_argument("--chunk-size", type=int, default=2048, help="initial states per work unit")
+    p.add_argument("--chunk-size", type=int, default=8192, help="most initial states per work unit")
     p.add_argument("--dask", metavar="ADDRESS", default=None, help="run on the Dask scheduler at ADDRESS")
     p.add_argument("--t-max", type=float, default=None, help="horizon in s (default: the decay-rate rule)")
     p.add_argument("--no-safe-region", action="store_true", help="simulate every state to T_max or divergence")

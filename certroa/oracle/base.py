@@ -31,7 +31,8 @@ class Oracle(ABC):
         executor: any `concurrent.futures.Executor` (a Dask client's `get_executor()` included);
             overrides `n_jobs`.
         n_jobs: local worker processes when no executor is given (1: serial, -1: all cores).
-        chunk_size: initial states per unit of work.
+        chunk_size: most initial states per unit of work (with `n_jobs` > 1, smaller so that every worker
+            gets a chunk).
     """
 
     def __init__(self, n: int, executor=None, n_jobs: int = 1, chunk_size: int = 2048):
@@ -57,7 +58,10 @@ class Oracle(ABC):
         Args:
             X: `(m, n)` float64 SEP-shifted initial states (a single `(n,)` state is accepted).
             safe_region: a Region of kind `verified` that lies in the ROA (e.g. a verified certificate
-                sublevel set); a trajectory entering it is stable (early exit).
+                sublevel set); a trajectory entering it is stable (early exit).  For a forward-invariant set
+                inside the eps_s ball (`sep_neighbourhood` in the paper cases) this is exactly the T_max label;
+                for a larger verified set it is the infinite-horizon verdict, which differs from the T_max label
+                only for a trajectory that enters so late that it is not yet within eps_s at T_max.
             n_traj: states returned per stable trajectory (eq. inherit); they are not queries.
             progress: progress bar over chunks on a terminal.
 
@@ -79,9 +83,13 @@ class Oracle(ABC):
                                   f"got kind={getattr(safe_region, 'kind', None)!r}. Pass None to run to T_max")
             if safe_region.n != self.n:
                 raise ConfigError(f"safe_region lives in R^{safe_region.n}, the oracle in R^{self.n}")
-        chunks = [(self, X[i:i + self.chunk_size], safe_region, int(n_traj))
-                  for i in range(0, X.shape[0], self.chunk_size)]
-        parts = map_ordered(_run_chunk, chunks, self._executor(len(chunks)), progress=progress)
+        rows = self.chunk_size
+        if self.executor is None and self.n_jobs > 1:
+            # Enough chunks to keep every local worker busy; chunking never changes a result.
+            rows = max(1, min(rows, -(-X.shape[0] // self.n_jobs)))
+        chunks = [(self, X[i:i + rows], safe_region, int(n_traj)) for i in range(0, X.shape[0], rows)]
+        parts = map_ordered(_run_chunk, chunks, self._executor(len(chunks)), progress=progress,
+                            weights=[len(c[1]) for c in chunks])
         return OracleResult.concatenate(parts, self.n, self.settings_dict())
 
     # -- executors ------------------------------------------------------------------------------

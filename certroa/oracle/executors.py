@@ -44,26 +44,29 @@ def dask_executor(address: str | None = None, **client_kwargs):
 
 
 def map_ordered(fn: Callable, items: Sequence[tuple], executor: Executor | None = None,
-                progress: bool = False, desc: str = "oracle") -> list[Any]:
+                progress: bool = False, desc: str = "oracle", weights: Sequence[int] | None = None) -> list[Any]:
     """`[fn(*it) for it in items]`, run on `executor` if given, results in the order of `items`.
 
     Args:
         fn: a picklable top-level function when `executor` runs in other processes.
         items: argument tuples, one per chunk.
         executor: any `concurrent.futures.Executor`; None runs in this process.
-        progress: show a tqdm bar over chunks (only when stderr is a terminal).
+        progress: show a tqdm bar (only when stderr is a terminal).
+        weights: bar units per item (e.g. states per chunk); default 1 each.
     """
-    bar = _bar(len(items), progress, desc)
+    weights = list(weights) if weights is not None else [1] * len(items)
+    bar = _bar(sum(weights), progress, desc)
     try:
         if executor is None:
             out = []
-            for it in items:
+            for it, w in zip(items, weights, strict=True):
                 out.append(fn(*it))
-                bar.update(1)
+                bar.update(w)
             return out
         futures = [executor.submit(fn, *it) for it in items]
-        for _ in as_completed(futures):
-            bar.update(1)
+        weight_of = dict(zip(futures, weights, strict=True))
+        for fut in as_completed(futures):
+            bar.update(weight_of[fut])
         return [f.result() for f in futures]
     finally:
         bar.close()
@@ -72,4 +75,4 @@ def map_ordered(fn: Callable, items: Sequence[tuple], executor: Executor | None 
 def _bar(total: int, progress: bool, desc: str):
     from tqdm.auto import tqdm
 
-    return tqdm(total=total, desc=desc, unit="chunk", disable=not (progress and sys.stderr.isatty()))
+    return tqdm(total=total, desc=desc, unit="state", disable=not (progress and sys.stderr.isatty()))

@@ -24,6 +24,8 @@ import numpy as np
 from certroa.oracle.dopri import dopri_step
 from certroa.systems.tape import Tape, _numpy_ops
 
+_WORKER_CACHE: dict = {}
+
 
 class BatchField:
     """`f` and a DOPRI5 step on `(n, m)` float64 arrays.
@@ -55,8 +57,18 @@ class BatchField:
         return {"n": self.n, "backend": self.backend, "_blob": self._blob}
 
     def __setstate__(self, state):
+        # Workers receive the field once per chunk: reuse the tape and traced graphs built for an earlier chunk.
         self.__dict__.update(state)
-        self._build()
+        key = (self._blob, self.backend)
+        cached = _WORKER_CACHE.get(key)
+        if cached is None:
+            self._build()
+            if self.backend == "torch":
+                self._trace()
+            _WORKER_CACHE.clear()  # one system per worker at a time is the common case; keep memory flat
+            _WORKER_CACHE[key] = {k: v for k, v in self.__dict__.items() if k.startswith("_")}
+        else:
+            self.__dict__.update(cached)
 
     # -- numpy ------------------------------------------------------------------------------------
     def _f_numpy(self, X: np.ndarray) -> np.ndarray:
@@ -71,7 +83,7 @@ class BatchField:
         from certroa.systems.tape import _torch_ops
 
         torch = self._torch
-        vals = self._tape.run(list(X), _torch_ops(), const=float, sq=torch.square)
+        vals = self._tape.run(list(X.unbind(0)), _torch_ops(), const=float, sq=torch.square)
         return torch.stack([v if torch.is_tensor(v) else torch.zeros_like(X[0]) + v for v in vals], 0)
 
     def _trace(self):

@@ -8,7 +8,8 @@ The wrapped function takes one initial state `x0` `(n,)` and returns either
 * a bare label (bool or 0/1), recorded with reason `external` (no inherited points).
 
 The function stops where it likes (e.g. at divergence), but a trajectory that neither left the rho_max ball
-nor entered the safe region must reach `T_max`.
+nor entered the safe region must reach `T_max`; one that stops earlier with its last state on the rho_max
+sphere (within a relative `1e-6`, an ODE solver's event location) counts as diverged there.
 """
 
 from __future__ import annotations
@@ -21,6 +22,8 @@ from certroa.errors import ConfigError, OracleError
 from certroa.oracle.base import Oracle
 from certroa.oracle.result import OracleResult
 from certroa.oracle.settings import OracleSettings
+
+_EVENT_RTOL = 1e-6
 
 
 def label_trajectory(t, X, s: OracleSettings, safe_region=None) -> tuple[int, str, float, int]:
@@ -45,6 +48,8 @@ def label_trajectory(t, X, s: OracleSettings, safe_region=None) -> tuple[int, st
     if out.size:
         return 0, "diverged", float(t[first_out]), int(first_out)
     if t[-1] < T * (1 - 1e-9):
+        if nrm[-1] >= s.rho_max * (1 - _EVENT_RTOL):  # stopped by its own terminal event on the sphere
+            return 0, "diverged", float(t[-1]), t.size - 1
         raise OracleError(f"the external simulator stopped at t = {t[-1]:.6g} s inside the rho_max ball, before "
                           f"T_max = {T:.6g} s; simulate to T_max (or until ||x|| >= rho_max)")
     k = t.size - 1

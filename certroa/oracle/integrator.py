@@ -9,7 +9,8 @@ vector shares one step size, so the stiffest member sets everybody's step and no
 `torchdiffeq` shares the step across the batch as well; `diffrax` (JAX, vmap gives per-trajectory steps) and
 `torchode` (per-sample steps) would fit but add JAX or another dependency, and neither stops members
 individually on the exits below without running the whole batch to the last one.  The method is the classic
-pair of Dormand & Prince (1980) (`certroa.oracle.dopri`) with the step control of Hairer, Norsett & Wanner, I.4 (as in scipy's RK45).
+pair of Dormand & Prince (1980) (`certroa.oracle.dopri`) with the step control of Hairer, Norsett &
+Wanner, I.4 (as in scipy's RK45).
 
 Exit tests after every accepted step (the label is paper eq. oracle):
     ||x|| >= rho_max                -> 0, `diverged`  (checked at step ends);
@@ -79,12 +80,13 @@ def integrate(field, X0: np.ndarray, s, safe_region=None, n_traj: int = 0) -> Or
         last = t + h >= T * (1 - 1e-14)
         h = np.where(last, T - t, h)
         y, k7, en = field.step(x, k1, h, s.rtol, s.atol)
-        acc = en <= 1.0
+        finite = np.isfinite(en)  # a NaN/inf step (overflow inside a too-long step) is rejected and shrunk
+        acc = finite & (en <= 1.0)
         stats["f_evals"] += 6 * ids.size
         stats["steps"] += int(acc.sum())
         stats["rejected"] += int((~acc).sum())
         with np.errstate(divide="ignore"):
-            fac = _SAFETY * np.where(en > 0, en, 1e-300) ** -0.2
+            fac = np.where(finite, _SAFETY * np.where(en > 0, en, 1e-300) ** -0.2, _MIN_FACTOR)
         h_next = h * np.where(acc, np.clip(fac, _MIN_FACTOR, _MAX_FACTOR), np.clip(fac, _MIN_FACTOR, 1.0))
 
         t = np.where(acc, np.where(last, T, t + h), t)
@@ -110,11 +112,12 @@ def integrate(field, X0: np.ndarray, s, safe_region=None, n_traj: int = 0) -> Or
         for mask, lab, why in ((div, 0, "diverged"), (ent, 1, "entered_certified"),
                                (conv, 1, "converged"), (fin & ~conv, 0, "horizon")):
             labels[ids[mask]], reasons[ids[mask]], t_dec[ids[mask]] = lab, why, t[mask]
-        over = steps >= s.max_steps
-        if np.any(over & ~(div | ent | fin)) or np.any(~np.isfinite(en) & ~acc):
-            bad = ids[np.flatnonzero(over | ~np.isfinite(en))[0]]
-            raise OracleError(f"integration from x0 = {X0[bad].tolist()} failed after {int(steps.max())} steps "
-                              f"(t = {float(t.max()):.4g} of T_max = {T:.4g}); raise max_steps or loosen rtol/atol")
+        stuck = ~(div | ent | fin) & ((steps >= s.max_steps) | (h <= 1e-13 * np.maximum(t, 1.0)))
+        if np.any(stuck):
+            k = np.flatnonzero(stuck)[0]
+            raise OracleError(f"integration from x0 = {X0[ids[k]].tolist()} failed at t = {t[k]:.6g} s of T_max = "
+                              f"{T:.6g} s after {int(steps[k])} steps (step size {h[k]:.3g}); the system may be stiff "
+                              "or blow up: raise max_steps, loosen rtol/atol, or lower rho_max")
         keep = ~(div | ent | fin)
         if not keep.all():
             ids, t, h, steps = ids[keep], t[keep], h[keep], steps[keep]

@@ -67,7 +67,8 @@ class OracleResult:
             reasons=np.concatenate([p.reasons for p in parts]).astype("<U17"),
             t_decide=np.concatenate([p.t_decide for p in parts]).astype(np.float64),
             inherited=np.concatenate([p.inherited.reshape(-1, n) for p in parts]),
-            inherited_from=np.concatenate([p.inherited_from + o for p, o in zip(parts, offsets)]).astype(np.int64),
+            inherited_from=np.concatenate(
+                [p.inherited_from + o for p, o in zip(parts, offsets[:-1], strict=True)]).astype(np.int64),
             queries=int(offsets[-1]),
             settings=settings,
             stats=stats,

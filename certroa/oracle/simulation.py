@@ -18,16 +18,18 @@ class SimulationOracle(Oracle):
         system: the `System`; its `[oracle]` case-file table, if any, gives default settings.
         settings: `OracleSettings` (None: the case table, else the paper preset); `t_max` None is resolved
             by the decay-rate rule of `certroa.oracle.settings`.
-        executor, n_jobs, chunk_size: see `Oracle`.  2048 rows per chunk keeps the torch evaluator in its
-            fast regime (~50 ns per state and evaluation) while giving several chunks per worker.
+        executor, n_jobs, chunk_size: see `Oracle`.  Each step has a fixed cost (one traced-graph call and
+            the numpy bookkeeping), so big chunks pay.  Measured CPU time, Case II slice states: 8192 states
+            in chunks of 512 / 2048 / 8192 take 6.7 / 2.5 / 1.5 s; 32768 states in 8192 / 32768 take 6.0 / 6.8 s.
 
-    Example:
-        >>> oracle = SimulationOracle(load_case("case2"))
-        >>> res = oracle.label(X, safe_region=sep_neighbourhood(system), n_traj=10)
+    Example::
+
+        oracle = SimulationOracle(load_case("case2"))
+        res = oracle.label(X, safe_region=sep_neighbourhood(system), n_traj=10)
     """
 
     def __init__(self, system, settings: OracleSettings | None = None, executor=None, n_jobs: int = 1,
-                 chunk_size: int = 2048):
+                 chunk_size: int = 8192):
         super().__init__(system.n, executor=executor, n_jobs=n_jobs, chunk_size=chunk_size)
         self.system_name = system.name
         if settings is None:

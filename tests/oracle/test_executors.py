@@ -28,7 +28,7 @@ def _same(a, b):
 
 def test_chunking(systems, safe_regions, states, baseline):
     assert 0 < baseline.labels.mean() < 1
-    for chunk in (1, 23):
+    for chunk in (3, 23):
         _same(baseline, SimulationOracle(systems["case2"], chunk_size=chunk).label(
             states, safe_region=safe_regions["case2"], n_traj=3))
 

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 from reference import reference_labels
 
-from certroa.errors import ConfigError
+from certroa.errors import ConfigError, OracleError
 from certroa.oracle import OracleSettings, SimulationOracle
 from certroa.regions import Ball
 
@@ -88,3 +88,8 @@ def test_bad_inputs_are_rejected(systems):
         OracleSettings(eps_s=6.0)
     with pytest.raises(ConfigError, match="unknown"):
         OracleSettings.from_dict({"rho": 1.0})
+
+
+def test_integration_failure_is_a_clear_error(systems):
+    with pytest.raises(OracleError, match="max_steps"):
+        SimulationOracle(systems["case2"], OracleSettings(max_steps=5)).label(np.array([[0.1, 0.0, 0.0, 0.0]]))

@@ -6,8 +6,7 @@ from certroa.certificates.neural.certify import certify_neural
 from certroa.certificates.neural.network import LyapunovNet, NetworkArrays
 from certroa.certificates.neural.region import NeuralSublevel
 from certroa.certificates.neural.settings import NeuralSettings
-from certroa.certificates.neural.sphere import sphere_min_lower
 from certroa.certificates.neural.train import Trainer
 
 __all__ = ["NeuralCandidate", "certify_neural", "LyapunovNet", "NetworkArrays", "NeuralSublevel", "NeuralSettings",
-           "sphere_min_lower", "Trainer"]
+           "Trainer"]

@@ -15,8 +15,10 @@ Steps.
 5. The answer is a `NeuralSublevel` of kind `verified` only when a level verified; otherwise a region of
    kind `reference`, status `refuted`/`inconclusive`, with the same evidence.
 
-Every level claimed is at most c*, so the set `{V <= c} ∩ [-R, R]^n` lies in B_R (paper eq. base); the
-verifier also proves `V > c` on the faces of the domain box (it does not know the ball).
+The verifier proves `V > c` on the faces of the domain box `[-R, R]^n`, so `{V <= c} ∩ [-R, R]^n` is sound
+whatever c.  When the level is at most the guaranteed `c*` (evidence `inside_ball`), the set also lies in B_R
+(paper eq. base); the sphere bound has a cell budget (`sphere_cells`) and in 6-D may stay loose, and then the
+sampled sphere minimum is the level tried.
 """
 
 from __future__ import annotations
@@ -29,7 +31,7 @@ import torch
 from certroa.certificates.neural.candidate import NeuralCandidate
 from certroa.certificates.neural.region import NeuralSublevel
 from certroa.certificates.neural.settings import NeuralSettings
-from certroa.certificates.neural.sphere import sphere_min_lower
+from certroa.certificates.levels import level_on_sphere_lower_bound
 from certroa.certificates.neural.train import Trainer, falsify
 from certroa.certificates.sep_neighbourhood import lyapunov_matrix, sep_neighbourhood
 from certroa.certificates.verifier import VerifierSettings, verify_level
@@ -95,16 +97,19 @@ def _certify(system, *, P=None, exclude=None, verifier: VerifierSettings | None 
     for rnd in range(s.cegis_rounds + 1):
         cand = NeuralCandidate(trainer.net.arrays())
         t1 = time.perf_counter()
-        c_lb, c_ub, _ = sphere_min_lower(cand, s.R)
+        c_lb, c_ub = level_on_sphere_lower_bound(cand, s.R, rel_tol=0.01, max_cells=s.sphere_cells)
+        # the level tried: the guaranteed c* when the bound is tight, else the sphere value found (still sound:
+        # the verifier proves V > c on the faces of [-R, R]^n; only the "inside B_R" reading is then lost)
+        c_try = c_lb if c_lb >= 0.95 * c_ub else c_ub
         last = rnd == s.cegis_rounds
-        X = falsify(cand.net, system, c_lb, s.R, rng, s.falsify_samples)
+        X = falsify(cand.net, system, c_try, s.R, rng, s.falsify_samples)
         if X.shape[0] and not last:  # cheap sampled counterexamples first: no verifier call needed
-            history.append({"round": rnd, "c_star": c_lb, "status": "falsified", "states": int(X.shape[0])})
+            history.append({"round": rnd, "c_star": c_lb, "c_try": c_try, "status": "falsified", "states": int(X.shape[0])})
             t_verify += time.perf_counter() - t1
         else:
-            verdict = _verify(system, cand, c_lb, exclude, s.R, vs)
+            verdict = _verify(system, cand, c_try, exclude, s.R, vs)
             t_verify += time.perf_counter() - t1
-            history.append({"round": rnd, "c_star": c_lb, "c_star_upper": c_ub, "status": verdict.status,
+            history.append({"round": rnd, "c_star": c_lb, "c_star_upper": c_ub, "c_try": c_try, "status": verdict.status,
                             "reason": verdict.reason, "cells": verdict.n_cells, "time_s": verdict.time_s})
             if verdict.verified or last:
                 break
@@ -116,10 +121,10 @@ def _certify(system, *, P=None, exclude=None, verifier: VerifierSettings | None 
         trainer.train(max(1, s.steps // 2), desc=f"{system.name} CEGIS {rnd + 1}")
         t_train += time.perf_counter() - t2
 
-    best_c, best = (c_lb, verdict) if verdict.verified else (0.0, None)
+    best_c, best = (c_try, verdict) if verdict.verified else (0.0, None)
     if best is None:  # bisection for the largest verified level below c*
         t1 = time.perf_counter()
-        lo_c, hi_c = 0.0, c_lb
+        lo_c, hi_c = 0.0, c_try
         for _ in range(s.levels):
             mid = 0.5 * (lo_c + hi_c)
             v = _verify(system, cand, mid, exclude, s.R, vs)
@@ -136,7 +141,7 @@ def _certify(system, *, P=None, exclude=None, verifier: VerifierSettings | None 
     net = trainer.net.arrays()
     final = best if best is not None else verdict
     evidence = {"method": "neural Lyapunov, interval bounds through the network + shared verifier",
-                "level": best_c, "c_star": c_lb, "c_star_upper": c_ub, "R": s.R, "widths": list(s.widths),
+                "level": best_c, "c_star": c_lb, "c_star_upper": c_ub, "inside_ball": bool(best_c <= c_lb), "R": s.R, "widths": list(s.widths),
                 "cells": final.n_cells, "cells_proven": final.n_proven, "cells_proven_direct": final.n_proven_direct,
                 "depth": final.depth_reached, "bounds": "forward-mode interval propagation (V, grad V, Hess V), "
                 "centred-form Lie-derivative bound, Lipschitz bound of the shared verifier",

@@ -36,6 +36,7 @@ class NeuralSettings:
         falsify_samples: uniform states of B_R searched for sampled counterexamples before each verifier call.
         cex_weight: loss weight of counterexample states relative to the uniform samples.
         levels: bisection steps of the largest verified level (used when c* itself does not verify).
+        sphere_cells: cell budget of the branch and bound for the guaranteed `min_{||x|| = R} V`.
         verify_time_limit: seconds per verifier call before it answers inconclusive.
     """
 
@@ -58,6 +59,7 @@ class NeuralSettings:
     cex_weight: float = 4.0
     falsify_samples: int = 200_000
     levels: int = 12
+    sphere_cells: int = 200_000
     verify_time_limit: float = 600.0
 
     def __post_init__(self):

@@ -18,23 +18,24 @@ def plot_case_bars(values: dict, path, paper: dict | None = None, truth: dict | 
     cases = list(values)
     methods = [m for m in ("lqr", "quadratic", "neural", "proposed") if any(m in values[c] for c in cases)]
     methods += sorted({m for c in cases for m in values[c]} - set(methods))
-    per = len(methods) * (2 if paper else 1)
-    width = 0.8 / max(per, 1)
+    bars = []  # (values, method, paper?)
+    for m in methods:
+        bars.append(([values[c].get(m) for c in cases], m, False))
+        pv = [(paper or {}).get(c, {}).get(m) for c in cases]
+        if any(a is not None for a in pv):
+            bars.append((pv, m, True))
+    width = 0.8 / max(len(bars), 1)
     fig, ax = plt.subplots(figsize=(max(6.0, 2.4 * len(cases) + 2), 4.2))
     x = np.arange(len(cases))
-    k = 0
-    for m in methods:
-        v = [values[c].get(m) for c in cases]
-        bars = ax.bar(x - 0.4 + width * (k + 0.5), [np.nan if a is None else a for a in v], width, color=color(m),
-                      label=f"{label(m)} (certroa)")
-        ax.bar_label(bars, fmt="%.1f", fontsize=6.5, padding=1)
-        k += 1
-        if paper:
-            pv = [paper.get(c, {}).get(m) for c in cases]
-            if any(a is not None for a in pv):
-                ax.bar(x - 0.4 + width * (k + 0.5), [np.nan if a is None else a for a in pv], width,
-                       color=color(m), alpha=0.45, hatch="//", edgecolor="k", lw=0.4, label=f"{label(m)} (paper)")
-            k += 1
+    for k, (v, m, is_paper) in enumerate(bars):
+        v = [np.nan if a is None else a for a in v]
+        pos = x - 0.4 + width * (k + 0.5)
+        if is_paper:
+            ax.bar(pos, v, width, color=color(m), alpha=0.45, hatch="//", edgecolor="k", lw=0.4,
+                   label=f"{label(m)} (paper)")
+        else:
+            b = ax.bar(pos, v, width, color=color(m), label=f"{label(m)} (certroa)")
+            ax.bar_label(b, fmt="%.1f", fontsize=6.5, padding=1)
     if truth:
         ax.hlines([truth.get(c, np.nan) for c in cases], x - 0.42, x + 0.42, colors="k", linestyles="--", lw=1.4,
                   label="true ROA (oracle)")

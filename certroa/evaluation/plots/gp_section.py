@@ -25,7 +25,7 @@ def plot_gp_section(s, mu, sigma, path, beta: float = 3.0, gamma: float = 0.9, l
     ax.axhline(gamma, color="k", lw=0.8, ls=":", label=f"gamma = {gamma:g}")
     ok = lcb >= gamma
     if ok.any():
-        ax.fill_between(s, -0.45, -0.3, where=ok, color="tab:green", step="mid", label="readout (LCB >= gamma)")
+        ax.fill_between(s, -0.45, -0.3, where=ok, color="tab:green", step="mid", label="LCB >= gamma (pointwise)")
     if labels is not None:
         lab = np.asarray(labels) == 1
         ax.fill_between(s, -0.25, -0.1, where=lab, color="0.5", step="mid", label="oracle: stable")

@@ -22,7 +22,7 @@ def plot_roa_comparison(regions: dict, sl, path, truth=None, trajectories: dict 
     """
     names = state_names or [f"x{i + 1}" for i in range(sl.n)]
     i, j = sl.pair
-    fig = plt.figure(figsize=(11, 5.2))
+    fig = plt.figure(figsize=(11, 5.8))
     gs = fig.add_gridspec(2, 2, width_ratios=[1.25, 1], wspace=0.28, hspace=0.4)
     ax = fig.add_subplot(gs[:, 0])
     handles = []
@@ -42,7 +42,7 @@ def plot_roa_comparison(regions: dict, sl, path, truth=None, trajectories: dict 
     ax.set(xlim=(-sl.window, sl.window), ylim=(-sl.window, sl.window), xlabel=names[i], ylabel=names[j],
            title=f"ROA estimates on slice ({names[i]}, {names[j]})")
     ax.set_aspect("equal")
-    ax.legend(handles=handles, loc="upper right", framealpha=0.9)
+    ax.legend(handles=handles, loc="upper center", bbox_to_anchor=(0.5, -0.1), ncol=3, framealpha=0.9)
     if trajectories:
         ax_t = fig.add_subplot(gs[0, 1])
         ax_p = fig.add_subplot(gs[1, 1])

@@ -1,0 +1,83 @@
+"""The neural certificate against the oracle (soundness battery) and against a deliberately broken network.
+
+The stored certificates under tests/data/ (made by make_test_data.py, small networks) are re-verified here
+by the shared verifier (nothing stored is trusted), then 10^4 uniform states of each region must all be
+labelled stable by the simulation oracle, whose early exit uses only the independent SEP neighbourhood.
+"""
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import certroa
+from certroa.certificates import sep_neighbourhood
+from certroa.certificates.neural import NeuralCandidate, NeuralSublevel
+from certroa.certificates.neural.network import NetworkArrays
+from certroa.certificates.verifier import VerifierSettings, verify_level
+from certroa.oracle import SimulationOracle
+
+DATA = Path(__file__).resolve().parents[2] / "data"
+
+
+def _load(name) -> NeuralSublevel:
+    region = certroa.load_region(DATA / f"neural_{name}.npz")
+    assert isinstance(region, NeuralSublevel) and region.kind == "verified"
+    return region
+
+
+def _uniform_in(region, m, rng):
+    out, got = [], 0
+    while got < m:
+        X = rng.uniform(region.lo, region.hi, (200_000, region.n))
+        X = X[region.contains(X)]
+        out.append(X)
+        got += X.shape[0]
+    return np.vstack(out)[:m]
+
+
+@pytest.mark.parametrize("name", ["case1", "case2", "case3"])
+def test_stored_certificate_reverifies_and_passes_battery(cases, name, rng):
+    system, region = cases[name], _load(name)
+    E = sep_neighbourhood(system)
+    verdict = verify_level(system, NeuralCandidate(region.net), region.c, exclude=E, domain=(region.lo, region.hi),
+                           settings=VerifierSettings(time_limit=120))
+    assert verdict.verified, verdict.reason
+    X = _uniform_in(region, 10_000, rng)
+    res = SimulationOracle(system).label(X, safe_region=E)
+    assert res.labels.shape == (10_000,)
+    assert np.all(res.labels == 1), f"{int(np.sum(res.labels != 1))} unstable states inside the certificate"
+
+
+def _with_slab(net: NetworkArrays, u, s1, s2, k, A) -> NetworkArrays:
+    """phi' = [phi; A (tanh(k(u.x - s1)) - tanh(k(u.x - s2)))] (up to a near-linear middle layer), so
+    V' = V + (slab(x) - slab(0))^2: a ridge across the set along which V' rises steeply."""
+    u = np.asarray(u, float)
+    Ws, bs = list(net.Ws), list(net.bs)
+    W0 = np.vstack([Ws[0], k * u, k * u])
+    b0 = np.concatenate([bs[0], [-k * s1, -k * s2]])
+    newW, newb = [W0], [b0]
+    for W, b in zip(Ws[1:-1], bs[1:-1]):
+        newW.append(np.block([[W, np.zeros((W.shape[0], 2))], [np.zeros((2, W.shape[1])), 0.1 * np.eye(2)]]))
+        newb.append(np.concatenate([b, [0.0, 0.0]]))
+    WL = Ws[-1]
+    newW.append(np.block([[WL, np.zeros((WL.shape[0], 2))], [np.zeros((1, WL.shape[1])), A / 0.1 * np.array([[1, -1]])]]))
+    newb.append(np.concatenate([bs[-1], [0.0]]))
+    return NetworkArrays(tuple(newW), tuple(newb), net.eps)
+
+
+def test_verifier_rejects_network_with_increasing_bump(cases, rng):
+    system, region = cases["case1"], _load("case1")
+    c = region.c
+    broken = _with_slab(region.net, [1.0, 0.0], 0.1, 0.15, k=40.0, A=0.3 * np.sqrt(c))
+    # premise, by sampling: the broken V really increases somewhere inside its claimed set
+    X = rng.uniform(region.lo, region.hi, (200_000, 2))
+    X = X[broken.value(X) <= c]
+    vdot = np.einsum("mi,mi->m", broken.grad(X), system.f(X))
+    assert X.shape[0] > 1000 and np.any(vdot > 0)
+    verdict = verify_level(system, NeuralCandidate(broken), c, exclude=sep_neighbourhood(system),
+                           domain=(region.lo, region.hi), settings=VerifierSettings(time_limit=120))
+    assert verdict.status == "refuted"
+    cex = verdict.counterexamples
+    assert cex.shape[0] > 0 and np.all(broken.value(cex) <= c)
+    assert np.all(np.einsum("mi,mi->m", broken.grad(cex), system.f(cex)) >= 0)
