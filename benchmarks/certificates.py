@@ -7,6 +7,7 @@ cross-check, the exact area `pi c / sqrt(det P_ab)` of the slice ellipse clipped
 slice ellipse lies inside the window; marked otherwise).  Regions are saved under `--out` and reloaded.
 
     python benchmarks/certificates.py --cases case1 case2 case3 --out /tmp/certroa_quadratic
+    python benchmarks/certificates.py --battery --out /tmp/certroa_quadratic   # soundness battery on them
 """
 
 from __future__ import annotations
@@ -68,14 +69,34 @@ def run_case(name: str, out: Path, time_limit: float, seed: int) -> dict:
     return rows
 
 
+def battery_on_saved(out: Path, names, n: int = 10_000, seed: int = 0) -> None:
+    """Run the shared soundness battery (tests/soundness.py) on every saved certificate."""
+    import sys
+
+    sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
+    from soundness import battery
+
+    for name in names:
+        system = certroa.load_case(name)
+        for key in ("lqr", "optimised"):
+            region = certroa.load_region(out / f"{name}_{key}.npz")
+            t0 = time.perf_counter()
+            r = battery(system, region, n=n, seed=seed)
+            print(name, key, f"battery: {r.n_unstable} unstable of {r.X.shape[0]}",
+                  f"({time.perf_counter() - t0:.1f}s)", flush=True)
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__)
     ap.add_argument("--cases", nargs="+", default=["case1", "case2", "case3"])
     ap.add_argument("--out", default="/tmp/certroa_quadratic")
     ap.add_argument("--time-limit", type=float, default=90.0, help="seconds per verifier call")
     ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--battery", action="store_true", help="only run the soundness battery on saved results")
     a = ap.parse_args()
     out = Path(a.out)
+    if a.battery:
+        return battery_on_saved(out, a.cases, seed=a.seed)
     out.mkdir(parents=True, exist_ok=True)
     for name in a.cases:
         rows = run_case(name, out, a.time_limit, a.seed)

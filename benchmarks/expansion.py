@@ -62,17 +62,23 @@ def main(argv=None):
     ap.add_argument("--alpha", type=float, default=None)
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--history-every", type=int, default=1)
+    ap.add_argument("--set", action="append", default=[], metavar="NAME=VALUE",
+                    help="any other ExpansionSettings field, e.g. --set fit_iters=30 (repeatable)")
     ap.add_argument("--betas", default="3", help="comma list: readouts of the final GP at these beta")
     ap.add_argument("--truth-grid", type=int, default=201)
     ap.add_argument("--core", default=None, help="saved verified region to grow (default: SEP neighbourhood)")
     ap.add_argument("--cache", default="/tmp/certroa_truth")
     ap.add_argument("--tag", default=None)
+    ap.add_argument("--save", default=None, help="write the final readout region here (.npz)")
     args = ap.parse_args(argv)
     torch.set_num_threads(1)
     system = certroa.load_case(args.case)
     core = certroa.load_region(args.core) if args.core else sep_neighbourhood(system)
     over = {k: v for k, v in {"budget": args.budget, "batch": args.batch, "alpha": args.alpha, "seed": args.seed,
                               "history_every": args.history_every}.items() if v is not None}
+    for item in args.set:
+        name, value = item.split("=", 1)
+        over[name] = json.loads(value)
     st = ExpansionSettings.from_system(system, **over)
     oracle = SimulationOracle(system)
     t0 = time.perf_counter()
@@ -102,6 +108,8 @@ def main(argv=None):
             print("   {slice:8s} claimed {claimed:6.2f} truth {truth:6.2f} coverage {coverage:6.2f} "
                   "false {false_inclusion:.3f}".format(**r))
     tag = args.tag or args.case
+    if args.save:
+        res.readout.save(args.save)
     RESULTS.mkdir(parents=True, exist_ok=True)
     (RESULTS / f"expansion_{tag}.json").write_text(json.dumps(out, indent=1, default=float))
     print(f"queries {res.queries}, wall {wall:.1f}s (+ truth {truth_s:.1f}s); wrote expansion_{tag}.json")

@@ -22,8 +22,11 @@ sigma: `sigma(x) = ||M^(1/2) phi(x)||` in feature space with `0 <= M <= I`, so `
      `phi(c + Bh) = phi(c) + Dphi(c) B h + R`, `||R||_H <= ||h||^2 / 2 sup ||D^2 phi[e, e]||_H = sqrt(3 s2) r^2 / (2 l^2)`
      (the fourth derivative of the SE kernel at 0 is `3 s2 / l^4`).
 
-A small absolute slack `ROUNDOFF` covers float64 round-off: an error e in sigma^2 moves sigma by up to
-sqrt(e), and e ~ 1e-10 at the condition numbers of alpha = 1e-4, so 1e-4 on the LCB is ample.
+Round-off: the computed `L^-1` has relative error about `eps sqrt(kappa)`, `kappa <= 1 + M s2 / alpha` the
+condition number of `K + alpha I`, so the computed `sigma^2` is off by about `2 eps sqrt(kappa) s2`, which moves
+sigma by up to its square root.  The slack subtracted from every lower bound (added to every upper bound) is
+`beta sqrt(64 eps M s2 sqrt(kappa)) + 64 eps M s2 sum|a_i| + ROUNDOFF` (a 32-fold margin over those estimates,
+times M for the accumulated sums); at alpha = 1e-5, M = 1500, s2 = 0.3 it is about 6e-4.
 """
 
 from __future__ import annotations
@@ -31,7 +34,8 @@ from __future__ import annotations
 import numpy as np
 import torch
 
-ROUNDOFF = 1e-4
+ROUNDOFF = 1e-6
+_EPS = np.finfo(np.float64).eps
 
 
 def _m(u: torch.Tensor) -> torch.Tensor:
@@ -66,6 +70,10 @@ def lcb_cell_bounds(post, C, r, beta: float, basis=None, centre: bool = False, b
     k = B.shape[-1]
     l, s2, X, a, Li = post.lengthscale, post.outputscale, post._X, post._a, post._Li
     first_global = float(post._abs_a.sum()) * s2 * np.exp(-0.5) / l
+    M = X.shape[0]
+    kappa = 1 + M * s2 / post.alpha
+    slack = (beta * np.sqrt(64 * _EPS * M * s2 * np.sqrt(kappa)) + 64 * _EPS * M * s2 * float(post._abs_a.sum())
+             + ROUNDOFF)
     out = [[], [], [], []]
     for i in range(0, m, batch):
         Ci, ri = C[i:i + batch], r[i:i + batch]
@@ -93,8 +101,8 @@ def lcb_cell_bounds(post, C, r, beta: float, basis=None, centre: bool = False, b
         S = s2 / l**2 * torch.eye(k, dtype=torch.float64) - torch.einsum("mbi,mbj->bij", W, W)
         lam = torch.clamp(torch.linalg.eigvalsh(S).amax(dim=-1), min=0.0)
         dsig = torch.minimum(dk, ri * lam.sqrt() + 0.5 * np.sqrt(3 * s2) * ri.square() / l**2)
-        out[0].append(mu - dmu - beta * (sd + dsig) - ROUNDOFF)
-        out[1].append(mu + dmu - beta * torch.clamp(sd - dsig, min=0.0) + ROUNDOFF)
+        out[0].append(mu - dmu - beta * (sd + dsig) - slack)
+        out[1].append(mu + dmu - beta * torch.clamp(sd - dsig, min=0.0) + slack)
         out[2].append(mu - beta * sd)
         out[3].append(g.norm(dim=1) + beta * lam.sqrt())
     if m == 0:

@@ -134,7 +134,8 @@ def expand(system, core, oracle, settings: ExpansionSettings | None = None, prog
                "points": len(data), **{k: gp.info[k] for k in ("outputscale", "lengthscale", "mll")},
                "max_J": None if search is None else search.max_J,
                "candidates": None if search is None else search.n_candidates,
-               "roa_percent": roa, "roa_mean": None if roa is None else float(np.mean(roa)), "seconds": time.perf_counter() - t0}
+               "roa_percent": roa, "roa_mean": None if roa is None else float(np.mean(roa)),
+               "seconds": time.perf_counter() - t0}
         history.append(row)
         if progress:
             progress(row)

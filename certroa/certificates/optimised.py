@@ -7,11 +7,12 @@ level is 1 (`sampled_level`):
     minimise   trace(P)                                       (enlarges every axis of the ellipsoid)
     s.t.       2 x^T P f(x) <= -eps ||x||^2   for samples x in {x^T P_k x <= growth} with Vdot_k(x) < 0,
                x^T P x >= 1                     for the samples there where Vdot_k(x) >= 0 (kept outside),
-               P >= P_k / growth,   P >= I / window^2,   A^T P + P A <= -eps_A I,
+               P >= P_k / growth,   P >= I / window^2,   A^T P + P A <= -q_keep Q_0,
 
 all linear in P.  The first constraint family keeps the proposal decreasing where P_k decreases; the second
 keeps the new ellipsoid away from states where decrease failed; `P >= I / window^2` stops growth beyond the
-evaluation window (nothing is gained there).  Every random step takes `seed`.
+evaluation window (nothing is gained there); `Q_0 = -(A^T P_0 + P_0 A)` keeps a decrease rate at the SEP that the
+verifier can prove (without it the SDP drives the local rate to zero and the proof fails next to the SEP).  Every random step takes `seed`.
 """
 
 from __future__ import annotations
@@ -49,12 +50,14 @@ def sampled_level(system, P: np.ndarray, c_max: float, m: int, rng, exclude_radi
 
 
 def optimise_quadratic(system, P0: np.ndarray, *, rounds: int = 8, growth: float = 1.5, samples: int = 8000,
-                       eps: float = 1e-4, seed: int = 0, window: float | None = None) -> tuple[np.ndarray, list]:
+                       eps: float = 1e-4, q_keep: float = 0.5, seed: int = 0,
+                       window: float | None = None) -> tuple[np.ndarray, list]:
     """Propose a P (module docstring) starting from `P0`; returns `(P, history)` (P normalised to level 1).
 
     Args:
         rounds: SDP rounds; growth: how far beyond the current ellipsoid samples are drawn;
-        samples: samples per round; eps: decrease margins; seed: RNG seed;
+        samples: samples per round; eps: decrease margin on samples; seed: RNG seed;
+        q_keep: the linear decrease kept from P0, `A^T P + P A <= -q_keep Q0` (a verifiable margin at the SEP);
         window: half-width beyond which the ellipsoid is not grown (default `system.evaluation.window`).
     """
     import cvxpy as cp
@@ -67,6 +70,10 @@ def optimise_quadratic(system, P0: np.ndarray, *, rounds: int = 8, growth: float
     P = np.asarray(P0, float)
     r_sep = 1e-3 * w
     P = P / sampled_level(system, P, np.max(np.linalg.eigvalsh(P)) * w * w, 20 * samples, rng, r_sep)
+    Q0 = -(A.T @ P + P @ A)
+    Q0 = 0.5 * (Q0 + Q0.T)
+    if np.linalg.eigvalsh(Q0)[0] <= 0:
+        raise ConfigError("optimise_quadratic: P0 must satisfy A^T P0 + P0 A < 0 (start from lqr_matrix)")
     history = []
     best, g = P, growth
     for k in range(rounds):
@@ -82,7 +89,7 @@ def optimise_quadratic(system, P0: np.ndarray, *, rounds: int = 8, growth: float
         H = np.einsum("mi,mj->mij", X[~good], X[~good]).reshape(-1, n * n)
         s = cp.vec(S, order="C")
         cons = [2 * (G @ s) <= -eps * np.sum(X[good] ** 2, 1), S >> P / g, S >> np.eye(n) / w**2,
-                A.T @ S + S @ A << -eps * np.eye(n)]
+                A.T @ S + S @ A << -q_keep * Q0]
         if H.shape[0]:
             cons.append(H @ s >= 1.0)
         prob = cp.Problem(cp.Minimize(cp.trace(S)), cons)

@@ -89,9 +89,9 @@ class QuadraticCandidate(Candidate):
     def _remainder_upper(self, system, lo, hi):
         """`g = -x^T Q x + 2 (P x) . r(x)` with `r(x) in r(z) + [Df - A]_box (x - z)` (interval mean value)."""
         A = system.A
-        Q, lam = self._q_matrix(system)
+        Q, lam, q_err = self._q_matrix(system)
         z, h = 0.5 * (lo + hi), 0.5 * (hi - lo)
-        q_lo = self._quad_lower(Q, lam, lo, hi)
+        q_lo = self._quad_lower(Q, lam, lo, hi) - q_err * np.sum(np.maximum(np.abs(lo), np.abs(hi)) ** 2, 1)
         flo, fhi = system.f_interval(z, z)
         Az = z @ A.T
         slack = 1e-13 * (np.abs(z) @ np.abs(A).T) + 1e-300
@@ -126,7 +126,9 @@ class QuadraticCandidate(Candidate):
             # eigenvalue error of the computed Q (and of Q itself from round-off of A, P): Weyl + slack
             lam -= _EIG * np.linalg.norm(Q, 2) + 4 * self.n * np.finfo(float).eps * (
                 np.linalg.norm(A, 2) * self.lam_max)
-            self._tapes[key] = (Q, lam)
+            # |x^T (Q_exact - Q_float) x| <= q_err ||x||^2: round-off of the products A^T P, P A and their sum
+            q_err = 8 * self.n * np.finfo(float).eps * np.linalg.norm(A, 2) * self.lam_max
+            self._tapes[key] = (Q, lam, q_err)
         return self._tapes[key]
 
     def _taylor_upper(self, system, lo, hi):
@@ -134,9 +136,9 @@ class QuadraticCandidate(Candidate):
         rigorous sup of ||D2f|| over the box hull of all cells and the SEP (it contains every segment [0, x])."""
         from certroa.systems.bounds import hess_norm
 
-        Q, lam = self._q_matrix(system)
+        Q, lam, q_err = self._q_matrix(system)
         z, h = 0.5 * (lo + hi), 0.5 * (hi - lo)
-        q_lo = self._quad_lower(Q, lam, lo, hi)
+        q_lo = self._quad_lower(Q, lam, lo, hi) - q_err * np.sum(np.maximum(np.abs(lo), np.abs(hi)) ** 2, 1)
         hull_lo, hull_hi = np.minimum(lo.min(0), 0.0), np.maximum(hi.max(0), 0.0)
         b2 = float(hess_norm(system, hull_lo[None], hull_hi[None])[0])
         Pz = z @ self.P

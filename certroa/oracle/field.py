@@ -107,7 +107,7 @@ class BatchField:
             return self._f_numpy(X)
         if self._traced is None:
             self._trace()
-        with self._torch.inference_mode():
+        with self._torch.inference_mode(), self._torch.jit.optimized_execution(False):
             return self._traced_f(self._torch.from_numpy(X)).numpy()
 
     def step(self, x: np.ndarray, k1: np.ndarray, h: np.ndarray, rtol: float, atol: float):
@@ -117,7 +117,9 @@ class BatchField:
         if self._traced is None:
             self._trace()
         torch = self._torch
-        with torch.inference_mode():
+        # optimized_execution(False): no profiling-executor fusion or shape specialisation, whatever the global
+        # torch settings, so every batch size runs the same kernels (measured: no speed cost).
+        with torch.inference_mode(), torch.jit.optimized_execution(False):
             y, k7, en = self._traced(torch.from_numpy(x), torch.from_numpy(k1), torch.from_numpy(h),
                                      torch.tensor(rtol, dtype=torch.float64), torch.tensor(atol, dtype=torch.float64))
             return y.numpy(), k7.numpy(), en.numpy()

@@ -42,6 +42,5 @@ def test_errors_say_the_fix():
     s = certroa.load_case("case1")
     with pytest.raises(ConfigError, match="variant"):
         lqr_matrix(s, variant="care")
-    with pytest.raises(VerificationError, match="c_init"):  # a level far above the limit never verifies
-        certify_quadratic(s, lqr_matrix(s), c_init=1e3, rel_tol=1.0,
-                          settings=VerifierSettings(max_cells=1000))
+    with pytest.raises(VerificationError, match="c_init"):  # a budget too small to prove anything
+        certify_quadratic(s, lqr_matrix(s), rel_tol=1.0, settings=VerifierSettings(max_cells=1))

@@ -92,7 +92,7 @@ def forward(net: NetworkArrays, lo: np.ndarray, hi: np.ndarray, second: bool = T
     J = Interval(np.broadcast_to(np.eye(n), (m, n, n)).copy())
     H = None
     L = len(net.Ws)
-    for k, (W, b) in enumerate(zip(net.Ws, net.bs)):
+    for k, (W, b) in enumerate(zip(net.Ws, net.bs, strict=True)):
         z = _linear(W, a, b)
         Jz = _linear(W, J)
         if not point:
@@ -179,7 +179,8 @@ def value_interval(net: NetworkArrays, lo: np.ndarray, hi: np.ndarray, enc: NetE
     return Interval(np.maximum(enc.v.lo, _down(vc.lo - spread)), np.minimum(enc.v.hi, _up(vc.hi + spread)))
 
 
-def lie_upper(net: NetworkArrays, system, lo: np.ndarray, hi: np.ndarray, enc: NetEnclosure | None = None) -> np.ndarray:
+def lie_upper(net: NetworkArrays, system, lo: np.ndarray, hi: np.ndarray,
+              enc: NetEnclosure | None = None) -> np.ndarray:
     """`(m,)` guaranteed upper bounds of `Vdot = grad V . f` over each box (centred form, see module doc)."""
     lo, hi = np.asarray(lo, float), np.asarray(hi, float)
     enc = enclose(net, lo, hi, second=True) if enc is None or enc.hess is None else enc

@@ -45,7 +45,7 @@ class NeuralCandidate(Candidate):
         if not parts:
             e = np.zeros(0)
             return CellBounds(e, e, e, e)
-        return CellBounds(*(np.concatenate(p) for p in zip(*parts)))
+        return CellBounds(*(np.concatenate(p) for p in zip(*parts, strict=True)))
 
     def value_bounds(self, lo: np.ndarray, hi: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """`(m,)` rigorous `(v_lo, v_hi)` only (no second derivatives; cheaper)."""

@@ -5,11 +5,13 @@
 
 Steps.
 1. Warm start: fit V to the quadratic `x^T P x` (P from `P=`, else the Lyapunov function of the linearisation).
-2. Train on B_R (`train.Trainer`).  Then `c* = ` a guaranteed lower bound of `min_{||x|| = R} V` (`sphere.py`).
+2. Train on B_R (`train.Trainer`).  Then `c* = ` a guaranteed lower bound of `min_{||x|| = R} V`
+   (`levels.level_on_sphere_lower_bound`).
 3. Falsify by sampling (`falsify_samples` states of B_R); any state of `{V <= c*}` with `Vdot >= 0` goes
-   back into training without a verifier call.  Otherwise ask the shared verifier (`verify_level`) for `Vdot < 0` on `{V <= c*}` inside the domain box `[-R, R]^n`,
+   back into training without a verifier call.  Otherwise ask the shared verifier (`verify_level`) for
+   `Vdot < 0` on `{V <= c*}` inside the domain box `[-R, R]^n`,
    minus the verified SEP neighbourhood.  Refuted or inconclusive: feed the counterexample cells back
-   (their centres and `cex_per_cell` uniform states in each), train `steps // 2` more, repeat, up to
+   (their centres and `CEX_PER_CELL` uniform states in each), train `steps // 2` more, repeat, up to
    `cegis_rounds` times.
 4. If `c*` still does not verify, bisect `c` in `(0, c*)` (`levels` steps) for the largest verified level.
 5. The answer is a `NeuralSublevel` of kind `verified` only when a level verified; otherwise a region of
@@ -28,15 +30,41 @@ import time
 import numpy as np
 import torch
 
+from certroa.certificates.levels import level_on_sphere_lower_bound
 from certroa.certificates.neural.candidate import NeuralCandidate
 from certroa.certificates.neural.region import NeuralSublevel
 from certroa.certificates.neural.settings import NeuralSettings
-from certroa.certificates.levels import level_on_sphere_lower_bound
 from certroa.certificates.neural.train import Trainer, falsify
 from certroa.certificates.sep_neighbourhood import lyapunov_matrix, sep_neighbourhood
 from certroa.certificates.verifier import VerifierSettings, verify_level
 
 CEX_PER_CELL = 16
+
+
+class _Clock:
+    """Wall and process-CPU seconds per phase (CPU time stays honest on a shared machine)."""
+
+    def __init__(self):
+        self.wall, self.cpu, self._open = {"train": 0.0, "verify": 0.0}, {"train": 0.0, "verify": 0.0}, None
+
+    def start(self, phase):
+        self._open = (phase, time.perf_counter(), time.process_time())
+
+    def stop(self):
+        phase, w, c = self._open
+        self.wall[phase] += time.perf_counter() - w
+        self.cpu[phase] += time.process_time() - c
+
+    def __call__(self, phase):
+        clock = self
+
+        class _Ctx:
+            def __enter__(self):
+                clock.start(phase)
+
+            def __exit__(self, *exc):
+                clock.stop()
+        return _Ctx()
 
 
 def _verify(system, cand, c, exclude, R, vs):
@@ -47,7 +75,7 @@ def _verify(system, cand, c, exclude, R, vs):
 def _cex_states(verdict, rng, per_cell: int) -> np.ndarray:
     lo, hi = np.asarray(verdict.counterexample_lo), np.asarray(verdict.counterexample_hi)
     pts = [np.asarray(verdict.counterexamples).reshape(-1, lo.shape[1] if lo.size else 0)] if lo.size else []
-    for a, b in zip(lo, hi):
+    for a, b in zip(lo, hi, strict=True):
         pts.append(rng.uniform(a, b, (per_cell, a.size)))
     return np.vstack(pts) if pts else np.zeros((0, 0))
 
@@ -85,18 +113,19 @@ def _certify(system, *, P=None, exclude=None, verifier: VerifierSettings | None 
     if P is None:
         P = lyapunov_matrix(system.A, np.eye(system.n))
     exclude = sep_neighbourhood(system) if exclude is None else exclude
-    vs = verifier or VerifierSettings(time_limit=s.verify_time_limit)
+    # roundoff 1e-9 (not 1e-12): float64 gradients of a network can lose more digits than a quadratic form
+    vs = verifier or VerifierSettings(time_limit=s.verify_time_limit, roundoff=1e-9)
     rng = np.random.default_rng(s.seed + 1)
 
-    t0 = time.perf_counter()
-    trainer = Trainer(system, s, P, progress=progress)
-    trainer.train(desc=f"{system.name} neural V")
-    t_train, t_verify = time.perf_counter() - t0, 0.0
+    clock = _Clock()
+    with clock("train"):
+        trainer = Trainer(system, s, P, progress=progress)
+        trainer.train(desc=f"{system.name} neural V")
     history = []
     verdict, history = None, []
     for rnd in range(s.cegis_rounds + 1):
         cand = NeuralCandidate(trainer.net.arrays())
-        t1 = time.perf_counter()
+        clock.start("verify")
         c_lb, c_ub = level_on_sphere_lower_bound(cand, s.R, rel_tol=0.01, max_cells=s.sphere_cells)
         # the level tried: the guaranteed c* when the bound is tight, else the sphere value found (still sound:
         # the verifier proves V > c on the faces of [-R, R]^n; only the "inside B_R" reading is then lost)
@@ -104,12 +133,14 @@ def _certify(system, *, P=None, exclude=None, verifier: VerifierSettings | None 
         last = rnd == s.cegis_rounds
         X = falsify(cand.net, system, c_try, s.R, rng, s.falsify_samples)
         if X.shape[0] and not last:  # cheap sampled counterexamples first: no verifier call needed
-            history.append({"round": rnd, "c_star": c_lb, "c_try": c_try, "status": "falsified", "states": int(X.shape[0])})
-            t_verify += time.perf_counter() - t1
+            history.append({"round": rnd, "c_star": c_lb, "c_try": c_try, "status": "falsified",
+                            "states": int(X.shape[0])})
+            clock.stop()
         else:
             verdict = _verify(system, cand, c_try, exclude, s.R, vs)
-            t_verify += time.perf_counter() - t1
-            history.append({"round": rnd, "c_star": c_lb, "c_star_upper": c_ub, "c_try": c_try, "status": verdict.status,
+            clock.stop()
+            history.append({"round": rnd, "c_star": c_lb, "c_star_upper": c_ub, "c_try": c_try,
+                            "status": verdict.status,
                             "reason": verdict.reason, "cells": verdict.n_cells, "time_s": verdict.time_s})
             if verdict.verified or last:
                 break
@@ -117,13 +148,12 @@ def _certify(system, *, P=None, exclude=None, verifier: VerifierSettings | None 
             if X.size == 0:  # nothing to learn from (e.g. the time limit hit before any failing cell)
                 break
         trainer.add_counterexamples(X)
-        t2 = time.perf_counter()
-        trainer.train(max(1, s.steps // 2), desc=f"{system.name} CEGIS {rnd + 1}")
-        t_train += time.perf_counter() - t2
+        with clock("train"):
+            trainer.train(max(1, s.steps // 2), desc=f"{system.name} CEGIS {rnd + 1}")
 
     best_c, best = (c_try, verdict) if verdict.verified else (0.0, None)
     if best is None:  # bisection for the largest verified level below c*
-        t1 = time.perf_counter()
+        clock.start("verify")
         lo_c, hi_c = 0.0, c_try
         for _ in range(s.levels):
             mid = 0.5 * (lo_c + hi_c)
@@ -134,18 +164,20 @@ def _certify(system, *, P=None, exclude=None, verifier: VerifierSettings | None 
                 lo_c, best_c, best = mid, mid, v
             else:
                 hi_c = mid
-        t_verify += time.perf_counter() - t1
+        clock.stop()
 
     if curve_path is not None:
         trainer.log.save(curve_path)
     net = trainer.net.arrays()
     final = best if best is not None else verdict
     evidence = {"method": "neural Lyapunov, interval bounds through the network + shared verifier",
-                "level": best_c, "c_star": c_lb, "c_star_upper": c_ub, "inside_ball": bool(best_c <= c_lb), "R": s.R, "widths": list(s.widths),
+                "level": best_c, "c_star": c_lb, "c_star_upper": c_ub, "inside_ball": bool(best_c <= c_lb),
+                "R": s.R, "widths": list(s.widths),
                 "cells": final.n_cells, "cells_proven": final.n_proven, "cells_proven_direct": final.n_proven_direct,
                 "depth": final.depth_reached, "bounds": "forward-mode interval propagation (V, grad V, Hess V), "
                 "centred-form Lie-derivative bound, Lipschitz bound of the shared verifier",
-                "exclude": exclude.evidence, "train_time_s": t_train, "verify_time_s": t_verify,
+                "exclude": exclude.evidence, "train_time_s": clock.wall["train"], "verify_time_s": clock.wall["verify"],
+                "train_cpu_s": clock.cpu["train"], "verify_cpu_s": clock.cpu["verify"],
                 "history": history, "settings": s.as_dict(), "verdict": final.evidence()}
     lo, hi = -s.R * np.ones(system.n), s.R * np.ones(system.n)
     if best is not None:

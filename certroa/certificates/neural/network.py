@@ -53,7 +53,7 @@ class NetworkArrays:
         """`phi(X)` `(m, p)` and its Jacobian `(m, p, n)`."""
         a = np.asarray(X, float)
         J = None
-        for k, (W, b) in enumerate(zip(self.Ws, self.bs)):
+        for k, (W, b) in enumerate(zip(self.Ws, self.bs, strict=True)):
             z = a @ W.T + b
             J = np.broadcast_to(W, (a.shape[0], *W.shape)) if J is None else np.matmul(W, J)
             if k < len(self.Ws) - 1:
@@ -73,12 +73,12 @@ class NetworkArrays:
         """`(m, n)` gradients `grad V = 2 J^T (phi(x) - phi(0)) + 2 eps x` (reverse mode, plain matmuls)."""
         X = np.asarray(X, float)
         acts, a = [], X
-        for W, b in zip(self.Ws[:-1], self.bs[:-1]):
+        for W, b in zip(self.Ws[:-1], self.bs[:-1], strict=True):
             a = np.tanh(a @ W.T + b)
             acts.append(a)
         r = a @ self.Ws[-1].T + self.bs[-1] - self.phi_jac(np.zeros((1, self.n)))[0]
         d = r @ self.Ws[-1]
-        for W, a in zip(self.Ws[-2::-1], acts[::-1]):
+        for W, a in zip(self.Ws[-2::-1], acts[::-1], strict=True):
             d = (d * (1.0 - a * a)) @ W
         return 2.0 * d + 2.0 * self.eps * X
 
@@ -103,7 +103,7 @@ class LyapunovNet(torch.nn.Module):
         gen = torch.Generator().manual_seed(int(seed))
         sizes = [n, *widths, out or max(n, widths[-1])]
         self.layers = torch.nn.ModuleList()
-        for i, o in zip(sizes[:-1], sizes[1:]):
+        for i, o in zip(sizes[:-1], sizes[1:], strict=True):
             lin = torch.nn.Linear(i, o, dtype=torch.float64)
             with torch.no_grad():
                 lin.weight.copy_(torch.randn(o, i, generator=gen, dtype=torch.float64) / np.sqrt(i))
@@ -136,7 +136,7 @@ class LyapunovNet(torch.nn.Module):
     def from_arrays(cls, net: NetworkArrays) -> "LyapunovNet":
         mod = cls(net.n, net.widths, int(net.Ws[-1].shape[0]), net.eps)
         with torch.no_grad():
-            for lin, W, b in zip(mod.layers, net.Ws, net.bs):
+            for lin, W, b in zip(mod.layers, net.Ws, net.bs, strict=True):
                 lin.weight.copy_(torch.as_tensor(W))
                 lin.bias.copy_(torch.as_tensor(b))
         return mod

@@ -30,7 +30,7 @@ class NeuralSettings:
         rate: decay margin of the training loss, `Vdot <= -rate * V` (the linearisation of every paper case
             decays at 0.05 1/s, so V of any quadratic decays no faster than 0.1 V; keep `rate` below that).
         fill: weight of the term that pushes the sublevel set `{V <= min_{||x||=R} V}` to fill the ball.
-        temperature: softness of the fill and inside indicators (relative to the level).
+        temperature: softness of the inside indicator and of the fill log-excess (relative to the level).
         collar: the decrease is trained on `{V <= (1 + collar) c_R}`, a collar beyond the claimed level.
         cegis_rounds: verifier calls with counterexamples fed back before giving up.
         falsify_samples: uniform states of B_R searched for sampled counterexamples before each verifier call.

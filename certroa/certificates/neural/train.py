@@ -3,14 +3,15 @@
 Loss, on states `x` drawn uniformly in B_R and on counterexample states `x_c` fed back by the verifier:
 
     L = mean w(x) relu(Vdot(x)/V(x) + rate) + cex_weight * mean relu(Vdot(x_c)/V(x_c) + rate)
-        + fill * mean sigmoid((V(x) - c_R) / (temperature c_R)),   c_R = softmin_{||y|| = R} V(y),
+        + fill * mean T softplus(log(V(x) / c_R) / T),   c_R = softmin_{||y|| = R} V(y),  T = temperature,
     w(x) = sigmoid(((1 + collar) c_R - V(x)) / (temperature c_R)),
 
 the first two terms a scale-free decrease margin `Vdot <= -rate V`, asked only on the sublevel set the
-certificate will claim (weight w: states of the ball beyond the level need no decrease), the last the fraction of the ball left
-outside the sublevel set `{V <= c_R}` that the base ROA is taken from (paper eq. base).  Training starts
-from a least-squares fit of V to a quadratic warm start `x^T P x` (the colleague's quadratic certificate or
-the Lyapunov function of the linearisation), and every random draw takes the settings' seed.
+certificate will claim (weight w: states of the ball beyond the level need no decrease), the last the
+log-excess of V over the level on the ball, which pulls the ball into the sublevel set `{V <= c_R}` the base
+ROA is taken from (paper eq. base).  Training starts from a least-squares fit of V to a quadratic warm start
+`x^T P x` (the quadratic certificate's P or the Lyapunov function of the linearisation), and every random
+draw takes the settings' seed.
 """
 
 from __future__ import annotations
@@ -122,21 +123,27 @@ class Trainer:
             dec, v = self._decrease(X, F)
             vs = self.net(S)
             scale = vs.mean().detach()
-            level = -s.temperature * scale * torch.logsumexp(-vs / (s.temperature * scale), 0)
+            # soft minimum between min(vs) and mean(vs) (a log-mean-exp, so it stays positive)
+            tau = s.temperature * scale
+            level = -tau * (torch.logsumexp(-vs / tau, 0) - np.log(vs.shape[0]))
             width = s.temperature * level.detach().abs() + 1e-12
             # the decrease is only needed on the sublevel set the certificate claims (plus a collar)
             inside = torch.sigmoid(((1 + s.collar) * level.detach() - v.detach()) / width)
             loss = (inside * dec).mean()
             if Xc is not None:
                 loss = loss + s.cex_weight * self._decrease(Xc, Fc)[0].mean()
-            outside = torch.sigmoid((v - level) / width).mean()
+            # log-excess of V over the level: keeps a gradient even when most of the ball lies outside (a thin
+            # sublevel set in 6-D), where a sigmoid indicator saturates
+            excess = s.temperature * torch.nn.functional.softplus(torch.log(v.clamp_min(1e-300) / level) / s.temperature).mean()
+            outside = (v > level).double().mean()
             # V's scale is free (every term above is scale-invariant); pin it so Adam's steps stay meaningful
-            loss = loss + s.fill * outside + 0.1 * torch.log(vs.mean()) ** 2
+            loss = loss + s.fill * excess + 0.1 * torch.log(vs.mean()) ** 2
             loss.backward()
             self.opt.step()
             self.step_count += 1
             if k % 25 == 0 or k == steps - 1:
-                row = {"step": self.step_count, "loss": float(loss.detach()), "violations": float(((dec > 0) & (inside > 0.5)).float().mean()),
+                viol = float(((dec > 0) & (inside > 0.5)).float().mean())
+                row = {"step": self.step_count, "loss": float(loss.detach()), "violations": viol,
                        "outside": float(outside.detach()), "level": float(vs.min().detach())}
                 self.log.rows.append(row)
                 bar.set_postfix(loss=f"{row['loss']:.3g}", viol=f"{row['violations']:.3f}",

@@ -14,7 +14,7 @@ def plot_slice_grid(regions: dict, slices: list, path, truths: dict | None = Non
     if len(slices) <= 3:
         cols = len(slices)
     rows = math.ceil(len(slices) / cols)
-    fig, axes = plt.subplots(rows, cols, figsize=(3.1 * cols, 3.0 * rows + 0.6), squeeze=False)
+    fig, axes = plt.subplots(rows, cols, figsize=(3.1 * cols, 3.0 * rows + 0.8), squeeze=False)
     names = state_names or [f"x{i + 1}" for i in range(slices[0].n)]
     handles = {}
     for ax, sl in zip(axes.ravel()[:len(slices)], slices, strict=True):
@@ -32,9 +32,10 @@ def plot_slice_grid(regions: dict, slices: list, path, truths: dict | None = Non
         ax.tick_params(labelsize=7)
     for ax in axes.ravel()[len(slices):]:
         ax.axis("off")
+    H = fig.get_figheight()  # reserve ~0.75 in at the top for the title and the legend
+    fig.tight_layout(rect=(0, 0, 1, 1 - 0.75 / H))
     fig.legend(handles=list(handles.values()), loc="upper center", ncol=len(handles), frameon=False,
-               bbox_to_anchor=(0.5, 1.0 + 0.02 / rows))
+               bbox_to_anchor=(0.5, 1 - 0.3 / H))
     if title:
-        fig.suptitle(title, y=1.04)
-    fig.tight_layout(rect=(0, 0, 1, 1 - 0.06 / rows))
+        fig.suptitle(title, y=1 - 0.05 / H)
     return save(fig, path)

@@ -57,11 +57,12 @@ def _with_slab(net: NetworkArrays, u, s1, s2, k, A) -> NetworkArrays:
     W0 = np.vstack([Ws[0], k * u, k * u])
     b0 = np.concatenate([bs[0], [-k * s1, -k * s2]])
     newW, newb = [W0], [b0]
-    for W, b in zip(Ws[1:-1], bs[1:-1]):
+    for W, b in zip(Ws[1:-1], bs[1:-1], strict=True):
         newW.append(np.block([[W, np.zeros((W.shape[0], 2))], [np.zeros((2, W.shape[1])), 0.1 * np.eye(2)]]))
         newb.append(np.concatenate([b, [0.0, 0.0]]))
     WL = Ws[-1]
-    newW.append(np.block([[WL, np.zeros((WL.shape[0], 2))], [np.zeros((1, WL.shape[1])), A / 0.1 * np.array([[1, -1]])]]))
+    last = [[WL, np.zeros((WL.shape[0], 2))], [np.zeros((1, WL.shape[1])), A / 0.1 * np.array([[1, -1]])]]
+    newW.append(np.block(last))
     newb.append(np.concatenate([bs[-1], [0.0]]))
     return NetworkArrays(tuple(newW), tuple(newb), net.eps)
 
@@ -80,4 +81,5 @@ def test_verifier_rejects_network_with_increasing_bump(cases, rng):
     assert verdict.status == "refuted"
     cex = verdict.counterexamples
     assert cex.shape[0] > 0 and np.all(broken.value(cex) <= c)
+    assert np.all((cex[:, 0] > 0.0) & (cex[:, 0] < 0.3))  # found at the ridge, where the bump was put
     assert np.all(np.einsum("mi,mi->m", broken.grad(cex), system.f(cex)) >= 0)

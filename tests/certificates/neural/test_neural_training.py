@@ -1,14 +1,15 @@
 """Training: seeded and reproducible, curve recorded, warm start fits the quadratic, loss goes down."""
 
 import numpy as np
-from certroa.certificates.neural import NeuralSettings, NetworkArrays, Trainer
+
+from certroa.certificates.neural import NetworkArrays, NeuralSettings, Trainer
 from certroa.certificates.neural.train import ball_samples, falsify
 from certroa.certificates.sep_neighbourhood import lyapunov_matrix
 
 
 def _trainer(system, seed=0, **kw):
-    s = NeuralSettings.for_system(system, widths=(8, 8), samples=1024, sphere_samples=256, steps=120,
-                                  warm_steps=150, seed=seed, **kw)
+    kw = {"widths": (8, 8), "samples": 1024, "sphere_samples": 256, "steps": 120, "warm_steps": 150, **kw}
+    s = NeuralSettings.for_system(system, seed=seed, **kw)
     return Trainer(system, s, lyapunov_matrix(system.A, np.eye(system.n)), progress=False)
 
 
