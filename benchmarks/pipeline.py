@@ -20,8 +20,9 @@ from pathlib import Path
 def _row(doc: dict) -> list[str]:
     t = doc["timings"]
     lines = [f"### {doc['case']} (n = {doc['n']}){' — smoke' if doc['smoke'] else ''}", "",
-             "| stage | wall (s) | status | queries | mean ROA size (%) | coverage of truth (%) | "
-             "worst false incl. (%) |", "|---|---|---|---|---|---|---|"]
+             "| stage | wall (s) | CPU (s) | status | queries | mean ROA size (%) | coverage of truth (%) | "
+             "worst false incl. (%) |", "|---|---|---|---|---|---|---|---|"]
+    cpu = t.get("methods_cpu", {})
     for m, e in doc["methods"].items():
         cov = fi = "—"
         if e.get("truth"):
@@ -29,14 +30,16 @@ def _row(doc: dict) -> list[str]:
             cov = f"{sum(c) / len(c):.2f}" if c else "—"
             fi = f"{max(v['false_inclusion_pct'] for v in e['truth']['slices'].values()):.3f}"
         mp = "—" if e["mean_pct"] is None else f"{e['mean_pct']:.2f}"
-        lines.append(f"| {m} | {t['methods'].get(m, 0):.1f} | {e['status']} | {e['queries'] or '—'} | {mp} | "
+        c = f"{cpu[m]:.1f}" if m in cpu else "—"
+        lines.append(f"| {m} | {t['methods'].get(m, 0):.1f} | {c} | {e['status']} | {e['queries'] or '—'} | {mp} | "
                      f"{cov} | {fi} |")
     for s, v in t["stages"].items():
-        lines.append(f"| ({s}) | {v:.1f} | | | | | |")
+        lines.append(f"| ({s}) | {v:.1f} | | | | | | |")
     if doc.get("truth"):
-        lines.append(f"| (ground truth, {doc['truth']['grid']}² per slice) | | | | {doc['truth']['mean_pct']:.2f} "
+        lines.append(f"| (ground truth, {doc['truth']['grid']}² per slice) | | | | | {doc['truth']['mean_pct']:.2f} "
                      "| 100 | 0 |")
-    lines.append(f"| **total** | **{t['total_s']:.1f}** | | | | | |")
+    tc = t.get("total_cpu_s")
+    lines.append(f"| **total** | **{t['total_s']:.1f}** | {'—' if tc is None else f'{tc:.1f}'} | | | | | |")
     hist = [h for h in ((doc["methods"].get("proposed") or {}).get("history") or []) if h["mean_pct"] is not None]
     if hist:
         lines += ["", "ROA size of the expansion after each round (readout raster of the history, mean over slices):",
@@ -60,13 +63,28 @@ def main(argv=None) -> int:
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--out", default="runs/bench")
     p.add_argument("--md", default="benchmarks/results/pipeline.md")
+    p.add_argument("--from-runs", nargs="+", default=None, metavar="DIR",
+                   help="do not run: write the report from finished run directories (`certroa run ... --out DIR`)")
     args = p.parse_args(argv)
+    if args.from_runs:
+        from certroa import results
+
+        docs = [results.read(d) for d in args.from_runs]
+        args.cases = [d["case"] for d in docs]
+        args.truth = all(d["truth"] is not None for d in docs)
     lines = ["# Pipeline benchmark (`certroa run`)", "",
              f"Machine: 2-core CPU, 24 GB, Python {platform.python_version()}, {date.today().isoformat()}; torch one "
              "thread; serial oracle.", "",
-             f"Command: `python benchmarks/pipeline.py --cases {' '.join(args.cases)}"
-             f"{' --truth' if args.truth else ''}{' --smoke' if args.smoke else ''}`", ""]
-    for case in args.cases:
+             (f"Runs: `certroa run CASE --truth --out DIR` per case, then `python benchmarks/pipeline.py --from-runs "
+              "DIR ...`" if args.from_runs else
+              f"Command: `python benchmarks/pipeline.py --cases {' '.join(args.cases)}"
+              f"{' --truth' if args.truth else ''}{' --smoke' if args.smoke else ''}`"), "",
+             "Wall times were measured while other jobs shared the two cores (load average 5-10), so they are "
+             "upper bounds; `user` CPU time per run is given where measured.", ""]
+    for k, case in enumerate(args.cases):
+        if args.from_runs:
+            lines += _row(docs[k])
+            continue
         t0 = time.perf_counter()
         doc = run_pipeline(case, Path(args.out) / case, PipelineConfig.build(seed=args.seed, truth=args.truth,
                                                                              smoke=args.smoke, progress=False))

@@ -39,7 +39,7 @@ def _run_methods(system, config, impls, context, timings) -> tuple[dict, dict]:
     bar = tqdm(config.methods, desc=f"{system.name}: methods", disable=not config.progress, file=sys.stderr)
     for name in bar:
         bar.set_postfix_str(name)
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.process_time()
         try:
             out = impls[name](system, config, context)
             outputs[name] = out
@@ -52,6 +52,8 @@ def _run_methods(system, config, impls, context, timings) -> tuple[dict, dict]:
             if config.progress:
                 traceback.print_exc(file=sys.stderr)
         timings["methods"][name] = time.perf_counter() - t0
+        # CPU time of this process: on a shared machine wall time overstates the cost
+        timings["methods_cpu"][name] = time.process_time() - c0
         if name in errors:
             _log(f"  {name}: {errors[name][0]}: {errors[name][1]}", config)
     return outputs, errors
@@ -89,14 +91,14 @@ def run_pipeline(case, out, config: PipelineConfig | None = None, impls: dict | 
         impls: `{method: run_fn}` replacing the stage adapters (tests, user methods); see `pipeline_methods`.
         oracle: an Oracle to use instead of the case's `SimulationOracle`.
     """
-    t_start = time.perf_counter()
+    t_start, c_start = time.perf_counter(), time.process_time()
     system = load_case(case) if isinstance(case, (str, Path)) else case
     config = config or PipelineConfig.build(system)
     out_dir = Path(out)
     (out_dir / "regions").mkdir(parents=True, exist_ok=True)
     if impls is None:
         from certroa.pipeline_methods import METHOD_IMPLS as impls
-    timings = {"stages": {}, "methods": {}}
+    timings = {"stages": {}, "methods": {}, "methods_cpu": {}}
     oracle = oracle if oracle is not None else default_oracle(system, n_jobs=config.n_jobs)
     context = {"regions": {}, "oracle": oracle, "outputs": {}}
 
@@ -153,6 +155,7 @@ def run_pipeline(case, out, config: PipelineConfig | None = None, impls: dict | 
         draw_figures(system, doc, outputs, maps, oracle, out_dir / "figures", config)
         timings["stages"]["figures"] = time.perf_counter() - t0
     timings["total_s"] = time.perf_counter() - t_start
+    timings["total_cpu_s"] = time.process_time() - c_start
     from certroa.pipeline_report import write_tables
 
     write_tables(doc, out_dir / "tables.md")

@@ -22,7 +22,7 @@ import casadi as ca
 import numpy as np
 
 from certroa.oracle.dopri import dopri_step
-from certroa.systems.tape import Tape, _numpy_ops
+from certroa.systems.tape import Tape, numpy_ops
 
 _WORKER_CACHE: dict = {}
 
@@ -72,7 +72,7 @@ class BatchField:
 
     # -- numpy ------------------------------------------------------------------------------------
     def _f_numpy(self, X: np.ndarray) -> np.ndarray:
-        vals = self._tape.run(list(X), _numpy_ops(), const=float, sq=np.square)
+        vals = self._tape.run(list(X), numpy_ops(), const=float, sq=np.square)
         out = np.empty_like(X)
         for i, v in enumerate(vals):
             out[i] = v
@@ -80,10 +80,10 @@ class BatchField:
 
     # -- torch ------------------------------------------------------------------------------------
     def _f_torch(self, X):
-        from certroa.systems.tape import _torch_ops
+        from certroa.systems.tape import torch_ops
 
         torch = self._torch
-        vals = self._tape.run(list(X.unbind(0)), _torch_ops(), const=float, sq=torch.square)
+        vals = self._tape.run(list(X.unbind(0)), torch_ops(), const=float, sq=torch.square)
         return torch.stack([v if torch.is_tensor(v) else torch.zeros_like(X[0]) + v for v in vals], 0)
 
     def _trace(self):

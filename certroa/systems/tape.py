@@ -20,7 +20,7 @@ from certroa.systems.interval import Interval
 Array = Any
 
 
-def _numpy_ops() -> dict[int, Callable]:
+def numpy_ops() -> dict[int, Callable]:
     return {
         ca.OP_SIN: np.sin, ca.OP_COS: np.cos, ca.OP_TAN: np.tan, ca.OP_EXP: np.exp,
         ca.OP_LOG: np.log, ca.OP_SQRT: np.sqrt, ca.OP_TANH: np.tanh, ca.OP_ATAN: np.arctan,
@@ -28,7 +28,7 @@ def _numpy_ops() -> dict[int, Callable]:
     }
 
 
-def _torch_ops() -> dict[int, Callable]:
+def torch_ops() -> dict[int, Callable]:
     import torch
 
     return {
@@ -38,7 +38,7 @@ def _torch_ops() -> dict[int, Callable]:
     }
 
 
-def _interval_ops() -> dict[int, Callable]:
+def interval_ops() -> dict[int, Callable]:
     return {
         ca.OP_SIN: Interval.sin, ca.OP_COS: Interval.cos, ca.OP_EXP: Interval.exp, ca.OP_LOG: Interval.log,
         ca.OP_SQRT: Interval.sqrt, ca.OP_TANH: Interval.tanh, ca.OP_ATAN: Interval.atan,
@@ -67,7 +67,7 @@ class Tape:
         expr: SX expression of any shape; it is densified and flattened column-major.
     """
 
-    SUPPORTED = set(_BINARY) | set(_UNARY_GENERIC) | {ca.OP_SQ} | set(_numpy_ops()) | {
+    SUPPORTED = set(_BINARY) | set(_UNARY_GENERIC) | {ca.OP_SQ} | set(numpy_ops()) | {
         ca.OP_INPUT, ca.OP_OUTPUT, ca.OP_CONST}
 
     def __init__(self, x: ca.SX, expr: ca.SX):
@@ -116,7 +116,7 @@ class Tape:
         """Evaluate on an `(m, n)` float64 array; returns `(m, *shape)` (shape squeezed for vectors)."""
         m = X.shape[0]
         cols = [X[:, i] for i in range(self.n)]
-        vals = self.run(cols, _numpy_ops(), const=float, sq=np.square)
+        vals = self.run(cols, numpy_ops(), const=float, sq=np.square)
         out = np.empty((m, self.n_out))
         for k, v in enumerate(vals):
             out[:, k] = v
@@ -128,7 +128,7 @@ class Tape:
 
         m = X.shape[0]
         cols = [X[:, i] for i in range(self.n)]
-        vals = self.run(cols, _torch_ops(), const=float, sq=torch.square)
+        vals = self.run(cols, torch_ops(), const=float, sq=torch.square)
         vals = [v if torch.is_tensor(v) else torch.full((m,), v, dtype=X.dtype, device=X.device) for v in vals]
         out = torch.stack(vals, dim=1)
         if self.shape[1] == 1:
@@ -139,7 +139,7 @@ class Tape:
         """Guaranteed enclosure over the boxes `[lo, hi]` (each `(m, n)`); returns `(lo, hi)` `(m, *shape)`."""
         m = lo.shape[0]
         cols = [Interval(lo[:, i], hi[:, i]) for i in range(self.n)]
-        vals = self.run(cols, _interval_ops(), const=lambda c: Interval(c), sq=Interval.sq)
+        vals = self.run(cols, interval_ops(), const=lambda c: Interval(c), sq=Interval.sq)
         olo, ohi = np.empty((m, self.n_out)), np.empty((m, self.n_out))
         for k, v in enumerate(vals):
             v = Interval.lift(v)

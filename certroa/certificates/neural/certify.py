@@ -31,6 +31,7 @@ import numpy as np
 import torch
 
 from certroa.certificates.levels import level_on_sphere_lower_bound
+from certroa.certificates.candidate import CellBounds
 from certroa.certificates.neural.candidate import NeuralCandidate
 from certroa.certificates.neural.region import NeuralSublevel
 from certroa.certificates.neural.settings import NeuralSettings
@@ -39,6 +40,18 @@ from certroa.certificates.sep_neighbourhood import lyapunov_matrix, sep_neighbou
 from certroa.certificates.verifier import VerifierSettings, verify_level
 
 CEX_PER_CELL = 16
+
+
+class _ValuesOnly:
+    """The candidate seen by the sphere branch and bound, which reads only `v_lo`: skips the Hessian enclosure."""
+
+    def __init__(self, cand: NeuralCandidate):
+        self.n, self.value, self._cand = cand.n, cand.value, cand
+
+    def cell_bounds(self, lo, hi) -> CellBounds:
+        v_lo, v_hi = self._cand.value_bounds(lo, hi)
+        nan = np.full(v_lo.shape, np.nan)  # never read by the sphere bound
+        return CellBounds(v_lo, v_hi, nan, nan)
 
 
 class _Clock:
@@ -126,7 +139,7 @@ def _certify(system, *, P=None, exclude=None, verifier: VerifierSettings | None 
     for rnd in range(s.cegis_rounds + 1):
         cand = NeuralCandidate(trainer.net.arrays())
         clock.start("verify")
-        c_lb, c_ub = level_on_sphere_lower_bound(cand, s.R, rel_tol=0.01, max_cells=s.sphere_cells)
+        c_lb, c_ub = level_on_sphere_lower_bound(_ValuesOnly(cand), s.R, rel_tol=0.01, max_cells=s.sphere_cells)
         # the level tried: the guaranteed c* when the bound is tight, else the sphere value found (still sound:
         # the verifier proves V > c on the faces of [-R, R]^n; only the "inside B_R" reading is then lost)
         c_try = c_lb if c_lb >= 0.95 * c_ub else c_ub

@@ -59,7 +59,7 @@ class NeuralSettings:
     cex_weight: float = 4.0
     falsify_samples: int = 200_000
     levels: int = 12
-    sphere_cells: int = 200_000
+    sphere_cells: int = 40_000
     verify_time_limit: float = 600.0
 
     def __post_init__(self):
