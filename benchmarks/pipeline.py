@@ -75,7 +75,7 @@ def main(argv=None) -> int:
     lines = ["# Pipeline benchmark (`certroa run`)", "",
              f"Machine: 2-core CPU, 24 GB, Python {platform.python_version()}, {date.today().isoformat()}; torch one "
              "thread; serial oracle.", "",
-             (f"Runs: `certroa run CASE --truth --out DIR` per case, then `python benchmarks/pipeline.py --from-runs "
+             ("Runs: `certroa run CASE --truth --out DIR` per case, then `python benchmarks/pipeline.py --from-runs "
               "DIR ...`" if args.from_runs else
               f"Command: `python benchmarks/pipeline.py --cases {' '.join(args.cases)}"
               f"{' --truth' if args.truth else ''}{' --smoke' if args.smoke else ''}`"), "",

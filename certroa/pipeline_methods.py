@@ -40,7 +40,7 @@ def _quadratic_output(region, variant: str, settings: dict) -> MethodOutput:
 
 
 def _verifier_settings(config):
-    VerifierSettings = require("certroa.certificates.verifier", "VerifierSettings", "the verifier, issue 4")
+    VerifierSettings = require("certroa.certificates", "VerifierSettings", "the verifier, issue 4")
     # smoke: cap each verifier call; the bisection then stops early (a smaller, still verified level)
     return VerifierSettings(time_limit=10.0 if config.smoke else 120.0)
 
@@ -52,8 +52,8 @@ def _rel_tol(config) -> float:
 
 def run_lqr(system, config, context) -> MethodOutput:
     """LQR baseline: `A^T P + P A = -I` (python-control `lyap`), largest verified level of `x^T P x`."""
-    lqr_matrix = require("certroa.certificates.lqr", "lqr_matrix", "LQR baseline, issue 4")
-    certify_quadratic = require("certroa.certificates.certificate", "certify_quadratic", "verifier, issue 4")
+    lqr_matrix = require("certroa.certificates", "lqr_matrix", "LQR baseline, issue 4")
+    certify_quadratic = require("certroa.certificates", "certify_quadratic", "verifier, issue 4")
     P = lqr_matrix(system, "lyap")
     vs = _verifier_settings(config)
     region = certify_quadratic(system, P, method="lqr (lyap, Q = I)", settings=vs, rel_tol=_rel_tol(config))
@@ -63,11 +63,12 @@ def run_lqr(system, config, context) -> MethodOutput:
 
 def run_quadratic(system, config, context) -> MethodOutput:
     """Optimised quadratic: P from sampled SDP rounds (cvxpy + clarabel) started at the LQR P, then verified."""
-    lqr_matrix = require("certroa.certificates.lqr", "lqr_matrix", "LQR baseline, issue 4")
-    optimise_quadratic = require("certroa.certificates.optimised", "optimise_quadratic", "quadratic baseline, issue 4")
-    certify_quadratic = require("certroa.certificates.certificate", "certify_quadratic", "verifier, issue 4")
-    rounds = 2 if config.smoke else 6
-    P, _ = optimise_quadratic(system, lqr_matrix(system, "lyap"), rounds=rounds, seed=int(config.seed))
+    lqr_matrix = require("certroa.certificates", "lqr_matrix", "LQR baseline, issue 4")
+    optimise_quadratic = require("certroa.certificates", "optimise_quadratic", "quadratic baseline, issue 4")
+    certify_quadratic = require("certroa.certificates", "certify_quadratic", "verifier, issue 4")
+    kw = {"rounds": 2} if config.smoke else {}  # otherwise the stage's default number of SDP rounds
+    P, hist = optimise_quadratic(system, lqr_matrix(system, "lyap"), seed=int(config.seed), **kw)
+    rounds = kw.get("rounds", len(hist))
     vs = _verifier_settings(config)
     region = certify_quadratic(system, P, method="optimised quadratic (sampled SDP)", settings=vs,
                                rel_tol=_rel_tol(config))

@@ -19,8 +19,10 @@ Steps.
 
 The verifier proves `V > c` on the faces of the domain box `[-R, R]^n`, so `{V <= c} ∩ [-R, R]^n` is sound
 whatever c.  When the level is at most the guaranteed `c*` (evidence `inside_ball`), the set also lies in B_R
-(paper eq. base); the sphere bound has a cell budget (`sphere_cells`) and in 6-D may stay loose, and then the
-sampled sphere minimum is the level tried.
+(paper eq. base).  The guaranteed c* (branch and bound on interval cells) is computed for
+`n <= sphere_bound_max_n` only: in 4-D and 6-D it stays far too loose within any affordable cell budget
+(measured: 6-D, 40k cells, 170 s, lower bound 1000x below the sampled minimum), so there the sampled sphere
+minimum is the level tried and `c_star` is reported as 0 (not guaranteed).
 """
 
 from __future__ import annotations
@@ -30,12 +32,12 @@ import time
 import numpy as np
 import torch
 
-from certroa.certificates.levels import level_on_sphere_lower_bound
 from certroa.certificates.candidate import CellBounds
+from certroa.certificates.levels import level_on_sphere_lower_bound
 from certroa.certificates.neural.candidate import NeuralCandidate
 from certroa.certificates.neural.region import NeuralSublevel
 from certroa.certificates.neural.settings import NeuralSettings
-from certroa.certificates.neural.train import Trainer, falsify
+from certroa.certificates.neural.train import Trainer, falsify, sphere_samples
 from certroa.certificates.sep_neighbourhood import lyapunov_matrix, sep_neighbourhood
 from certroa.certificates.verifier import VerifierSettings, verify_level
 
@@ -139,7 +141,10 @@ def _certify(system, *, P=None, exclude=None, verifier: VerifierSettings | None 
     for rnd in range(s.cegis_rounds + 1):
         cand = NeuralCandidate(trainer.net.arrays())
         clock.start("verify")
-        c_lb, c_ub = level_on_sphere_lower_bound(_ValuesOnly(cand), s.R, rel_tol=0.01, max_cells=s.sphere_cells)
+        c_ub = float(cand.value(sphere_samples(rng, 100 * s.sphere_samples, system.n, s.R)).min())
+        c_lb = 0.0
+        if system.n <= s.sphere_bound_max_n:
+            c_lb, c_ub = level_on_sphere_lower_bound(_ValuesOnly(cand), s.R, rel_tol=0.01, max_cells=s.sphere_cells)
         # the level tried: the guaranteed c* when the bound is tight, else the sphere value found (still sound:
         # the verifier proves V > c on the faces of [-R, R]^n; only the "inside B_R" reading is then lost)
         c_try = c_lb if c_lb >= 0.95 * c_ub else c_ub

@@ -37,6 +37,7 @@ class NeuralSettings:
         cex_weight: loss weight of counterexample states relative to the uniform samples.
         levels: bisection steps of the largest verified level (used when c* itself does not verify).
         sphere_cells: cell budget of the branch and bound for the guaranteed `min_{||x|| = R} V`.
+        sphere_bound_max_n: largest n for which that guaranteed bound is computed (see `certify.py`).
         verify_time_limit: seconds per verifier call before it answers inconclusive.
     """
 
@@ -60,6 +61,7 @@ class NeuralSettings:
     falsify_samples: int = 200_000
     levels: int = 12
     sphere_cells: int = 40_000
+    sphere_bound_max_n: int = 3
     verify_time_limit: float = 600.0
 
     def __post_init__(self):

@@ -134,7 +134,8 @@ class Trainer:
                 loss = loss + s.cex_weight * self._decrease(Xc, Fc)[0].mean()
             # log-excess of V over the level: keeps a gradient even when most of the ball lies outside (a thin
             # sublevel set in 6-D), where a sigmoid indicator saturates
-            excess = s.temperature * torch.nn.functional.softplus(torch.log(v.clamp_min(1e-300) / level) / s.temperature).mean()
+            log_ratio = torch.log(v.clamp_min(1e-300) / level)
+            excess = s.temperature * torch.nn.functional.softplus(log_ratio / s.temperature).mean()
             outside = (v > level).double().mean()
             # V's scale is free (every term above is scale-invariant); pin it so Adam's steps stay meaningful
             loss = loss + s.fill * excess + 0.1 * torch.log(vs.mean()) ** 2
