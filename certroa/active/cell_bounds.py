@@ -19,7 +19,8 @@ sigma: `sigma(x) = ||M^(1/2) phi(x)||` in feature space with `0 <= M <= I`, so `
   1. the prior `d_k(r) <= sqrt(s2) r / l` (the issue's bound);
   2. `r sqrt(lambda_max(S)) + (sqrt 3 / 2) sqrt(s2) r^2 / l^2`, with `S = s2/l^2 I - G^T (K + alpha I)^-1 G`
      the exact posterior covariance of the in-plane gradient at c (`G_i = B^T grad_c k(c, x_i)`), from
-     `phi(c + Bh) = phi(c) + Dphi(c) B h + R`, `||R||_H <= ||h||^2 / 2 sup ||D^2 phi[e, e]||_H = sqrt(3 s2) r^2 / (2 l^2)`
+     `phi(c + Bh) = phi(c) + Dphi(c) B h + R`,
+     `||R||_H <= ||h||^2 / 2 sup ||D^2 phi[e, e]||_H = sqrt(3 s2) r^2 / (2 l^2)`
      (the fourth derivative of the SE kernel at 0 is `3 s2 / l^4`).
 
 Round-off: the computed `L^-1` has relative error about `eps sqrt(kappa)`, `kappa <= 1 + M s2 / alpha` the
@@ -87,7 +88,8 @@ def lcb_cell_bounds(post, C, r, beta: float, basis=None, centre: bool = False, b
         P = torch.einsum("bmn,bnk->bmk", Z, Bi) if per_cell else Z @ Bi  # (b, M, k)
         w = Ks * a
         g = -torch.einsum("bm,bmk->bk", w, P) / l**2
-        H = torch.einsum("bm,bmi,bmj->bij", w, P, P) / l**4 - mu[:, None, None] * torch.eye(k, dtype=torch.float64) / l**2
+        eye = torch.eye(k, dtype=torch.float64)
+        H = torch.einsum("bm,bmi,bmj->bij", w, P, P) / l**4 - mu[:, None, None] * eye / l**2
         u_lo = (D - ri[:, None]).clamp_(min=0.0).div_(l)
         u_hi = (D + ri[:, None]).div_(l)
         T = (s2 / l**3) * ((torch.exp(-0.5 * u_lo.square()) * _m(u_hi)) @ post._abs_a)

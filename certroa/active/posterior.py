@@ -18,9 +18,6 @@ import numpy as np
 import torch
 
 
-
-
-
 @dataclass
 class GPPosterior:
     """Posterior arrays of a fitted GP; all float64.
@@ -57,7 +54,8 @@ class GPPosterior:
         L = torch.linalg.cholesky(K)
         a = torch.cholesky_solve(yt[:, None], L)[:, 0]
         L_inv = torch.linalg.solve_triangular(L, torch.eye(Xt.shape[0], dtype=torch.float64), upper=False)
-        return cls(Xt.numpy(), yt.numpy(), a.numpy(), L_inv.numpy(), float(outputscale), float(lengthscale), float(alpha))
+        return cls(Xt.numpy(), yt.numpy(), a.numpy(), L_inv.numpy(), float(outputscale), float(lengthscale),
+                   float(alpha))
 
     @property
     def n(self) -> int:

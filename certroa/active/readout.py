@@ -10,8 +10,8 @@ Connectedness rule (what `contains(X)` decides, in full n-D):
   a certified cell of the finest raster is in R iff it is joined, through certified cells sharing an edge
   or a corner (closed cells, so the union is path-connected), to a certified cell that contains the SEP or
   whose centre lies in the core.  `contains(x) = raster[pixel(x)] or core(x)`.  (Cells that a first-order
-  extrapolation from the centre deems hopeless are not refined: a speed heuristic that only loses area.)  The slice tables are
-  exactly this set (`slice_fraction`), so tables and `contains` agree by construction.
+  extrapolation from the centre deems hopeless are not refined: a speed heuristic that only loses area.)
+  The slice tables are exactly this set (`slice_fraction`), so tables and `contains` agree by construction.
 * Elsewhere (radial rule): `x` is in R iff `x` is in the core, or `x in Omega_sr` and the segment from
   `t* x` to `x` is certified piece by piece (adaptive bisection), `t*` the largest `t in {k / 64}` with
   `t x` in the core.  The segment joins x to the core inside the LCB set, so this is a subset of C_0.
@@ -123,7 +123,8 @@ class LCBReadout(Region):
         self.posterior, self.core = posterior, core
         self.pairs = np.asarray(pairs, dtype=int).reshape(-1, 2)
         self.rasters = np.asarray(rasters, dtype=bool).reshape(len(self.pairs), *np.shape(rasters)[-2:])
-        self.half_width, self.beta, self.gamma, self.max_depth = float(half_width), float(beta), float(gamma), int(max_depth)
+        self.half_width, self.beta, self.gamma = float(half_width), float(beta), float(gamma)
+        self.max_depth = int(max_depth)
 
     def _on_plane(self, X: np.ndarray, k: int) -> np.ndarray:
         others = np.ones(self.n, dtype=bool)

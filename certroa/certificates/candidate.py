@@ -38,8 +38,8 @@ class CellBounds:
 class Candidate(ABC):
     """A Lyapunov candidate `V` on `R^n` (SEP-shifted coordinates).
 
-    Subclasses set `n` and implement `value`, `grad`, `cell_bounds`; `lie_upper` and `sublevel_box`
-    are optional refinements (return None when not available).
+    Subclasses set `n` and implement `value`, `grad`, `cell_bounds`; `lie_upper`, `contract` and
+    `sublevel_box` are optional refinements (return None when not available).
     """
 
     n: int
@@ -58,6 +58,12 @@ class Candidate(ABC):
 
     def lie_upper(self, system, lo: np.ndarray, hi: np.ndarray) -> np.ndarray | None:
         """Optional `(m,)` rigorous upper bounds of `sup grad V . f` over each box, or None."""
+        return None
+
+    def contract(self, lo: np.ndarray, hi: np.ndarray, c: float) -> tuple[np.ndarray, np.ndarray] | None:
+        """Optional rigorous contraction: boxes `(lo', hi')` (each `(m, n)`, inside `[lo, hi]`) that still
+        contain `[lo, hi] ∩ {V <= c}`; a row with some `lo' > hi'` means the intersection is empty.  None when
+        not available (the verifier then tests the whole cell)."""
         return None
 
     def sublevel_box(self, c: float) -> tuple[np.ndarray, np.ndarray] | None:

@@ -29,7 +29,7 @@ _SUM = 1e-12
 class QuadraticCandidate(Candidate):
     """`V(x) = x^T P x` for a symmetric positive-definite `P` `(n, n)`."""
 
-    def __init__(self, P):
+    def __init__(self, P, second_order: bool = True):
         P = np.asarray(P, dtype=np.float64)
         if P.ndim != 2 or P.shape[0] != P.shape[1]:
             raise ConfigError(f"P must be a square matrix, got shape {P.shape}")
@@ -38,9 +38,17 @@ class QuadraticCandidate(Candidate):
         if eig[0] <= 0:
             raise ConfigError(f"P must be positive definite (smallest eigenvalue {eig[0]:.3g})")
         self.n = P.shape[0]
+        self.second_order = bool(second_order)
         self.lam_min = eig[0] * (1 - _EIG)
         self.lam_max = eig[-1] * (1 + _EIG)
         self.absP = np.abs(self.P)
+        # eigen factor P ~ R^T R (rows: principal axes scaled by sqrt(lambda)) for the tight v_lo and `contract`;
+        # |x^T P x - |R x|^2| <= r_err |x|^2 covers the factorisation's round-off
+        lam, U = np.linalg.eigh(self.P)
+        self.R = np.sqrt(np.maximum(lam, 0.0))[:, None] * U.T
+        self.absR = np.abs(self.R)
+        self.r_err = (np.linalg.norm(self.P - self.R.T @ self.R, "fro")
+                      + 8 * (self.n + 2) * np.finfo(float).eps * np.sum(np.abs(lam))) * (1 + 1e-9)
         self._tapes: dict[int, tuple] = {}
 
     def value(self, X):
@@ -58,13 +66,66 @@ class QuadraticCandidate(Candidate):
         quad = np.einsum("mi,ij,mj->m", h, self.absP, h)
         dist = np.linalg.norm(np.clip(0.0, lo, hi), axis=1)
         v_lo = np.maximum(vz - lin - _SUM * (vz + lin) - 1e-300, self.lam_min * dist**2 * (1 - _SUM))
-        v_lo = np.maximum(v_lo, 0.0)
+        v_lo = np.maximum(np.maximum(v_lo, 0.0), self._factor_lower(lo, hi))
         v_hi = (vz + lin + quad) * (1 + _SUM) + 1e-300
         g1 = np.linalg.norm(Pz, axis=1) + self.lam_max * np.linalg.norm(h, axis=1)
         g2 = np.linalg.norm(np.abs(Pz) + h @ self.absP, axis=1)
         grad_sup = 2.0 * np.minimum(g1, g2) * (1 + _SUM)
         hess_sup = np.full(lo.shape[0], 2.0 * self.lam_max)
         return CellBounds(v_lo, v_hi, grad_sup, hess_sup)
+
+    # -- whitened interval hull: |R x|^2 with (R x)_k in [w_k - s_k, w_k + s_k] -------------------------
+    def _rows(self, lo, hi):
+        """Per-cell enclosure `[a, b]` `(m, n)` of `R x` over the box, and the bound of `|x|^2` there."""
+        z, h = 0.5 * (lo + hi), 0.5 * (hi - lo)
+        w, sp = z @ self.R.T, h @ self.absR.T
+        sp = sp * (1 + _SUM) + _SUM * (np.abs(z) @ self.absR.T) + 1e-300  # round-off of both products
+        x2 = np.sum(np.maximum(np.abs(lo), np.abs(hi)) ** 2, 1)
+        return w - sp, w + sp, x2
+
+    def _factor_lower(self, lo, hi):
+        """`min V` over each box >= `sum_k dist(0, [a_k, b_k])^2 - r_err |x|^2_max` (exact for boxes aligned
+        with the principal axes; much tighter than the centred form for thin ellipsoids)."""
+        a, b, x2 = self._rows(lo, hi)
+        dist = np.maximum(np.maximum(a, -b), 0.0)
+        return np.sum(dist * dist, 1) * (1 - _SUM) - self.r_err * x2
+
+    def contract(self, lo, hi, c, passes: int = 2):
+        """Boxes containing `[lo, hi] ∩ {x^T P x <= c}` (see `Candidate.contract`).
+
+        Each principal row gives `|R_k x| <= b_k = sqrt(c' - sum_{l != k} dist_l^2)`, `c' = c + r_err |x|^2_max`;
+        each such slab is propagated to every axis i by interval arithmetic:
+        `R_ki x_i in [-b_k, b_k] - sum_{j != i} R_kj [lo_j, hi_j]`.  All new bounds are widened by a relative 1e-12.
+        """
+        lo, hi = np.array(lo, dtype=np.float64), np.array(hi, dtype=np.float64)
+        Rm, tiny = self.R, 1e-12 * np.max(self.absR)
+        gone = np.zeros(lo.shape[0], bool)
+        for _ in range(passes):
+            a, b, x2 = self._rows(lo, hi)
+            dist2 = np.maximum(np.maximum(a, -b), 0.0) ** 2
+            cp = (c + self.r_err * x2) * (1 + _SUM)
+            room = cp[:, None] - (np.sum(dist2, 1)[:, None] - dist2) * (1 - 4 * _SUM)
+            empty = np.any(room < 0, axis=1)
+            bk = np.sqrt(np.maximum(room, 0.0)) * (1 + _SUM)
+            for k in range(self.n):
+                r = Rm[k]
+                t_lo, t_hi = np.minimum(r * lo, r * hi), np.maximum(r * lo, r * hi)  # (m, n) terms R_kj x_j
+                s_lo, s_hi = t_lo.sum(1, keepdims=True), t_hi.sum(1, keepdims=True)
+                rest_lo, rest_hi = s_lo - t_lo, s_hi - t_hi  # sum over j != i
+                scale = np.abs(t_lo).sum(1, keepdims=True) + np.abs(t_hi).sum(1, keepdims=True)
+                u_hi = bk[:, k:k + 1] - rest_lo + 4 * _SUM * scale + 1e-300  # upper bound of R_ki x_i
+                u_lo = -bk[:, k:k + 1] - rest_hi - 4 * _SUM * scale - 1e-300
+                for i in np.flatnonzero(np.abs(r) > tiny):
+                    q1, q2 = u_lo[:, i] / r[i], u_hi[:, i] / r[i]
+                    nlo, nhi = np.minimum(q1, q2), np.maximum(q1, q2)
+                    nlo = nlo - _SUM * np.abs(nlo) - 1e-300
+                    nhi = nhi + _SUM * np.abs(nhi) + 1e-300
+                    lo[:, i] = np.maximum(lo[:, i], nlo)
+                    hi[:, i] = np.minimum(hi[:, i], nhi)
+            gone |= empty | np.any(lo > hi, axis=1)
+            hi[gone] = lo[gone]  # keep the arithmetic of later passes finite; marked empty below
+        hi[gone] = lo[gone] - 1.0
+        return lo, hi
 
     def sublevel_box(self, c):
         """`|x_i| <= sqrt(c (P^-1)_ii)` is the exact bounding box of the ellipsoid; inflated by 1e-9."""
@@ -83,8 +144,32 @@ class QuadraticCandidate(Candidate):
         """`(m,)` rigorous upper bounds of `sup 2 x^T P f(x)` over each box (module docstring)."""
         tg = self._lie_tape(system)
         _, natural = tg.interval(lo, hi)
-        return np.minimum(np.minimum(natural.reshape(-1), self._remainder_upper(system, lo, hi)),
-                          self._taylor_upper(system, lo, hi))
+        out = np.minimum(np.minimum(natural.reshape(-1), self._remainder_upper(system, lo, hi)),
+                         self._taylor_upper(system, lo, hi))
+        if self.second_order:
+            out = np.minimum(out, self._second_order_upper(system, lo, hi))
+        return out
+
+    def _second_order_tapes(self, system):
+        key = ("second", id(system))
+        if key not in self._tapes:
+            x = system.x_sym
+            g = 2.0 * ca.mtimes([x.T, ca.DM(self.P), system.f_expr])
+            self._tapes[key] = (Tape(x, ca.vertcat(g, ca.gradient(g, x))), Tape(x, ca.hessian(g, x)[0]))
+        return self._tapes[key]
+
+    def _second_order_upper(self, system, lo, hi):
+        """Taylor form with Lagrange remainder, `g(z + d) = g(z) + grad g(z) . d + d^T Hess g(xi) d / 2`:
+        `sup g <= g_hi(z) + |grad g(z)| . h + h^T |Hess g|_box h / 2` (all enclosures by interval replay)."""
+        t1, t2 = self._second_order_tapes(system)
+        z, h = 0.5 * (lo + hi), 0.5 * (hi - lo)
+        a, b = t1.interval(z, z)
+        a, b = a.reshape(z.shape[0], -1), b.reshape(z.shape[0], -1)
+        lin = np.sum(np.maximum(np.abs(a[:, 1:]), np.abs(b[:, 1:])) * h, 1)
+        Hl, Hh = t2.interval(lo, hi)
+        Hm = np.maximum(np.abs(Hl), np.abs(Hh)).reshape(z.shape[0], self.n, self.n)
+        quad = 0.5 * np.einsum("mi,mij,mj->m", h, Hm, h)
+        return b[:, 0] + (lin + quad) * (1 + _SUM) + _SUM * np.abs(b[:, 0]) + 1e-300
 
     def _remainder_upper(self, system, lo, hi):
         """`g = -x^T Q x + 2 (P x) . r(x)` with `r(x) in r(z) + [Df - A]_box (x - z)` (interval mean value)."""

@@ -54,6 +54,7 @@ class VerifierSettings:
         roundoff: relative slack on `|grad V(z)| . |f(z)|` covering float64 round-off of grad V at centres.
         time_limit: seconds before giving up (inconclusive); None for no limit.
         max_counterexamples: counterexample states kept in the verdict.
+        contract: shrink each cell to the candidate's box around `cell ∩ {V <= c}` first (`Candidate.contract`).
         _mutation: TEST ONLY - deliberately unsound variants used by the mutation tests:
             "drop_hessian" (L_g without the Hessian term), "linf_radius" (l2 L_g with the l-inf half-width),
             "skip_sep_cells" (cells containing the SEP accepted with zero margin, no exclusion needed).
@@ -67,6 +68,7 @@ class VerifierSettings:
     roundoff: float = 1e-12
     time_limit: float | None = None
     max_counterexamples: int = 64
+    contract: bool = True
     _mutation: str | None = None
 
     def __post_init__(self):
@@ -167,10 +169,14 @@ def _test_cells(system, candidate, c, exclude, lo, hi, s: VerifierSettings):
     L, H, Z = lo[idx], hi[idx], z[idx]
     g_lo, g_hi = _centre_lie(system, candidate, Z, s.roundoff)
     proven = np.zeros(idx.size, bool)
+    delta = float(system.meta.get("field_rel_error", 0.0))
     if s.use_lie_upper:  # cheap direct bound first; the Lipschitz bound only where it did not prove
         direct = candidate.lie_upper(system, L, H)
         if direct is not None:
-            proven = np.asarray(direct) < 0
+            direct = np.asarray(direct, dtype=np.float64)
+            if delta > 0:  # exact field = (I + G) f, ||G|| <= delta (systems.transform)
+                direct = direct + delta * cb.grad_sup[idx] * f_norm(system, L, H) * (1 + 1e-12)
+            proven = direct < 0
             code[idx[proven]] = 4
     rest = np.flatnonzero(~proven)
     if rest.size:
@@ -182,7 +188,10 @@ def _test_cells(system, candidate, c, exclude, lo, hi, s: VerifierSettings):
         r = 0.5 * np.linalg.norm(Hr - Lr, axis=1)
         if s._mutation == "linf_radius":  # TEST ONLY: unsound pairing of the l2 constant with the l-inf radius
             r = 0.5 * np.max(Hr - Lr, axis=1)
-        ok = g_hi[rest] + lip * r * (1 + 1e-12) < 0
+        bound = g_hi[rest] + lip * r * (1 + 1e-12)
+        if delta > 0:
+            bound = bound + delta * cb.grad_sup[idx[rest]] * fs * (1 + 1e-12)
+        ok = bound < 0
         code[idx[rest[ok]]] = 3
         proven[rest[ok]] = True
     failing = np.flatnonzero(~proven)
@@ -194,6 +203,23 @@ def _test_cells(system, candidate, c, exclude, lo, hi, s: VerifierSettings):
             bad &= ~exclude.contains(zf)
         code[idx[failing[bad]]] = 5
     return code, z
+
+
+def _contract(candidate: Candidate, c: float, lo: np.ndarray, hi: np.ndarray, s: VerifierSettings):
+    """Shrink each cell to a box containing `cell ∩ {V <= c}` (candidate's `contract`); `(lo, hi, empty)`.
+
+    Only `cell ∩ S` has to be proven, so testing and splitting the contracted box keeps the cover of S.
+    Empty intersections come back as degenerate boxes (flagged `empty`, counted as outside)."""
+    empty = np.zeros(lo.shape[0], bool)
+    if not s.contract:
+        return lo, hi, empty
+    out = candidate.contract(lo, hi, c)
+    if out is None:
+        return lo, hi, empty
+    clo, chi = np.maximum(np.asarray(out[0], np.float64), lo), np.minimum(np.asarray(out[1], np.float64), hi)
+    empty = np.any(clo > chi, axis=1)
+    chi[empty] = clo[empty] = np.clip(clo[empty], lo[empty], hi[empty])
+    return clo, chi, empty
 
 
 def _split(lo: np.ndarray, hi: np.ndarray):
@@ -300,7 +326,9 @@ def verify_level(system, candidate: Candidate, c: float, *, exclude: Region | No
             return done("inconclusive", f"cell budget max_cells={s.max_cells} exhausted")
         blo, bhi, bd = qlo[:s.batch], qhi[:s.batch], qdepth[:s.batch]
         qlo, qhi, qdepth = qlo[s.batch:], qhi[s.batch:], qdepth[s.batch:]
+        blo, bhi, empty = _contract(candidate, c, blo, bhi, s)
         code, z = _test_cells(system, candidate, c, exclude, blo, bhi, s)
+        code[empty] = 1
         stats["n_cells"] += blo.shape[0]
         stats["depth_reached"] = max(stats["depth_reached"], int(bd.max()))
         stats["n_outside"] += int(np.sum(code == 1))

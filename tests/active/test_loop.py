@@ -86,7 +86,9 @@ def test_first_fit_guard_queries_before_stopping():
 def test_same_seed_same_history():
     a = expand(_system(), _core(), DiskOracle(), _settings(budget=10))
     b = expand(_system(), _core(), DiskOracle(), _settings(budget=10))
-    strip = lambda h: [{k: v for k, v in r.items() if k != "seconds"} for r in h]
+    def strip(h):
+        return [{k: v for k, v in r.items() if k != "seconds"} for r in h]
+
     assert strip(a.history) == strip(b.history)
     np.testing.assert_array_equal(a.queried, b.queried)
     c = expand(_system(), _core(), DiskOracle(), _settings(budget=10, seed=8))

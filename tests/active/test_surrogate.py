@@ -27,7 +27,9 @@ def test_posterior_matches_closed_form(rng):
     post = gp.fit(X, y)
     Q = rng.uniform(-1, 1, (7, 2))
     s2, l = gp.info["outputscale"], gp.info["lengthscale"]
-    k = lambda A, B: s2 * np.exp(-0.5 * np.sum((A[:, None] - B[None]) ** 2, -1) / l**2)
+    def k(A, B):
+        return s2 * np.exp(-0.5 * np.sum((A[:, None] - B[None]) ** 2, -1) / l**2)
+
     Kt = k(X, X) + 1e-2 * np.eye(len(X))
     mu = k(Q, X) @ np.linalg.solve(Kt, y)
     var = s2 - np.einsum("ij,ji->i", k(Q, X), np.linalg.solve(Kt, k(X, Q)))
