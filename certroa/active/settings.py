@@ -22,8 +22,8 @@ class ExpansionSettings:
         n_archive (N_a), n_probes (N_m), q, xi, eps_sigma, d_div: UGFS presets of Section III-D.
         alpha: fixed GP observation noise = soft-label margin of eq. (gpmean).  It decides most of the
             outcome (issue 6, pitfall 5): small alpha lets oracle labels dominate the pseudo-labels and
-            lets sigma collapse near data; 1e-4 is the default after the sensitivity study in
-            `benchmarks/results/expansion.md`.
+            lets sigma collapse near data.  1e-4 is the default (best in Case I of the sensitivity study in
+            `benchmarks/results/expansion.md`); the 4-D and 6-D cases did better with 1e-5.
         batch (N_b): oracle queries per round.
         n_traj (N_traj): points subsampled, equally spaced in time, along each stable trajectory.
         q_s (Q_s): consecutive rounds with `max J < eps_sigma` that stop the loop (eq. stop).
