@@ -21,7 +21,8 @@ from certroa.regions import QuadraticSublevel
 
 BOUNDS_USED = ("Lie derivative: min of the Lipschitz bound g(z) + (sup||Hess V|| sup||f|| + sup||grad V|| sup||Df||) "
                "r_2 and the quadratic candidate's direct interval bounds (quadratic part + mean-value remainder, "
-               "Taylor remainder with sup||D2f||); f, Df, D2f enclosed by interval replay of the CasADi graph")
+               "Taylor remainder with sup||D2f||, second-order Taylor form of g with interval Hess g); cells contracted "
+               "to cell ∩ {V <= c}; f, Df, D2f enclosed by interval replay of the CasADi graph")
 
 
 def level_inside(P: np.ndarray, exclude: QuadraticSublevel) -> float:

@@ -10,6 +10,13 @@ Over a box with centre z and half-widths h (`x = z + d`, `|d_i| <= h_i`):
 `lie_upper` splits `g(x) = 2 x^T P f(x) = -x^T Q x + 2 (P x) . r(x)`, `Q = -(A^T P + P A)`, `r = f - A x`:
 the quadratic part is bounded exactly-ish per box, r by the interval mean value `r(z) + [Df - A](x - z)` or the
 Taylor bound `||r|| <= B2 ||x||^2 / 2`; min-combined with the natural interval extension of the CasADi graph of g.
+A third bound (`second_order=True`) is the Taylor form with Lagrange remainder of the CasADi graph of g:
+`sup g <= g_hi(z) + |grad g(z)| . h + h^T |Hess g|_box h / 2` (interval replay of g, grad g, Hess g); its
+error is O(h^2) instead of O(h), which cuts the Case III cell count about 5x.
+
+`v_lo` is also bounded through the eigen factor `P = R^T R`: `V >= sum_k dist(0, (R x)_k range)^2`, tight
+for thin ellipsoids; `contract` uses the same rows as slabs `|R_k x| <= b_k` to shrink a cell to a box around
+`cell ∩ {V <= c}` (interval propagation, one slab and one axis at a time).
 Round-off: eigenvalues and norms of P get a relative slack of `1e-9`, float sums `1e-12`.
 """
 
@@ -27,7 +34,8 @@ _SUM = 1e-12
 
 
 class QuadraticCandidate(Candidate):
-    """`V(x) = x^T P x` for a symmetric positive-definite `P` `(n, n)`."""
+    """`V(x) = x^T P x` for a symmetric positive-definite `P` `(n, n)`; `second_order` adds the Taylor-form
+    Lie bound (module docstring)."""
 
     def __init__(self, P, second_order: bool = True):
         P = np.asarray(P, dtype=np.float64)

@@ -23,7 +23,12 @@ Cell test.  `D` is covered by axis boxes (cells), refined by bisection of the lo
     `g_hi(z)` encloses f(z) by interval evaluation and covers round-off of grad V(z) by `roundoff`;
   * a counterexample when its centre is in `S`, outside `E` and `g(z) >= 0` (rigorous lower bound);
   * otherwise split, up to `max_depth` bisections; cells still failing then leave the verdict inconclusive.
-Cells straddling the boundary of `{V <= c}` are tested whole.  All arithmetic is float64.
+Before the test each cell is contracted to the candidate's rigorous box around `cell ∩ {V <= c}`
+(`Candidate.contract`, setting `contract`): only that part has to be proven, so cells straddling the boundary
+are tested on what lies inside; a candidate without `contract` has its straddling cells tested whole.
+A system built by a linear change of coordinates (`systems.transform`) carries `meta["field_rel_error"]`
+delta (its exact field is `(I + G) f`, `||G|| <= delta`); every cell bound then adds
+`delta sup||grad V|| sup||f||`.  All arithmetic is float64.
 """
 
 from __future__ import annotations

@@ -50,3 +50,43 @@ def test_sublevel_box_is_the_bounding_box(case2):
 def test_rejects_indefinite_matrix():
     with pytest.raises(ConfigError, match="positive definite"):
         QuadraticCandidate(np.diag([1.0, -1.0]))
+
+
+def test_contract_keeps_every_point_of_the_sublevel_set(case2):
+    rng = np.random.default_rng(2)
+    P = lqr_matrix(case2)
+    cand, c = QuadraticCandidate(P), 0.3
+    half = cand.sublevel_box(c)[1]
+    z = rng.uniform(-half, half, (400, 4))
+    h = rng.uniform(0.02, 0.5, (400, 4)) * half
+    lo, hi = z - h, z + h
+    clo, chi = cand.contract(lo, hi, c)
+    empty = np.any(clo > chi, axis=1)
+    shrunk = 0
+    for k in range(lo.shape[0]):
+        X = rng.uniform(lo[k], hi[k], (3000, 4))
+        inS = X[cand.value(X) <= c]
+        if empty[k]:
+            assert inS.shape[0] == 0
+            continue
+        assert np.all(clo[k] >= lo[k]) and np.all(chi[k] <= hi[k])
+        assert np.all((inS >= clo[k]) & (inS <= chi[k]))
+        shrunk += np.prod((chi[k] - clo[k]) / (hi[k] - lo[k])) < 0.9
+    assert empty.sum() > 20 and shrunk > 20  # it does contract, not just return the cell
+    # the eigen-factor lower bound of V is rigorous and beats the centred form on thin cells
+    cb = cand.cell_bounds(lo, hi)
+    X = lo + rng.uniform(0, 1, (lo.shape[0], 4)) * (hi - lo)
+    assert np.all(cb.v_lo <= cand.value(X))
+
+
+def test_second_order_lie_bound_encloses_and_tightens(case2):
+    rng = np.random.default_rng(3)
+    P = lqr_matrix(case2)
+    z = rng.uniform(-0.6, 0.6, (300, 4))
+    lo, hi = z - 0.03, z + 0.03
+    second, first = QuadraticCandidate(P), QuadraticCandidate(P, second_order=False)
+    u2, u1 = second.lie_upper(case2, lo, hi), first.lie_upper(case2, lo, hi)
+    assert np.all(u2 <= u1) and np.mean(u2 < 0) > np.mean(u1 < 0) + 0.05
+    for k in range(lo.shape[0]):
+        X = np.vstack([rng.uniform(lo[k], hi[k], (300, 4)), lo[k], hi[k]])
+        assert second.lie(case2, X).max() <= u2[k]

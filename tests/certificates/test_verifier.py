@@ -69,3 +69,25 @@ def test_settings_are_validated():
         VerifierSettings(_mutation="nonsense")
     with pytest.raises(ConfigError):
         VerifierSettings(initial_split=0)
+
+
+def test_contraction_changes_the_work_not_the_verdict():
+    s = certroa.load_case("case2")
+    cand, E = QuadraticCandidate(lqr_matrix(s)), sep_neighbourhood(s)
+    on = verify_level(s, cand, 0.5, exclude=E)
+    off = verify_level(s, cand, 0.5, exclude=E, settings=VerifierSettings(contract=False))
+    assert on.verified and off.verified and on.n_cells < off.n_cells
+    assert verify_level(s, cand, 4.0, exclude=E).status == "refuted"
+
+
+def test_field_error_of_a_linear_change_is_charged():
+    from certroa.systems.transform import linear_change
+
+    s = generic(lambda x: ca.vertcat(-x[0] + 0.5 * x[1], -x[1]), 2, name="linear")
+    sy = linear_change(s, np.array([[2.0, 0.3], [0.1, 1.0]]))
+    assert sy.meta["field_rel_error"] > 0
+    cand = QuadraticCandidate(lqr_matrix(sy))
+    assert verify_level(sy, cand, 5.0, exclude=sep_neighbourhood(sy)).verified
+    sy.meta["field_rel_error"] = 10.0  # a field known only to 1000 %: nothing can be proven
+    assert not verify_level(sy, cand, 5.0, exclude=sep_neighbourhood(sy),
+                            settings=VerifierSettings(max_cells=20_000)).verified
