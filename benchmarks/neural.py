@@ -22,13 +22,19 @@ import torch
 
 import certroa
 from certroa.certificates.neural import certify_neural
+from certroa.regions import QuadraticSublevel, Union
 
 #: R, widths and budgets per configuration.  case1:paper is the paper preset (16 per layer, R = 0.5).
 CONFIGS = {
     "case1:paper": dict(R=0.5, widths=(16, 16), cegis_rounds=4),
     "case1:wide": dict(R=1.0, widths=(16, 16), cegis_rounds=4),
-    "case2:base": dict(R=0.5, widths=(16, 16), levels=8, cegis_rounds=4, verify_time_limit=300.0),
-    "case3:base": dict(R=0.3, widths=(16, 16), levels=6, cegis_rounds=4, verify_time_limit=240.0),
+    "case2:base": dict(R=0.5, widths=(16, 16), levels=8, cegis_rounds=4, verify_time_limit=300.0, exclusion="sep"),
+    "case3:base": dict(R=0.3, widths=(16, 16), levels=6, cegis_rounds=4, verify_time_limit=240.0, exclusion="sep"),
+    # default exclusion "quadratic": the verified quadratic certificate of the warm start is excluded
+    "case2:quad": dict(R=0.8, widths=(8, 8), steps=600, warm_steps=300, samples=4096, levels=5, cegis_rounds=2,
+                       verify_time_limit=90.0, quadratic_time_limit=90.0),
+    "case3:quad": dict(R=0.3, widths=(8, 8), steps=600, warm_steps=300, samples=4096, levels=5, cegis_rounds=1,
+                       verify_time_limit=60.0, quadratic_time_limit=60.0),
 }
 
 
@@ -40,23 +46,36 @@ def slice_percent(region, system, pair, samples: int, seed: int) -> float:
     return 100.0 * float(region.contains(X).mean())
 
 
-def run(config: str, out: Path, seed: int, overrides: dict) -> dict:
+def run(config: str, out: Path, seed: int, overrides: dict, warm: str = "lyapunov") -> dict:
     name = config.split(":")[0]
     system = certroa.load_case(name)
     kw = {**CONFIGS[config], **overrides}
     t0 = time.perf_counter()
-    region = certify_neural(system, seed=seed, curve_path=out / f"{config.replace(':', '_')}_curve.npz", **kw)
+    P = None
+    if warm == "optimised":  # the pipeline's path: warm start (and default exclusion) from the optimised quadratic
+        from certroa.certificates import lqr_matrix, optimise_quadratic
+
+        P, _ = optimise_quadratic(system, lqr_matrix(system, "lyap"), seed=seed)
+    region = certify_neural(system, P=P, seed=seed, curve_path=out / f"{config.replace(':', '_')}_curve.npz", **kw)
     wall = time.perf_counter() - t0
     path = region.save(out / f"{config.replace(':', '_')}.npz")
     back = certroa.load_region(path)
     ev = back.evidence
     slices = {system.evaluation.slice_name(p): slice_percent(back, system, p, system.evaluation.samples, seed)
               for p in system.evaluation.slices}
-    return {"config": config, "status": back.status, "level": ev["level"], "c_star": ev["c_star"],
+    union = None
+    if ev.get("exclude", {}).get("type") == "quadratic_sublevel":  # S and E are both verified: S ∪ E is in the ROA
+        E = QuadraticSublevel(np.asarray(ev["exclude"]["P"]), ev["exclude"]["c"])
+        both = Union([back, E]) if back.kind == "verified" else E
+        union = {system.evaluation.slice_name(p): slice_percent(both, system, p, system.evaluation.samples, seed)
+                 for p in system.evaluation.slices}
+    return {"config": config, "warm": warm, "status": back.status, "level": ev["level"], "c_star": ev["c_star"],
             "inside_ball": ev["inside_ball"], "R": ev["R"], "widths": ev["widths"], "train_s": ev["train_time_s"],
             "verify_s": ev["verify_time_s"], "train_cpu_s": ev["train_cpu_s"],
             "verify_cpu_s": ev["verify_cpu_s"], "wall_s": wall, "cells": ev["cells"], "slices": slices,
-            "mean": float(np.mean(list(slices.values()))), "history": ev["history"]}
+            "mean": float(np.mean(list(slices.values()))),
+            "union_with_exclusion": union, "union_mean": None if union is None else float(np.mean(list(union.values()))),
+            "exclusion_s": ev.get("exclusion_time_s"), "history": ev["history"]}
 
 
 def main() -> None:
@@ -64,13 +83,15 @@ def main() -> None:
     ap.add_argument("--configs", nargs="+", default=list(CONFIGS))
     ap.add_argument("--out", type=Path, default=Path("/tmp/certroa_neural"))
     ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--warm", choices=["lyapunov", "optimised"], default="lyapunov",
+                    help="warm-start P: Lyapunov function of A, or the optimised quadratic (optimise_quadratic)")
     ap.add_argument("--set", nargs="*", default=[], help="NeuralSettings overrides, key=json-value")
     args = ap.parse_args()
     torch.set_num_threads(1)
     args.out.mkdir(parents=True, exist_ok=True)
     overrides = {k: json.loads(v) for k, v in (s.split("=", 1) for s in args.set)}
     for config in args.configs:
-        row = run(config, args.out, args.seed, overrides)
+        row = run(config, args.out, args.seed, overrides, args.warm)
         print(json.dumps({k: v for k, v in row.items() if k != "history"}, default=float))
         with open(args.out / "results.jsonl", "a") as fh:
             fh.write(json.dumps(row, default=float) + "\n")

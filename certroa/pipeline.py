@@ -34,7 +34,7 @@ def _log(msg: str, config: PipelineConfig) -> None:
         tqdm.write(msg, file=sys.stderr)
 
 
-def _run_methods(system, config, impls, context, timings) -> tuple[dict, dict]:
+def _run_methods(system, config, impls, context, timings, out_dir) -> tuple[dict, dict]:
     outputs, errors = {}, {}
     bar = tqdm(config.methods, desc=f"{system.name}: methods", disable=not config.progress, file=sys.stderr)
     for name in bar:
@@ -43,6 +43,7 @@ def _run_methods(system, config, impls, context, timings) -> tuple[dict, dict]:
         try:
             out = impls[name](system, config, context)
             outputs[name] = out
+            out.region.save(out_dir / "regions" / f"{name}.npz")  # at once: a long run shows progress on disk
             context["regions"][name] = out.region
         except StageUnavailable as exc:
             errors[name] = ("unavailable", str(exc))
@@ -102,7 +103,7 @@ def run_pipeline(case, out, config: PipelineConfig | None = None, impls: dict | 
     oracle = oracle if oracle is not None else default_oracle(system, n_jobs=config.n_jobs)
     context = {"regions": {}, "oracle": oracle, "outputs": {}}
 
-    outputs, errors = _run_methods(system, config, impls, context, timings)
+    outputs, errors = _run_methods(system, config, impls, context, timings, out_dir)
     context["outputs"] = outputs
 
     t0 = time.perf_counter()
@@ -114,7 +115,7 @@ def run_pipeline(case, out, config: PipelineConfig | None = None, impls: dict | 
             methods[name] = results.empty_method(*errors[name])
             continue
         o = outputs[name]
-        path = o.region.save(out_dir / "regions" / f"{name}.npz")
+        path = out_dir / "regions" / f"{name}.npz"
         ev = evaluate_region(o.region, slices, samples, config.seed, grid=config.grid, box_samples=config.box_samples)
         methods[name] = {"status": o.region.status, "kind": o.region.kind, "region": str(path.relative_to(out_dir)),
                          **ev, "queries": o.queries, "history": o.history, "summary": o.summary, "truth": None,

@@ -150,12 +150,17 @@ class QuadraticCandidate(Candidate):
 
     def lie_upper(self, system, lo, hi):
         """`(m,)` rigorous upper bounds of `sup 2 x^T P f(x)` over each box (module docstring)."""
-        tg = self._lie_tape(system)
-        _, natural = tg.interval(lo, hi)
-        out = np.minimum(np.minimum(natural.reshape(-1), self._remainder_upper(system, lo, hi)),
-                         self._taylor_upper(system, lo, hi))
-        if self.second_order:
-            out = np.minimum(out, self._second_order_upper(system, lo, hi))
+        out = np.full(lo.shape[0], np.inf)
+        rest = np.arange(lo.shape[0])
+        if self.second_order:  # usually the tightest: the other bounds only where it does not prove
+            out = self._second_order_upper(system, lo, hi)
+            rest = np.flatnonzero(~(out < 0))
+        if rest.size:
+            L, H = lo[rest], hi[rest]
+            _, natural = self._lie_tape(system).interval(L, H)
+            other = np.minimum(np.minimum(natural.reshape(-1), self._remainder_upper(system, L, H)),
+                               self._taylor_upper(system, L, H))
+            out[rest] = np.minimum(out[rest], other)
         return out
 
     def _second_order_tapes(self, system):

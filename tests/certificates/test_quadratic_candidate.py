@@ -86,7 +86,8 @@ def test_second_order_lie_bound_encloses_and_tightens(case2):
     lo, hi = z - 0.03, z + 0.03
     second, first = QuadraticCandidate(P), QuadraticCandidate(P, second_order=False)
     u2, u1 = second.lie_upper(case2, lo, hi), first.lie_upper(case2, lo, hi)
-    assert np.all(u2 <= u1) and np.mean(u2 < 0) > np.mean(u1 < 0) + 0.05
+    assert not np.any((u1 < 0) & (u2 >= 0))  # everything the first-order bounds prove stays proven
+    assert np.all((u2 < 0) | (u2 <= u1)) and np.mean(u2 < 0) > np.mean(u1 < 0) + 0.05
     for k in range(lo.shape[0]):
         X = np.vstack([rng.uniform(lo[k], hi[k], (300, 4)), lo[k], hi[k]])
         assert second.lie(case2, X).max() <= u2[k]

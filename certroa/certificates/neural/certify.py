@@ -10,7 +10,8 @@ Steps.
 3. Falsify by sampling (`falsify_samples` states of B_R); any state of `{V <= c*}` with `Vdot >= 0` goes
    back into training without a verifier call.  Otherwise ask the shared verifier (`verify_level`) for
    `Vdot < 0` on `{V <= c*}` inside the domain box `[-R, R]^n`,
-   minus the verified SEP neighbourhood.  Refuted or inconclusive: feed the counterexample cells back
+   minus the verified set E (`resolve_exclusion`; default the verified quadratic certificate of the warm
+   start P, so the thin shell around the SEP, where Vdot is tiny and cells must be tiny, is never tested).  Refuted or inconclusive: feed the counterexample cells back
    (their centres and `CEX_PER_CELL` uniform states in each), train `steps // 2` more, repeat, up to
    `cegis_rounds` times.
 4. If `c*` still does not verify, bisect `c` in `(0, c*)` (`levels` steps) for the largest verified level.
@@ -40,6 +41,8 @@ from certroa.certificates.neural.settings import NeuralSettings
 from certroa.certificates.neural.train import Trainer, falsify, sphere_samples
 from certroa.certificates.sep_neighbourhood import lyapunov_matrix, sep_neighbourhood
 from certroa.certificates.verifier import VerifierSettings, verify_level
+from certroa.errors import ConfigError, VerificationError
+from certroa.regions import Ball, QuadraticSublevel
 
 CEX_PER_CELL = 16
 
@@ -87,6 +90,52 @@ def _verify(system, cand, c, exclude, R, vs):
     return verify_level(system, cand, c, exclude=exclude, domain=dom, settings=vs)
 
 
+def resolve_exclusion(system, exclude, P: np.ndarray, s: NeuralSettings):
+    """The verified set E the verifier excludes, and a JSON-able description of it.
+
+    `exclude` may be a verified `QuadraticSublevel` / `Ball` (used as given; the verifier checks its kind),
+    "quadratic" (the largest verified sublevel set of `x^T P x`, `certify_quadratic` with the SEP
+    neighbourhood excluded), "sep" (`sep_neighbourhood`), or None (the setting `exclusion`).  "quadratic"
+    falls back to "sep" when no level of the quadratic verifies within `quadratic_time_limit`.
+    """
+    choice = s.exclusion if exclude is None else exclude
+    if isinstance(choice, (QuadraticSublevel, Ball)):
+        return choice, _describe(choice, "given")
+    if choice == "quadratic":
+        from certroa.certificates.certificate import certify_quadratic
+
+        try:
+            q = certify_quadratic(system, P, method="neural exclusion (quadratic warm start)", rel_tol=s.quadratic_rel_tol,
+                                  settings=VerifierSettings(time_limit=s.quadratic_time_limit))
+            return q, _describe(q, "quadratic")
+        except VerificationError:
+            choice = "sep"
+    if choice == "sep":
+        E = sep_neighbourhood(system)
+        return E, _describe(E, "sep")
+    raise ConfigError(f"exclude must be a verified QuadraticSublevel/Ball, 'quadratic', 'sep' or None, got {choice!r}")
+
+
+def _describe(E, how: str) -> dict:
+    d = {"how": how, "type": E.type_name, "status": E.status}
+    if isinstance(E, QuadraticSublevel):
+        d.update(P=np.asarray(E.P).tolist(), c=float(E.c))
+    else:
+        d.update(center=np.asarray(E.center).tolist(), radius=float(E.radius))
+    return d
+
+
+def _level_inside(cand, E, rng, m: int = 20000) -> float:
+    """Sampled `min V` on the boundary of E (a starting guess for the level bisection, not a proof)."""
+    d = rng.standard_normal((m, cand.n))
+    d /= np.linalg.norm(d, axis=1, keepdims=True)
+    if isinstance(E, QuadraticSublevel):
+        X = np.linalg.solve(np.linalg.cholesky(E.P).T, d.T).T * np.sqrt(E.c)
+    else:
+        X = np.asarray(E.center) + E.radius * d
+    return 0.999 * float(cand.value(X).min())
+
+
 def _cex_states(verdict, rng, per_cell: int) -> np.ndarray:
     lo, hi = np.asarray(verdict.counterexample_lo), np.asarray(verdict.counterexample_hi)
     pts = [np.asarray(verdict.counterexamples).reshape(-1, lo.shape[1] if lo.size else 0)] if lo.size else []
@@ -116,7 +165,9 @@ def _certify(system, *, P=None, exclude=None, verifier: VerifierSettings | None 
     Args:
         system: the `System`.
         P: `(n, n)` quadratic warm start (e.g. the optimised quadratic certificate's P); None: Lyapunov of A.
-        exclude: verified SEP neighbourhood (None: `sep_neighbourhood(system)`).
+        exclude: the verified set E the verifier excludes (`resolve_exclusion`): a verified
+            `QuadraticSublevel`/`Ball`, "quadratic" (largest verified level set of `x^T P x`), "sep" (the SEP
+            neighbourhood), or None (the setting `exclusion`, default "quadratic").
         verifier: `VerifierSettings` of every verifier call (None: defaults with `time_limit` per call of
             the setting `verify_time_limit`).
         progress: tqdm bars while training.
@@ -127,7 +178,9 @@ def _certify(system, *, P=None, exclude=None, verifier: VerifierSettings | None 
     s = NeuralSettings.for_system(system, **overrides)
     if P is None:
         P = lyapunov_matrix(system.A, np.eye(system.n))
-    exclude = sep_neighbourhood(system) if exclude is None else exclude
+    t_ex = time.perf_counter()
+    exclude, exclusion_info = resolve_exclusion(system, exclude, P, s)
+    t_ex = time.perf_counter() - t_ex
     # roundoff 1e-9 (not 1e-12): float64 gradients of a network can lose more digits than a quadratic form
     vs = verifier or VerifierSettings(time_limit=s.verify_time_limit, roundoff=1e-9)
     rng = np.random.default_rng(s.seed + 1)
@@ -172,7 +225,8 @@ def _certify(system, *, P=None, exclude=None, verifier: VerifierSettings | None 
     best_c, best = (c_try, verdict) if verdict.verified else (0.0, None)
     if best is None:  # bisection for the largest verified level below c*
         clock.start("verify")
-        lo_c, hi_c = 0.0, c_try
+        # below the V-level of E's boundary, {V <= c} \\ E is (nearly) empty: start the bisection there
+        lo_c, hi_c = min(_level_inside(cand, exclude, rng), 0.5 * c_try), c_try
         for _ in range(s.levels):
             mid = 0.5 * (lo_c + hi_c)
             v = _verify(system, cand, mid, exclude, s.R, vs)
@@ -182,6 +236,11 @@ def _certify(system, *, P=None, exclude=None, verifier: VerifierSettings | None 
                 lo_c, best_c, best = mid, mid, v
             else:
                 hi_c = mid
+        if best is None and lo_c > 0:  # the start itself (a guess from samples: verified like any level)
+            v = _verify(system, cand, lo_c, exclude, s.R, vs)
+            history.append({"round": "bisection start", "c": lo_c, "status": v.status, "reason": v.reason,
+                            "cells": v.n_cells, "time_s": v.time_s})
+            best_c, best = (lo_c, v) if v.verified else (0.0, None)
         clock.stop()
 
     if curve_path is not None:
@@ -194,7 +253,8 @@ def _certify(system, *, P=None, exclude=None, verifier: VerifierSettings | None 
                 "cells": final.n_cells, "cells_proven": final.n_proven, "cells_proven_direct": final.n_proven_direct,
                 "depth": final.depth_reached, "bounds": "forward-mode interval propagation (V, grad V, Hess V), "
                 "centred-form Lie-derivative bound, Lipschitz bound of the shared verifier",
-                "exclude": exclude.evidence, "train_time_s": clock.wall["train"], "verify_time_s": clock.wall["verify"],
+                "exclude": exclusion_info, "exclusion_time_s": t_ex,
+                "train_time_s": clock.wall["train"], "verify_time_s": clock.wall["verify"],
                 "train_cpu_s": clock.cpu["train"], "verify_cpu_s": clock.cpu["verify"],
                 "history": history, "settings": s.as_dict(), "verdict": final.evidence()}
     lo, hi = -s.R * np.ones(system.n), s.R * np.ones(system.n)

@@ -39,6 +39,13 @@ class NeuralSettings:
         sphere_cells: cell budget of the branch and bound for the guaranteed `min_{||x|| = R} V`.
         sphere_bound_max_n: largest n for which that guaranteed bound is computed (see `certify.py`).
         verify_time_limit: seconds per verifier call before it answers inconclusive.
+        exclusion: the verified set E excluded by the verifier when `certify_neural` gets no `exclude=`:
+            "quadratic" (default: the largest verified sublevel set of the warm-start quadratic `x^T P x`,
+            `certify_quadratic`, so V only has to decrease on `{V <= c} \\ E`, away from the SEP where Vdot is
+            tiny; falls back to "sep" when no level of the quadratic verifies) or "sep" (the small SEP
+            neighbourhood, `sep_neighbourhood`).
+        quadratic_time_limit: seconds per verifier call of that quadratic bisection.
+        quadratic_rel_tol: relative tolerance of that bisection (`largest_level`).
     """
 
     widths: tuple[int, ...] = (16, 16)
@@ -63,6 +70,9 @@ class NeuralSettings:
     sphere_cells: int = 40_000
     sphere_bound_max_n: int = 3
     verify_time_limit: float = 600.0
+    exclusion: str = "quadratic"
+    quadratic_time_limit: float = 60.0
+    quadratic_rel_tol: float = 0.1
 
     def __post_init__(self):
         if not self.widths or min(self.widths) < 1:
@@ -70,6 +80,10 @@ class NeuralSettings:
         for name in ("eps", "R", "lr", "temperature", "verify_time_limit"):
             if not getattr(self, name) > 0:
                 raise ConfigError(f"neural.{name} must be > 0, got {getattr(self, name)}")
+        if self.exclusion not in ("quadratic", "sep"):
+            raise ConfigError(f"neural.exclusion must be 'quadratic' or 'sep', got {self.exclusion!r}")
+        if not (self.quadratic_time_limit > 0 and self.quadratic_rel_tol > 0):
+            raise ConfigError("neural.quadratic_time_limit and neural.quadratic_rel_tol must be > 0")
         for name in ("samples", "sphere_samples", "resample"):
             if getattr(self, name) < 1:
                 raise ConfigError(f"neural.{name} must be >= 1, got {getattr(self, name)}")

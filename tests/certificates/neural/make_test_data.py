@@ -2,9 +2,12 @@
 
     OPENBLAS_NUM_THREADS=1 python tests/certificates/neural/make_test_data.py [case1 case2 case3]
 
-case1 is a full `certify_neural` run with a small network; case2 and case3 are the warm-started network only
-(8 + 8 tanh units fitted to the linearisation's quadratic Lyapunov function) at 0.9 x its sampled minimum on
-the sphere of radius R, verified once here: full CEGIS runs in 4-D / 6-D take too long for test data.  The
+case1 is a full `certify_neural` run with a small network.  case2 / case3 take a verified `NeuralSublevel`
+made by `certify_neural` with the default quadratic exclusion (a file given as `case2=PATH`, e.g. from
+benchmarks/neural.py), and store it at the largest of a few levels `<= its level` that re-verifies within
+`TEST_TIME` seconds (tests must stay fast); the exclusion (P, c) travels in the evidence and is re-verified by
+the test.  Without a file, the warm-started network only (8 + 8 tanh units) is tried with the SEP
+neighbourhood, as before.  The
 tests re-verify every stored level with the shared verifier and check it against the oracle, so nothing
 here is trusted.
 """
@@ -39,9 +42,36 @@ def warm_only(name: str) -> NeuralSublevel | None:
     return NeuralSublevel(net, c, lo, hi, name=f"{name}_neural_test", evidence={"level": c, "R": R, "widths": [8, 8]})
 
 
+TEST_TIME = 25.0
+
+
+def from_run(name: str, path: str) -> NeuralSublevel | None:
+    from certroa.certificates.neural.certify import resolve_exclusion
+    from certroa.regions import QuadraticSublevel
+
+    system, run = certroa.load_case(name), certroa.load_region(path)
+    info = run.evidence["exclude"]
+    E = QuadraticSublevel(np.asarray(info["P"]), info["c"])
+    cand = NeuralCandidate(run.net)
+    for f in (1.0, 0.8, 0.6, 0.4):
+        c = f * run.c
+        v = verify_level(system, cand, c, exclude=E, domain=(run.lo, run.hi),
+                         settings=VerifierSettings(roundoff=1e-9, time_limit=TEST_TIME))
+        print(name, f, c, v.status, v.reason, v.n_cells, v.time_s)
+        if v.verified:
+            _, desc = resolve_exclusion(system, E, None, NeuralSettings())
+            return NeuralSublevel(run.net, c, run.lo, run.hi, name=f"{name}_neural_test",
+                                  evidence={"level": c, "R": run.evidence["R"], "widths": run.evidence["widths"],
+                                            "exclude": desc, "source_level": run.c})
+    return None
+
+
 if __name__ == "__main__":
-    for name in sys.argv[1:] or list(RADIUS):
-        if name == "case1":
+    for arg in sys.argv[1:] or list(RADIUS):
+        name, _, path = arg.partition("=")
+        if path:
+            region = from_run(name, path)
+        elif name == "case1":
             region = certify_neural(certroa.load_case(name), R=0.5, widths=(8, 8), steps=600, warm_steps=200,
                                     samples=4096, cegis_rounds=3, levels=6, verify_time_limit=60.0, progress=False)
             region = region if region.kind == "verified" else None

@@ -11,11 +11,12 @@ import numpy as np
 import pytest
 
 import certroa
-from certroa.certificates import sep_neighbourhood
+from certroa.certificates import QuadraticCandidate, sep_neighbourhood
 from certroa.certificates.neural import NeuralCandidate, NeuralSublevel
 from certroa.certificates.neural.network import NetworkArrays
 from certroa.certificates.verifier import VerifierSettings, verify_level
 from certroa.oracle import SimulationOracle
+from certroa.regions import QuadraticSublevel
 
 DATA = Path(__file__).resolve().parents[2] / "data"
 
@@ -24,6 +25,19 @@ def _load(name) -> NeuralSublevel:
     region = certroa.load_region(DATA / f"neural_{name}.npz")
     assert isinstance(region, NeuralSublevel) and region.kind == "verified"
     return region
+
+
+def _exclusion(system, region):
+    """The set E the stored certificate was verified with, itself re-verified here (a quadratic certificate
+    must prove its own decrease outside the SEP neighbourhood), else the SEP neighbourhood."""
+    info = region.evidence.get("exclude") or {}
+    if info.get("type") != "quadratic_sublevel":
+        return sep_neighbourhood(system)
+    E = QuadraticSublevel(np.asarray(info["P"]), info["c"])
+    v = verify_level(system, QuadraticCandidate(E.P), E.c, exclude=sep_neighbourhood(system),
+                     settings=VerifierSettings(time_limit=120))
+    assert v.verified, f"stored exclusion does not verify: {v.reason}"
+    return E
 
 
 def _uniform_in(region, m, rng):
@@ -36,18 +50,21 @@ def _uniform_in(region, m, rng):
     return np.vstack(out)[:m]
 
 
-# Only cases with a stored verified neural certificate: none for case2/case3 yet (their verification did not
-# finish on the shared machine; see benchmarks/results/neural.md).  Add them here when make_test_data.py has
-# produced tests/data/neural_case2.npz / neural_case3.npz.
-@pytest.mark.parametrize("name", ["case1"])
+# Every case with a stored verified neural certificate (make_test_data.py); case2 was verified with the quadratic
+# exclusion (re-verified here too).  case3: see benchmarks/results/neural.md.
+STORED = ["case1", "case2"]
+
+
+@pytest.mark.parametrize("name", STORED)
 def test_stored_certificate_reverifies_and_passes_battery(cases, name, rng):
     system, region = cases[name], _load(name)
-    E = sep_neighbourhood(system)
+    E = _exclusion(system, region)
     verdict = verify_level(system, NeuralCandidate(region.net), region.c, exclude=E, domain=(region.lo, region.hi),
-                           settings=VerifierSettings(time_limit=120))
+                           settings=VerifierSettings(time_limit=120, roundoff=1e-9))
     assert verdict.verified, verdict.reason
     X = _uniform_in(region, 10_000, rng)
-    res = SimulationOracle(system).label(X, safe_region=E)
+    # the oracle's early exit uses only the independent SEP neighbourhood, not the certificate's exclusion
+    res = SimulationOracle(system).label(X, safe_region=sep_neighbourhood(system))
     assert res.labels.shape == (10_000,)
     assert np.all(res.labels == 1), f"{int(np.sum(res.labels != 1))} unstable states inside the certificate"
 

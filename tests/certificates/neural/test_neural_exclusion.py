@@ -1,0 +1,50 @@
+"""The verifier's excluded set E for the neural certificate (`resolve_exclusion`) and loading without imports."""
+
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from certroa.certificates import sep_neighbourhood
+from certroa.certificates.neural import NeuralSettings
+from certroa.certificates.neural.certify import resolve_exclusion
+from certroa.certificates.sep_neighbourhood import lyapunov_matrix
+from certroa.errors import ConfigError
+from certroa.regions import QuadraticSublevel
+
+DATA = Path(__file__).resolve().parents[2] / "data"
+
+
+def test_quadratic_exclusion_is_a_verified_set_larger_than_the_sep_neighbourhood(cases, rng):
+    system = cases["case1"]
+    P = lyapunov_matrix(system.A, np.eye(system.n))
+    s = NeuralSettings.for_system(system, quadratic_time_limit=30.0)
+    E, info = resolve_exclusion(system, None, P, s)  # default setting: "quadratic"
+    assert isinstance(E, QuadraticSublevel) and E.kind == "verified" and info["how"] == "quadratic"
+    assert np.allclose(np.asarray(info["P"]), E.P) and info["c"] == E.c
+    sep = sep_neighbourhood(system)
+    X = rng.uniform(-1, 1, (20_000, system.n))
+    # E contains the SEP neighbourhood's samples and strictly more
+    assert np.all(E.contains(X[sep.contains(X)])) and E.contains(X).sum() > 2 * sep.contains(X).sum()
+
+
+def test_sep_and_given_exclusions_and_bad_choices(cases):
+    system = cases["case1"]
+    s = NeuralSettings.for_system(system)
+    E, info = resolve_exclusion(system, "sep", None, s)
+    assert info["how"] == "sep" and E.kind == "verified"
+    E2, info2 = resolve_exclusion(system, E, None, s)
+    assert E2 is E and info2["how"] == "given"
+    with pytest.raises(ConfigError):
+        resolve_exclusion(system, "nearby", None, s)
+    with pytest.raises(ConfigError):
+        NeuralSettings.for_system(system, exclusion="nearby")
+
+
+def test_load_region_finds_neural_sublevel_without_prior_import():
+    code = f"import certroa; r = certroa.load_region({str(DATA / 'neural_case1.npz')!r}); print(type(r).__name__)"
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
+    assert out.returncode == 0, out.stderr
+    assert out.stdout.strip() == "NeuralSublevel"
