@@ -74,7 +74,8 @@ def run(config: str, out: Path, seed: int, overrides: dict, warm: str = "lyapuno
             "verify_s": ev["verify_time_s"], "train_cpu_s": ev["train_cpu_s"],
             "verify_cpu_s": ev["verify_cpu_s"], "wall_s": wall, "cells": ev["cells"], "slices": slices,
             "mean": float(np.mean(list(slices.values()))),
-            "union_with_exclusion": union, "union_mean": None if union is None else float(np.mean(list(union.values()))),
+            "union_with_exclusion": union,
+            "union_mean": None if union is None else float(np.mean(list(union.values()))),
             "exclusion_s": ev.get("exclusion_time_s"), "history": ev["history"]}
 
 

@@ -11,10 +11,11 @@ Steps.
    back into training without a verifier call.  Otherwise ask the shared verifier (`verify_level`) for
    `Vdot < 0` on `{V <= c*}` inside the domain box `[-R, R]^n`,
    minus the verified set E (`resolve_exclusion`; default the verified quadratic certificate of the warm
-   start P, so the thin shell around the SEP, where Vdot is tiny and cells must be tiny, is never tested).  Refuted or inconclusive: feed the counterexample cells back
-   (their centres and `CEX_PER_CELL` uniform states in each), train `steps // 2` more, repeat, up to
-   `cegis_rounds` times.
-4. If `c*` still does not verify, bisect `c` in `(0, c*)` (`levels` steps) for the largest verified level.
+   start P, so the thin shell around the SEP, where Vdot is tiny and cells must be tiny, is never tested).
+   Refuted or inconclusive: feed the counterexample cells back (their centres and `CEX_PER_CELL` uniform
+   states in each), train `steps // 2` more, repeat, up to `cegis_rounds` times.
+4. If `c*` still does not verify, bisect `c` in `(c_E, c*)` (`levels` steps) for the largest verified level,
+   `c_E` the sampled min of V on the boundary of E (then `c_E` itself is tried if nothing above verified).
 5. The answer is a `NeuralSublevel` of kind `verified` only when a level verified; otherwise a region of
    kind `reference`, status `refuted`/`inconclusive`, with the same evidence.
 
@@ -105,7 +106,8 @@ def resolve_exclusion(system, exclude, P: np.ndarray, s: NeuralSettings):
         from certroa.certificates.certificate import certify_quadratic
 
         try:
-            q = certify_quadratic(system, P, method="neural exclusion (quadratic warm start)", rel_tol=s.quadratic_rel_tol,
+            q = certify_quadratic(system, P, method="neural exclusion (quadratic warm start)",
+                                  rel_tol=s.quadratic_rel_tol,
                                   settings=VerifierSettings(time_limit=s.quadratic_time_limit))
             return q, _describe(q, "quadratic")
         except VerificationError:

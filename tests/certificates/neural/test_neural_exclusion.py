@@ -48,3 +48,20 @@ def test_load_region_finds_neural_sublevel_without_prior_import():
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
     assert out.returncode == 0, out.stderr
     assert out.stdout.strip() == "NeuralSublevel"
+
+
+def test_certify_neural_default_path_excludes_the_quadratic_certificate_and_reverifies(cases):
+    from certroa.certificates.neural import NeuralCandidate, certify_neural
+    from certroa.certificates.verifier import VerifierSettings, verify_level
+
+    system = cases["case1"]
+    region = certify_neural(system, R=0.5, widths=(8, 8), steps=200, warm_steps=150, samples=1024,
+                            sphere_samples=256, cegis_rounds=1, levels=3, verify_time_limit=30.0,
+                            quadratic_time_limit=30.0, falsify_samples=20_000, progress=False)
+    info = region.evidence["exclude"]
+    assert info["how"] == "quadratic" and info["type"] == "quadratic_sublevel"
+    assert region.kind == "verified", region.evidence["history"]
+    E = QuadraticSublevel(np.asarray(info["P"]), info["c"])
+    v = verify_level(system, NeuralCandidate(region.net), region.c, exclude=E, domain=(region.lo, region.hi),
+                     settings=VerifierSettings(time_limit=60, roundoff=1e-9))
+    assert v.verified, v.reason
