@@ -1,7 +1,12 @@
 """Lyapunov certificates: candidates (quadratic, neural), the sound verifier, SEP neighbourhood, level sets."""
 
 from certroa.certificates.candidate import Candidate, CellBounds
-from certroa.certificates.certificate import certificate_region, certify_quadratic
+from certroa.certificates.certificate import (
+    certificate_region,
+    certify_quadratic,
+    pull_back_quadratic,
+    push_exclusion,
+)
 from certroa.certificates.levels import LevelResult, largest_level, level_on_sphere_lower_bound
 from certroa.certificates.lqr import lqr_matrix
 from certroa.certificates.optimised import optimise_quadratic
@@ -11,4 +16,5 @@ from certroa.certificates.verifier import Verdict, VerifierSettings, verify_leve
 
 __all__ = ["Candidate", "CellBounds", "QuadraticCandidate", "Verdict", "VerifierSettings", "verify_level",
            "largest_level", "level_on_sphere_lower_bound", "LevelResult", "sep_neighbourhood", "lqr_matrix",
-           "optimise_quadratic", "certify_quadratic", "certificate_region"]
+           "optimise_quadratic", "certify_quadratic", "certificate_region", "push_exclusion",
+           "pull_back_quadratic"]

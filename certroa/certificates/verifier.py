@@ -310,6 +310,8 @@ def verify_level(system, candidate: Candidate, c: float, *, exclude: Region | No
         flo, fhi = _faces(lo0, hi0, s.initial_split)
         depth = np.zeros(flo.shape[0], int)
         while flo.shape[0]:
+            if s.time_limit is not None and time.perf_counter() - t0 > s.time_limit:  # the face check counts too
+                return done("inconclusive", f"time limit {s.time_limit} s reached (domain boundary check)")
             cb = candidate.cell_bounds(flo, fhi)
             fail = ~(cb.v_lo > c)
             stats["n_cells"] += flo.shape[0]
