@@ -84,7 +84,10 @@ def run_neural(system, config, context) -> MethodOutput:
     # warm start from the optimised quadratic certificate when it verified (paper: from the quadratic V)
     q = context["regions"].get("quadratic")
     P = getattr(q, "P", None) if q is not None and q.kind == "verified" else None
-    region = certify_neural(system, P=P, progress=config.progress, **overrides)
+    # the quadratic stage already proved the largest level of x^T P x: reuse it as the exclusion set
+    # instead of letting certify_neural certify the same set a second time
+    exclude = q if P is not None and st.exclusion == "quadratic" else None
+    region = certify_neural(system, P=P, exclude=exclude, progress=config.progress, **overrides)
     region.name = "neural"
     ev = region.evidence
     summary = {k: ev[k] for k in ("level", "c_star", "R", "cells") if k in ev}
