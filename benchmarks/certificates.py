@@ -37,10 +37,10 @@ def slice_percent(region, system, pair, samples: int, seed: int) -> tuple[float,
     return mc, exact
 
 
-def run_case(name: str, out: Path, time_limit: float, seed: int) -> dict:
+def run_case(name: str, out: Path, max_cells: int, seed: int) -> dict:
     system = certroa.load_case(name)
     E = sep_neighbourhood(system)
-    settings = VerifierSettings(time_limit=time_limit)
+    settings = VerifierSettings(max_cells=max_cells)
     res = {}
     t0 = time.perf_counter()
     P_lqr = lqr_matrix(system)
@@ -90,7 +90,7 @@ def main():
     ap = argparse.ArgumentParser(description=__doc__)
     ap.add_argument("--cases", nargs="+", default=["case1", "case2", "case3"])
     ap.add_argument("--out", default="/tmp/certroa_quadratic")
-    ap.add_argument("--time-limit", type=float, default=90.0, help="seconds per verifier call")
+    ap.add_argument("--max-cells", type=int, default=1_000_000, help="cell budget per verifier call")
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--battery", action="store_true", help="only run the soundness battery on saved results")
     a = ap.parse_args()
@@ -99,7 +99,7 @@ def main():
         return battery_on_saved(out, a.cases, seed=a.seed)
     out.mkdir(parents=True, exist_ok=True)
     for name in a.cases:
-        rows = run_case(name, out, a.time_limit, a.seed)
+        rows = run_case(name, out, a.max_cells, a.seed)
         (out / f"{name}.json").write_text(json.dumps(rows, indent=1, default=str))
         for key in ("lqr", "optimised"):
             r = rows[key]

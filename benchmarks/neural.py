@@ -28,13 +28,13 @@ from certroa.regions import QuadraticSublevel, Union
 CONFIGS = {
     "case1:paper": dict(R=0.5, widths=(16, 16), cegis_rounds=4),
     "case1:wide": dict(R=1.0, widths=(16, 16), cegis_rounds=4),
-    "case2:base": dict(R=0.5, widths=(16, 16), levels=8, cegis_rounds=4, verify_time_limit=300.0, exclusion="sep"),
-    "case3:base": dict(R=0.3, widths=(16, 16), levels=6, cegis_rounds=4, verify_time_limit=240.0, exclusion="sep"),
+    "case2:base": dict(R=0.5, widths=(16, 16), levels=8, cegis_rounds=4, verify_max_cells=1_000_000, exclusion="sep"),
+    "case3:base": dict(R=0.3, widths=(16, 16), levels=6, cegis_rounds=4, verify_max_cells=1_000_000, exclusion="sep"),
     # default exclusion "quadratic": the verified quadratic certificate of the warm start is excluded
     "case2:quad": dict(R=0.8, widths=(8, 8), steps=600, warm_steps=300, samples=4096, levels=5, cegis_rounds=2,
-                       verify_time_limit=90.0, quadratic_time_limit=90.0),
+                       verify_max_cells=300_000, quadratic_max_cells=1_000_000),
     "case3:quad": dict(R=0.3, widths=(8, 8), steps=600, warm_steps=300, samples=4096, levels=5, cegis_rounds=1,
-                       verify_time_limit=60.0, quadratic_time_limit=60.0),
+                       verify_max_cells=300_000, quadratic_max_cells=1_000_000),
 }
 
 

@@ -39,41 +39,34 @@ def _quadratic_output(region, variant: str, settings: dict) -> MethodOutput:
     return MethodOutput(region=region, summary=summary, settings=settings)
 
 
-def _verifier_settings(config):
-    VerifierSettings = require("certroa.certificates", "VerifierSettings", "the verifier, issue 4")
-    # smoke: cap each verifier call; the bisection then stops early (a smaller, still verified level)
-    return VerifierSettings(time_limit=10.0 if config.smoke else 120.0)
+def _certificate_settings(system, config):
+    CertificateSettings = require("certroa.certificates", "CertificateSettings", "the verifier, issue 4")
+    return CertificateSettings.for_system(system, **config.stage_overrides("certificate",
+                                                                          known_fields(CertificateSettings)))
 
 
-def _rel_tol(config) -> float:
-    """Relative tolerance of the level bisection (smoke: coarse, fewer verifier calls)."""
-    return 0.25 if config.smoke else 0.03
+def _certify(system, P, st, method: str):
+    certify_quadratic = require("certroa.certificates", "certify_quadratic", "verifier, issue 4")
+    return certify_quadratic(system, P, method=method, settings=st.verifier(), rel_tol=st.rel_tol,
+                             bracket_samples=st.bracket_samples, seed=st.seed, max_calls=st.max_calls)
 
 
 def run_lqr(system, config, context) -> MethodOutput:
     """LQR baseline: `A^T P + P A = -I` (python-control `lyap`), largest verified level of `x^T P x`."""
     lqr_matrix = require("certroa.certificates", "lqr_matrix", "LQR baseline, issue 4")
-    certify_quadratic = require("certroa.certificates", "certify_quadratic", "verifier, issue 4")
-    P = lqr_matrix(system, "lyap")
-    vs = _verifier_settings(config)
-    region = certify_quadratic(system, P, method="lqr (lyap, Q = I)", settings=vs, rel_tol=_rel_tol(config))
-    return _quadratic_output(region, "lqr", {"variant": "lyap", "Q": "identity", "time_limit": vs.time_limit,
-                                             "rel_tol": _rel_tol(config)})
+    st = _certificate_settings(system, config)
+    region = _certify(system, lqr_matrix(system, "lyap"), st, "lqr (lyap, Q = I)")
+    return _quadratic_output(region, "lqr", {"variant": "lyap", "Q": "identity", **st.as_dict()})
 
 
 def run_quadratic(system, config, context) -> MethodOutput:
     """Optimised quadratic: P from sampled SDP rounds (cvxpy + clarabel) started at the LQR P, then verified."""
     lqr_matrix = require("certroa.certificates", "lqr_matrix", "LQR baseline, issue 4")
     optimise_quadratic = require("certroa.certificates", "optimise_quadratic", "quadratic baseline, issue 4")
-    certify_quadratic = require("certroa.certificates", "certify_quadratic", "verifier, issue 4")
-    kw = {"rounds": 2} if config.smoke else {}  # otherwise the stage's default number of SDP rounds
-    P, hist = optimise_quadratic(system, lqr_matrix(system, "lyap"), seed=int(config.seed), **kw)
-    rounds = kw.get("rounds", len(hist))
-    vs = _verifier_settings(config)
-    region = certify_quadratic(system, P, method="optimised quadratic (sampled SDP)", settings=vs,
-                               rel_tol=_rel_tol(config))
-    return _quadratic_output(region, "quadratic", {"rounds": rounds, "seed": int(config.seed),
-                                                   "time_limit": vs.time_limit, "rel_tol": _rel_tol(config)})
+    st = _certificate_settings(system, config)
+    P, hist = optimise_quadratic(system, lqr_matrix(system, "lyap"), seed=st.seed, rounds=st.sdp_rounds)
+    region = _certify(system, P, st, "optimised quadratic (sampled SDP)")
+    return _quadratic_output(region, "quadratic", {"rounds": len(hist), **st.as_dict()})
 
 
 def run_neural(system, config, context) -> MethodOutput:

@@ -4,6 +4,8 @@
 and labels them with `certroa.oracle.SimulationOracle`.  The oracle's early "stable" exit uses only an
 *independently* verified set (`sep_neighbourhood(system)` by default), never the region under test.
 Every certificate's tests call `assert_sound`; the mutation tests call `battery` and expect failures.
+`decrease_battery` is a second, separate check (see its comment block): `Vdot >= 0` at uniform samples of a
+verified level minus its exclusion refutes the verifier's decrease claim itself.
 """
 
 from __future__ import annotations
@@ -75,3 +77,55 @@ def assert_sound(system, region, n: int = 10_000, seed: int = 0) -> BatteryResul
     assert r.X.shape[0] == n
     assert r.n_unstable == 0, f"{r.n_unstable} of {n} samples of {region.name} are unstable, e.g. {r.X[r.labels != 1][:3]}"
     return r
+
+
+# -- second check: the Lyapunov decrease condition at the same uniform samples ---------------------------------
+# A `verified` verdict of `verify_level(system, candidate, c, exclude=E)` claims `Vdot = grad V . f < 0` on
+# `{V <= c} \ E`.  A sample of that set with `Vdot >= 0` refutes the claim as directly as an unstable label
+# refutes "in the ROA" (the ROA conclusion rests on the decrease condition), and it is a check the oracle cannot
+# make: a set can lie in the ROA while the certificate's decrease claim on it is false.  Used by the mutation tests
+# where the purpose-built system is globally stable, so only the decrease claim can be refuted.
+
+
+class CandidateSublevel:
+    """Duck-typed region `{x : V(x) <= c}` of a candidate, for `region_samples` (`contains`, `bounding_box`).
+
+    The bounding box is the candidate's rigorous `sublevel_box(c)` (it must have one)."""
+
+    def __init__(self, candidate, c: float):
+        self.candidate, self.c, self.n = candidate, float(c), candidate.n
+        box = candidate.sublevel_box(self.c)
+        if box is None:
+            raise TypeError("CandidateSublevel needs a candidate with sublevel_box")
+        self._box = (np.asarray(box[0], float), np.asarray(box[1], float))
+
+    def bounding_box(self):
+        return self._box
+
+    def contains(self, X):
+        return self.candidate.value(np.atleast_2d(np.asarray(X, float))) <= self.c
+
+
+@dataclass
+class DecreaseResult:
+    X: np.ndarray  # (m, dim) samples of region \ exclude
+    lie: np.ndarray  # (m,) float64 Vdot = grad V . f at the samples
+
+    @property
+    def violating(self) -> np.ndarray:
+        return self.lie >= 0
+
+    @property
+    def n_violating(self) -> int:
+        return int(np.sum(self.violating))
+
+
+def decrease_battery(system, candidate, region, exclude=None, n: int = 10_000, seed: int = 0) -> DecreaseResult:
+    """Sample `n` uniform states of `region` (same sampler as `battery`), drop those in `exclude` (the
+    verifier's exclusion set, or None), and evaluate `Vdot = candidate.lie(system, X)` (float64) at the rest.
+
+    `n_violating` counts samples with `Vdot >= 0`: each one contradicts "Vdot < 0 on region minus exclude"."""
+    X = region_samples(region, n, seed)
+    if exclude is not None:
+        X = X[~exclude.contains(X)]
+    return DecreaseResult(X, np.asarray(candidate.lie(system, X), np.float64))

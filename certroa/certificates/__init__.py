@@ -12,9 +12,10 @@ from certroa.certificates.lqr import lqr_matrix
 from certroa.certificates.optimised import optimise_quadratic
 from certroa.certificates.quadratic_candidate import QuadraticCandidate
 from certroa.certificates.sep_neighbourhood import sep_neighbourhood
+from certroa.certificates.settings import CertificateSettings
 from certroa.certificates.verifier import Verdict, VerifierSettings, verify_level
 
 __all__ = ["Candidate", "CellBounds", "QuadraticCandidate", "Verdict", "VerifierSettings", "verify_level",
            "largest_level", "level_on_sphere_lower_bound", "LevelResult", "sep_neighbourhood", "lqr_matrix",
            "optimise_quadratic", "certify_quadratic", "certificate_region", "push_exclusion",
-           "pull_back_quadratic"]
+           "pull_back_quadratic", "CertificateSettings"]

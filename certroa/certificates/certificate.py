@@ -47,26 +47,47 @@ def certificate_region(P: np.ndarray, verdict: Verdict, *, method: str, exclude=
 
 
 def certify_quadratic(system, P, *, method: str = "quadratic", exclude=None, c_init: float | None = None,
-                      rel_tol: float = 0.03, settings: VerifierSettings = VerifierSettings(time_limit=120.0),
-                      name: str | None = None) -> QuadraticSublevel:
+                      rel_tol: float = 0.03, settings: VerifierSettings = VerifierSettings(),
+                      name: str | None = None, c_upper: float | str | None = "sampled", bracket_samples: int = 20_000,
+                      seed: int = 0, max_calls: int = 40) -> QuadraticSublevel:
     """Largest verified sublevel set of `x^T P x` as a Region (see module docstring).
 
     Args:
         exclude: verified SEP set; default `sep_neighbourhood(system)`.
-        c_init: first level of the bisection; default 4x the largest level inside the exclusion.
-        rel_tol, settings: passed to `largest_level` / `verify_level`.
+        c_init: first level of the bisection; default half the bracket `c_upper`, else 4x the largest level
+            inside the exclusion.
+        rel_tol, settings, max_calls: passed to `largest_level` / `verify_level` (`settings.max_cells` is the
+            per-call budget).
+        c_upper: upper end of the search: "sampled" (the sampled decrease limit `optimised.sampled_level` on
+            `bracket_samples` seeded samples: a level above which some sample has `Vdot >= 0`; it only
+            bounds the search, nothing sampled is claimed), a number, or None (bracket by doubling).
     """
     t0 = time.perf_counter()
     P = np.asarray(P, float)
     exclude = sep_neighbourhood(system) if exclude is None else exclude
     t_sep = time.perf_counter() - t0
     cand = QuadraticCandidate(P)
-    c_init = 4 * level_inside(cand.P, exclude) if c_init is None else c_init
-    res = largest_level(system, cand, c_init=c_init, exclude=exclude, rel_tol=rel_tol, settings=settings)
+    c_in = level_inside(cand.P, exclude)
+    if c_upper == "sampled":
+        c_upper = None
+        if bracket_samples > 0:
+            from certroa.certificates.optimised import sampled_level
+
+            w = system.evaluation.window
+            c_max = float(np.max(np.linalg.eigvalsh(cand.P))) * system.n * w * w  # covers the window cube
+            r_ex = float(np.sqrt(c_in / np.max(np.linalg.eigvalsh(cand.P))))  # a ball inside the exclusion
+            c_s = sampled_level(system, cand.P, c_max, int(bracket_samples), np.random.default_rng(seed), r_ex)
+            c_upper = c_s if c_s > 4 * c_in * (1 + 2 * rel_tol) else None
+    if c_init is None:
+        c_init = 0.5 * c_upper if c_upper is not None else 4 * c_in
+    res = largest_level(system, cand, c_init=c_init, exclude=exclude, rel_tol=rel_tol, settings=settings,
+                        c_upper=c_upper, max_iter=max_calls)
     timings = {"sep_neighbourhood_s": t_sep, "bisection_s": res.time_s,
                "final_verification_s": None if res.verdict is None else res.verdict.time_s}
+    search = {"c_upper": c_upper, "c_init": c_init, "rel_tol": rel_tol, "max_cells": settings.max_cells,
+              "bracket_samples": bracket_samples, "seed": seed}
     return certificate_region(cand.P, res.verdict, method=method, exclude=exclude, name=name,
-                              extra={"history": res.history, "timings": timings})
+                              extra={"history": res.history, "timings": timings, "search": search})
 
 
 # -- proofs in linearly changed coordinates (certroa.systems.transform, x = T y) ----------------------------

@@ -30,19 +30,26 @@ class LevelResult:
 
 
 def largest_level(system, candidate: Candidate, *, c_init: float, exclude=None, domain=None, rel_tol: float = 0.02,
-                  max_iter: int = 40, settings: VerifierSettings = VerifierSettings()) -> LevelResult:
+                  max_iter: int = 40, settings: VerifierSettings = VerifierSettings(),
+                  c_upper: float | None = None) -> LevelResult:
     """Largest c in a geometric bisection that `verify_level` proves.
 
     Args:
         c_init: first level tried (e.g. the exclusion's size in V units, or a sampled guess).
         rel_tol: stop when `c_hi / c_lo <= 1 + rel_tol`.
         max_iter: verifier calls at most.
+        c_upper: optional level treated as not provable without a call (e.g. a sampled decrease limit, above
+            which a state with `Vdot >= 0` is known): the search stays below it.  Only the search is bounded;
+            every level returned is still proven.
     """
     if not c_init > 0 or not rel_tol > 0:
         raise ConfigError("largest_level needs c_init > 0 and rel_tol > 0")
+    if c_upper is not None and not c_upper > 0:
+        raise ConfigError("largest_level: c_upper must be > 0")
     t0 = time.perf_counter()
     hist, best = [], (0.0, None)
-    lo, hi = 0.0, np.inf
+    lo, hi = 0.0, (np.inf if c_upper is None else float(c_upper))
+    c_init = c_init if hi == np.inf else min(float(c_init), hi / (1 + 2 * rel_tol))
     c = float(c_init)
     for _ in range(max_iter):
         v = verify_level(system, candidate, c, exclude=exclude, domain=domain, settings=settings)

@@ -6,6 +6,7 @@
   limit cycle at r = a), with fast tangential flow near it.
 * `QuarticCandidate`: `V = sum_i x_i^4` with exact cell bounds (each term is monotone in |x_i|); its sublevel
   sets are squircles whose corners poke out of a disk first, inside one corner cell of the verifier grid.
+* `DentCandidate`: `V = |x|^2` with a narrow C^2 dent where grad V turns sharply (mutation (a), region level).
 """
 
 from __future__ import annotations
@@ -54,4 +55,51 @@ class QuarticCandidate(Candidate):
 
     def sublevel_box(self, c):
         half = (max(c, 0.0) ** 0.25) * (1 + 1e-9) * np.ones(self.n)
+        return -half, half
+
+
+# -- a quadratic candidate with a narrow C^2 dent (mutation (a), Hessian term dropped) ----------------------
+# bump phi(u) = (1 - |u|^2)^3 on |u| < 1 (0 outside; C^2 since (1 - s)^3 has a double zero of its derivative at s = 1):
+#   grad phi = -6 u (1 - s)^2,  |grad phi| = 6 t (1 - t^2)^2 <= 6 / sqrt(5) * 16 / 25 = 1.7173 (max at t = 1/sqrt 5);
+#   Hess phi = -6 (1 - s)^2 I + 24 (1 - s) u u^T: eigenvalues -6 (1 - s)^2 and (1 - s)(30 s - 6), |.| <= 6.
+_PHI_GRAD, _PHI_HESS = 1.7174, 6.0
+
+
+class DentCandidate(Candidate):
+    """`V(x) = |x|^2 - a phi((x - x0) / w)`, phi the C^2 bump above: a disk-like candidate whose gradient
+    turns sharply inside the small ball `|x - x0| < w` (the dent).
+
+    Rigorous cell bounds (boxes `[lo, hi]`): with `q(x) = |x|^2` exactly bounded by the nearest and farthest
+    points of the box, and `meet = dist(x0, box) < w` (the box touches the dent's support),
+    `v in [q_lo - a meet, q_hi]`, `||grad V|| <= 2 |x|_max + meet a 1.7174 / w`,
+    `||Hess V|| <= 2 + meet 6 a / w^2`.  `V >= |x|^2 - a` gives `sublevel_box(c) = [-sqrt(c + a), sqrt(c + a)]^n`.
+    """
+
+    def __init__(self, x0, a: float, w: float):
+        self.x0, self.a, self.w = np.asarray(x0, float), float(a), float(w)
+        self.n = self.x0.size
+
+    def value(self, X):
+        X = np.asarray(X, float)
+        U = (X - self.x0) / self.w
+        s = np.sum(U * U, 1)
+        return np.sum(X * X, 1) - self.a * np.where(s < 1, (1 - np.minimum(s, 1)) ** 3, 0.0)
+
+    def grad(self, X):
+        X = np.asarray(X, float)
+        U = (X - self.x0) / self.w
+        s = np.minimum(np.sum(U * U, 1), 1.0)
+        return 2 * X + (6 * self.a / self.w) * U * ((1 - s) ** 2)[:, None]
+
+    def cell_bounds(self, lo, hi):
+        near0, far = np.clip(0.0, lo, hi), np.maximum(np.abs(lo), np.abs(hi))
+        meet = (np.linalg.norm(np.clip(self.x0, lo, hi) - self.x0, axis=1) < self.w * (1 + 1e-9)).astype(float)
+        s = 1 + 1e-12
+        q_lo, q_hi = np.sum(near0**2, 1), np.sum(far**2, 1)
+        return CellBounds(q_lo / s - self.a * meet * s, q_hi * s,
+                          (2 * np.sqrt(q_hi) + meet * self.a * _PHI_GRAD / self.w) * s,
+                          (2 + meet * _PHI_HESS * self.a / self.w**2) * s * np.ones(lo.shape[0]))
+
+    def sublevel_box(self, c):
+        half = np.sqrt(max(c + self.a, 0.0)) * (1 + 1e-9) * np.ones(self.n)
         return -half, half

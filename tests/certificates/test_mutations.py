@@ -3,16 +3,23 @@
 (c) zero margin at the SEP (`skip_sep_cells`: cells around the SEP accepted without a verified neighbourhood):
     on `ring_system` the mutated verifier accepts {|x|^2 <= 1}; the soundness battery finds unstable states
     in it; the correct verifier refutes the same level.
-(a) Hessian term dropped and (b) l2 Lipschitz constant with the l-inf half-width: on purpose-built cells the
-    mutated cell test claims `Vdot < 0` on a cell that contains a point with `Vdot > 0` (dense check);
-    the correct cell test does not.  (Region-level versions: see the report in benchmarks/results/quadratic.md.)
+(a) Hessian term dropped (`drop_hessian`), region level: on the saturated flow `f = -tanh(x)` with the
+    dented candidate `DentCandidate(x0=(4, 4), a=20, w=2)` (purpose_built.py) the mutated verifier *verifies*
+    `{V <= 100}` minus the SEP neighbourhood; the decrease battery (tests/soundness.py) finds samples of that
+    set with `Vdot >= 0` (all inside the dent); the correct verifier with the same settings refutes the level,
+    with a counterexample inside the dent.  The refuted claim is the decrease condition, not "in the ROA": the
+    flow is globally stable, so no oracle label can refute it (see benchmarks/results/quadratic.md).
+    Also shown at cell level (skewed quadratic P on the saturated flow).
+(b) l2 Lipschitz constant with the l-inf half-width (`linf_radius`): cell level only - on a purpose-built
+    cell the mutated cell test claims `Vdot < 0` on a cell that contains a point with `Vdot > 0` (dense check);
+    the correct cell test does not.  Why no region-level version: benchmarks/results/quadratic.md.
 """
 
 import casadi as ca
 import numpy as np
 import pytest
-from purpose_built import ring_system
-from soundness import battery
+from purpose_built import DentCandidate, ring_system
+from soundness import CandidateSublevel, battery, decrease_battery
 
 from certroa.certificates import QuadraticCandidate, VerifierSettings, sep_neighbourhood, verify_level
 from certroa.certificates.verifier import _test_cells
@@ -48,9 +55,37 @@ def test_zero_sep_margin_accepts_a_level_the_battery_refutes():
     assert np.all((r > 0.2) & (r < 0.4))  # the counterexamples are where Vdot really is >= 0
 
 
+def _saturated():
+    return generic(lambda x: ca.vertcat(-ca.tanh(x[0]), -ca.tanh(x[1])), 2, name="saturated")
+
+
+# initial_split 7 is left out on purpose: there one examined centre lands in the dent and even the mutated
+# verifier refutes (measured); the leak needs every centre to miss the violating set, as any mutation test must
+@pytest.mark.parametrize("initial_split", [2, 4, 8])
+def test_dropped_hessian_term_accepts_a_level_the_decrease_battery_refutes(initial_split):
+    # V = |x|^2 - a phi((x - x0)/w): grad V turns over the dent (|Hess V| up to 2 + 6 a / w^2 = 32) where the
+    # flow is saturated (|f| ~ sqrt 2, Df ~ sech^2(4) ~ 1e-3), so only the dropped term sup|Hess V| sup|f| sees
+    # that grad V . f changes sign inside a cell
+    system = _saturated()
+    E = sep_neighbourhood(system)
+    x0, w = np.array([4.0, 4.0]), 2.0
+    cand, c = DentCandidate(x0, a=20.0, w=w), 100.0
+    broken = verify_level(system, cand, c, exclude=E,
+                          settings=VerifierSettings(initial_split=initial_split, _mutation="drop_hessian"))
+    assert broken.status == "verified"
+    res = decrease_battery(system, cand, CandidateSublevel(cand, c), E, n=4000, seed=0)
+    assert res.X.shape[0] > 3900  # E removes only a few samples
+    assert res.n_violating >= 10  # 28 measured (seed 0): about 0.5 % of {V <= c} has Vdot >= 0
+    assert np.all(np.linalg.norm(res.X[res.violating] - x0, axis=1) < w)  # all of them in the dent
+    correct = verify_level(system, cand, c, exclude=E, settings=VerifierSettings(initial_split=initial_split))
+    assert correct.status == "refuted"
+    assert np.all(np.linalg.norm(correct.counterexamples - x0, axis=1) < w)
+    assert np.all(cand.lie(system, correct.counterexamples) >= 0)
+
+
 def test_dropped_hessian_term_proves_a_violated_cell():
     # saturated flow: Df ~ 0 far out, so grad V . f changes only through grad V (the Hessian term)
-    system = generic(lambda x: ca.vertcat(-ca.tanh(x[0]), -ca.tanh(x[1])), 2, name="saturated")
+    system = _saturated()
     cand = QuadraticCandidate(np.array([[1.0, 2.0], [2.0, 5.0]]))
     lo, hi = np.array([8.8, -3.3]), np.array([9.2, -2.9])
     assert _dense_max_lie(system, cand, lo, hi) > 0.5
@@ -75,3 +110,25 @@ def test_linf_radius_proves_a_violated_cell(frac):
     assert _dense_max_lie(system, cand, lo, hi) > 0
     assert _cell_code(system, cand, lo, hi, "linf_radius") == PROVEN
     assert _cell_code(system, cand, lo, hi, None) != PROVEN
+
+
+def test_dent_candidate_bounds_hold_on_sampled_boxes():
+    # the region-level (a) test blames the mutation, so the candidate's own bounds must be rigorous:
+    # dense samples of random boxes around the dent stay within v_lo..v_hi, grad_sup and hess_sup
+    cand = DentCandidate(np.array([4.0, 4.0]), a=20.0, w=2.0)
+    rng = np.random.default_rng(3)
+    lo = rng.uniform(0.5, 6.5, (40, 2))
+    hi = lo + rng.uniform(0.05, 2.0, (40, 2))
+    cb = cand.cell_bounds(lo, hi)
+    e = 1e-5
+    for k in range(40):
+        X = lo[k] + (hi[k] - lo[k]) * rng.uniform(0, 1, (400, 2))
+        v, g = cand.value(X), cand.grad(X)
+        assert np.all(v >= cb.v_lo[k]) and np.all(v <= cb.v_hi[k])
+        assert np.all(np.linalg.norm(g, axis=1) <= cb.grad_sup[k])
+        Hs = np.stack([(cand.grad(X + e * u) - cand.grad(X - e * u)) / (2 * e) for u in np.eye(2)], 1)
+        assert np.all(np.linalg.norm(Hs, ord=2, axis=(1, 2)) <= cb.hess_sup[k] * (1 + 1e-6))
+    # the gradient formula itself, against central differences of V
+    X = rng.uniform(2.5, 5.5, (50, 2))
+    num = np.stack([(cand.value(X + e * u) - cand.value(X - e * u)) / (2 * e) for u in np.eye(2)], 1)
+    assert np.allclose(num, cand.grad(X), atol=1e-6)

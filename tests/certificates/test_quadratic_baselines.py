@@ -8,7 +8,7 @@ import certroa
 from certroa.certificates import VerifierSettings, certify_quadratic, lqr_matrix, optimise_quadratic
 from certroa.errors import ConfigError, VerificationError
 
-FAST = VerifierSettings(time_limit=10.0)
+FAST = VerifierSettings(max_cells=100_000)  # a cell budget: the same proof on any machine
 
 
 @pytest.mark.parametrize("case", ["case1", "case2", "case3"])

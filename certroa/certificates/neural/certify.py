@@ -97,7 +97,7 @@ def resolve_exclusion(system, exclude, P: np.ndarray, s: NeuralSettings):
     `exclude` may be a verified `QuadraticSublevel` / `Ball` (used as given; the verifier checks its kind),
     "quadratic" (the largest verified sublevel set of `x^T P x`, `certify_quadratic` with the SEP
     neighbourhood excluded), "sep" (`sep_neighbourhood`), or None (the setting `exclusion`).  "quadratic"
-    falls back to "sep" when no level of the quadratic verifies within `quadratic_time_limit`.
+    falls back to "sep" when no level of the quadratic verifies within `quadratic_max_cells` per call.
     """
     choice = s.exclusion if exclude is None else exclude
     if isinstance(choice, (QuadraticSublevel, Ball)):
@@ -108,7 +108,7 @@ def resolve_exclusion(system, exclude, P: np.ndarray, s: NeuralSettings):
         try:
             q = certify_quadratic(system, P, method="neural exclusion (quadratic warm start)",
                                   rel_tol=s.quadratic_rel_tol,
-                                  settings=VerifierSettings(time_limit=s.quadratic_time_limit))
+                                  settings=VerifierSettings(max_cells=s.quadratic_max_cells))
             return q, _describe(q, "quadratic")
         except VerificationError:
             choice = "sep"
@@ -170,8 +170,8 @@ def _certify(system, *, P=None, exclude=None, verifier: VerifierSettings | None 
         exclude: the verified set E the verifier excludes (`resolve_exclusion`): a verified
             `QuadraticSublevel`/`Ball`, "quadratic" (largest verified level set of `x^T P x`), "sep" (the SEP
             neighbourhood), or None (the setting `exclusion`, default "quadratic").
-        verifier: `VerifierSettings` of every verifier call (None: defaults with `time_limit` per call of
-            the setting `verify_time_limit`).
+        verifier: `VerifierSettings` of every verifier call (None: defaults with the cell budget
+            `verify_max_cells` per call).
         progress: tqdm bars while training.
         curve_path: where to save the training curve (`.npz`), or None.
         **overrides: any `NeuralSettings` field.
@@ -184,7 +184,7 @@ def _certify(system, *, P=None, exclude=None, verifier: VerifierSettings | None 
     exclude, exclusion_info = resolve_exclusion(system, exclude, P, s)
     t_ex = time.perf_counter() - t_ex
     # roundoff 1e-9 (not 1e-12): float64 gradients of a network can lose more digits than a quadratic form
-    vs = verifier or VerifierSettings(time_limit=s.verify_time_limit, roundoff=1e-9)
+    vs = verifier or VerifierSettings(max_cells=s.verify_max_cells, roundoff=1e-9)
     rng = np.random.default_rng(s.seed + 1)
 
     clock = _Clock()

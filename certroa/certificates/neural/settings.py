@@ -38,13 +38,14 @@ class NeuralSettings:
         levels: bisection steps of the largest verified level (used when c* itself does not verify).
         sphere_cells: cell budget of the branch and bound for the guaranteed `min_{||x|| = R} V`.
         sphere_bound_max_n: largest n for which that guaranteed bound is computed (see `certify.py`).
-        verify_time_limit: seconds per verifier call before it answers inconclusive.
+        verify_max_cells: cells one verifier call may examine before it answers inconclusive (a cell budget,
+            not seconds, so the answer does not depend on the machine's speed).
         exclusion: the verified set E excluded by the verifier when `certify_neural` gets no `exclude=`:
             "quadratic" (default: the largest verified sublevel set of the warm-start quadratic `x^T P x`,
             `certify_quadratic`, so V only has to decrease on `{V <= c} \\ E`, away from the SEP where Vdot is
             tiny; falls back to "sep" when no level of the quadratic verifies) or "sep" (the small SEP
             neighbourhood, `sep_neighbourhood`).
-        quadratic_time_limit: seconds per verifier call of that quadratic bisection.
+        quadratic_max_cells: cell budget per verifier call of that quadratic bisection.
         quadratic_rel_tol: relative tolerance of that bisection (`largest_level`).
     """
 
@@ -69,21 +70,22 @@ class NeuralSettings:
     levels: int = 12
     sphere_cells: int = 40_000
     sphere_bound_max_n: int = 3
-    verify_time_limit: float = 600.0
+    verify_max_cells: int = 300_000
     exclusion: str = "quadratic"
-    quadratic_time_limit: float = 60.0
+    quadratic_max_cells: int = 1_000_000
     quadratic_rel_tol: float = 0.1
 
     def __post_init__(self):
         if not self.widths or min(self.widths) < 1:
             raise ConfigError(f"neural.widths must be positive integers, got {self.widths}")
-        for name in ("eps", "R", "lr", "temperature", "verify_time_limit"):
+        for name in ("eps", "R", "lr", "temperature"):
             if not getattr(self, name) > 0:
                 raise ConfigError(f"neural.{name} must be > 0, got {getattr(self, name)}")
         if self.exclusion not in ("quadratic", "sep"):
             raise ConfigError(f"neural.exclusion must be 'quadratic' or 'sep', got {self.exclusion!r}")
-        if not (self.quadratic_time_limit > 0 and self.quadratic_rel_tol > 0):
-            raise ConfigError("neural.quadratic_time_limit and neural.quadratic_rel_tol must be > 0")
+        if not (self.verify_max_cells >= 1 and self.quadratic_max_cells >= 1 and self.quadratic_rel_tol > 0):
+            raise ConfigError("neural.verify_max_cells, neural.quadratic_max_cells must be >= 1 and "
+                              "neural.quadratic_rel_tol > 0")
         for name in ("samples", "sphere_samples", "resample"):
             if getattr(self, name) < 1:
                 raise ConfigError(f"neural.{name} must be >= 1, got {getattr(self, name)}")

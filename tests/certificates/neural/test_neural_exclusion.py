@@ -20,7 +20,7 @@ DATA = Path(__file__).resolve().parents[2] / "data"
 def test_quadratic_exclusion_is_a_verified_set_larger_than_the_sep_neighbourhood(cases, rng):
     system = cases["case1"]
     P = lyapunov_matrix(system.A, np.eye(system.n))
-    s = NeuralSettings.for_system(system, quadratic_time_limit=30.0)
+    s = NeuralSettings.for_system(system, quadratic_max_cells=500_000)
     E, info = resolve_exclusion(system, None, P, s)  # default setting: "quadratic"
     assert isinstance(E, QuadraticSublevel) and E.kind == "verified" and info["how"] == "quadratic"
     assert np.allclose(np.asarray(info["P"]), E.P) and info["c"] == E.c
@@ -56,8 +56,8 @@ def test_certify_neural_default_path_excludes_the_quadratic_certificate_and_reve
 
     system = cases["case1"]
     region = certify_neural(system, R=0.5, widths=(8, 8), steps=200, warm_steps=150, samples=1024,
-                            sphere_samples=256, cegis_rounds=1, levels=3, verify_time_limit=30.0,
-                            quadratic_time_limit=30.0, falsify_samples=20_000, progress=False)
+                            sphere_samples=256, cegis_rounds=1, levels=3, verify_max_cells=200_000,
+                            quadratic_max_cells=500_000, falsify_samples=20_000, progress=False)
     info = region.evidence["exclude"]
     assert info["how"] == "quadratic" and info["type"] == "quadratic_sublevel"
     assert region.kind == "verified", region.evidence["history"]
