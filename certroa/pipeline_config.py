@@ -19,8 +19,10 @@ SMOKE = {"samples": 20_000, "grid": 0, "box_samples": 4_000, "truth_grid": 41, "
 #: per-stage overrides in smoke mode; only keys the stage's settings class knows are passed on
 SMOKE_STAGE_OVERRIDES = {
     "neural": {"steps": 150, "warm_steps": 50, "samples": 2048, "sphere_samples": 256, "cegis_rounds": 0,
-               "levels": 3, "verify_max_cells": 20_000, "quadratic_max_cells": 100_000, "sphere_cells": 20_000, "falsify_samples": 20_000},
-    "expansion": {"iterations": 5, "n_init_probes": 300, "fit_iters": 20, "batch": 5, "history_every": 3},
+               "levels": 3, "verify_max_cells": 20_000, "quadratic_max_cells": 100_000, "sphere_cells": 20_000,
+               "falsify_samples": 20_000},
+    "expansion": {"iterations": 5, "n_init_probes": 300, "fit_iters": 20, "batch": 5, "history_every": 3,
+                  "n_traj": 40},
     "certificate": {"max_cells": 100_000, "rel_tol": 0.25, "sdp_rounds": 2, "bracket_samples": 5_000},
 }
 

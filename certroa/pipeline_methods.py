@@ -74,8 +74,9 @@ def run_neural(system, config, context) -> MethodOutput:
     NeuralSettings = require("certroa.certificates.neural", "NeuralSettings", "neural certificate, issue 5")
     overrides = config.stage_overrides("neural", known_fields(NeuralSettings))
     st = NeuralSettings.for_system(system, **overrides)
-    # warm start from the optimised quadratic certificate when it verified (paper: from the quadratic V)
-    q = context["regions"].get("quadratic")
+    # warm start from a verified quadratic certificate of this run (paper: from the quadratic V); which one
+    # is the setting `warm_start` (optimised by default)
+    q = context["regions"].get(st.warm_start)
     P = getattr(q, "P", None) if q is not None and q.kind == "verified" else None
     # the quadratic stage already proved the largest level of x^T P x: reuse it as the exclusion set
     # instead of letting certify_neural certify the same set a second time
@@ -84,7 +85,7 @@ def run_neural(system, config, context) -> MethodOutput:
     region.name = "neural"
     ev = region.evidence
     summary = {k: ev[k] for k in ("level", "c_star", "R", "cells") if k in ev}
-    summary["warm_start"] = "quadratic" if P is not None else "lyapunov(A)"
+    summary["warm_start"] = st.warm_start if P is not None else "lyapunov(A)"
     return MethodOutput(region=region, summary=summary, settings=_settings_dict(st))
 
 
@@ -103,12 +104,32 @@ def choose_core(system, regions: dict, seed: int = 0, samples: int = 5_000):
     return cands[int(np.argmax(sizes))]
 
 
+def _query_bar(system, st, config):
+    """A tqdm bar over the query budget, updated after every expansion round (None when progress is off)."""
+    if not config.progress:
+        return None
+    import sys
+
+    from tqdm.auto import tqdm
+
+    bar = tqdm(total=int(st.budget), desc=f"{system.name}: expansion queries", leave=False, file=sys.stderr)
+
+    def update(row):
+        bar.n = int(row["queries_used"])
+        post = {"round": row["round"], "points": row["points"]}
+        if row.get("roa_mean") is not None:
+            post["roa_%"] = round(row["roa_mean"], 1)
+        bar.set_postfix(post)
+        bar.refresh()
+    return update
+
+
 def run_proposed(system, config, context) -> MethodOutput:
     expand = require("certroa.active", "expand", "GP expansion, issue 6")
     ExpansionSettings = require("certroa.active", "ExpansionSettings", "GP expansion, issue 6")
     core_name, core = choose_core(system, context["regions"], seed=int(config.seed))
     st = ExpansionSettings.from_system(system, **config.stage_overrides("expansion", known_fields(ExpansionSettings)))
-    res = expand(system, core, context["oracle"], st)
+    res = expand(system, core, context["oracle"], st, progress=_query_bar(system, st, config))
     region = res.readout
     region.name = "proposed"
     summary = {"core": core_name, "stop_reason": res.stop_reason, "rounds": len(res.history) - 1,

@@ -25,7 +25,10 @@ class ExpansionSettings:
             lets sigma collapse near data.  1e-4 is the default (best in Case I of the sensitivity study in
             `benchmarks/results/expansion.md`); the 4-D and 6-D cases did better with 1e-5.
         batch (N_b): oracle queries per round.
-        n_traj (N_traj): points subsampled, equally spaced in time, along each stable trajectory.
+        n_traj (N_traj): points subsampled, equally spaced in time, along each stable trajectory (not given
+            by the paper; 150: the LCB readout needs sigma <= (1 - gamma)/beta, i.e. dense labels inside the
+            ROA, and inherited points are free; on Case I at 50 queries 150 gave 64.7 % against 42.9 % for 40,
+            with a steadier curve, benchmarks/RESULTS.md).
         q_s (Q_s): consecutive rounds with `max J < eps_sigma` that stop the loop (eq. stop).
         min_rounds: rounds with queries that must happen before the stop rule may fire (guards the
             first-fit pitfall: a first fit with a huge length scale makes every J tiny).
@@ -62,7 +65,7 @@ class ExpansionSettings:
     d_div: float = 0.15
     alpha: float = 1e-4
     batch: int = 5
-    n_traj: int = 40
+    n_traj: int = 150
     q_s: int = 2
     min_rounds: int = 1
     iterations: int = 25

@@ -37,3 +37,38 @@ def test_largest_level_is_proven_and_near_the_sampled_limit():
     Y = Y[(cand.value(Y) <= 1.1 * res.c) & ~E.contains(Y)]
     assert np.any(cand.lie(s, Y) >= 0)
     assert verify_level(s, cand, 1.1 * res.c, exclude=E).status != "verified"
+
+
+def test_sampled_bracket_bounds_the_search_and_keeps_proofs():
+    s = certroa.load_case("case1")
+    cand = QuadraticCandidate(lqr_matrix(s))
+    E = sep_neighbourhood(s)
+    free = largest_level(s, cand, c_init=0.01, exclude=E, rel_tol=0.02)
+    # a bracket below the free answer caps the search: every level tried stays below it, all are proven
+    cap = 0.5 * free.c
+    capped = largest_level(s, cand, c_init=10 * free.c, exclude=E, rel_tol=0.02, c_upper=cap)
+    assert max(c for c, _, _ in capped.history) < cap
+    assert capped.verdict.verified and 0.9 * cap < capped.c < cap
+    # certify_quadratic's sampled bracket reaches the same level with fewer verifier calls than doubling
+    from certroa.certificates import certify_quadratic
+
+    bracketed = certify_quadratic(s, cand.P, rel_tol=0.02)
+    doubling = certify_quadratic(s, cand.P, rel_tol=0.02, c_upper=None)
+    assert bracketed.evidence["search"]["c_upper"] > bracketed.c
+    assert len(bracketed.evidence["history"]) < len(doubling.evidence["history"])
+    assert bracketed.c > 0.95 * doubling.c
+    with pytest.raises(ConfigError):
+        largest_level(s, cand, c_init=0.01, exclude=E, c_upper=-1.0)
+
+
+def test_certificate_settings_read_the_case_table():
+    from certroa.certificates import CertificateSettings
+
+    s = certroa.load_case("case3")
+    st = CertificateSettings.for_system(s, seed=3)
+    assert st.rel_tol == s.settings["certificate"]["rel_tol"] and st.seed == 3
+    assert st.verifier().max_cells == st.max_cells and st.verifier().time_limit is None
+    with pytest.raises(ConfigError, match="unknown"):
+        CertificateSettings.for_system(s, max_seconds=3)
+    with pytest.raises(ConfigError):
+        CertificateSettings(rel_tol=0.0)

@@ -86,9 +86,17 @@ class _Clock:
         return _Ctx()
 
 
-def _verify(system, cand, c, exclude, R, vs):
+def _verify(system, cand, c, exclude, R, vs, progress=False):
     dom = (-R * np.ones(system.n), R * np.ones(system.n))
-    return verify_level(system, cand, c, exclude=exclude, domain=dom, settings=vs)
+    v = verify_level(system, cand, c, exclude=exclude, domain=dom, settings=vs)
+    if progress:  # one line per verifier call: a call can take a while in 4-D / 6-D
+        import sys
+
+        from tqdm.auto import tqdm
+
+        tqdm.write(f"  {system.name} neural verifier: c = {c:.4g}: {v.status} ({v.n_cells} cells, {v.time_s:.1f} s)",
+                   file=sys.stderr)
+    return v
 
 
 def resolve_exclusion(system, exclude, P: np.ndarray, s: NeuralSettings):
@@ -210,7 +218,7 @@ def _certify(system, *, P=None, exclude=None, verifier: VerifierSettings | None 
                             "states": int(X.shape[0])})
             clock.stop()
         else:
-            verdict = _verify(system, cand, c_try, exclude, s.R, vs)
+            verdict = _verify(system, cand, c_try, exclude, s.R, vs, progress)
             clock.stop()
             history.append({"round": rnd, "c_star": c_lb, "c_star_upper": c_ub, "c_try": c_try,
                             "status": verdict.status,
@@ -231,7 +239,7 @@ def _certify(system, *, P=None, exclude=None, verifier: VerifierSettings | None 
         lo_c, hi_c = min(_level_inside(cand, exclude, rng), 0.5 * c_try), c_try
         for _ in range(s.levels):
             mid = 0.5 * (lo_c + hi_c)
-            v = _verify(system, cand, mid, exclude, s.R, vs)
+            v = _verify(system, cand, mid, exclude, s.R, vs, progress)
             history.append({"round": "bisection", "c": mid, "status": v.status, "reason": v.reason,
                             "cells": v.n_cells, "time_s": v.time_s})
             if v.verified:
@@ -239,7 +247,7 @@ def _certify(system, *, P=None, exclude=None, verifier: VerifierSettings | None 
             else:
                 hi_c = mid
         if best is None and lo_c > 0:  # the start itself (a guess from samples: verified like any level)
-            v = _verify(system, cand, lo_c, exclude, s.R, vs)
+            v = _verify(system, cand, lo_c, exclude, s.R, vs, progress)
             history.append({"round": "bisection start", "c": lo_c, "status": v.status, "reason": v.reason,
                             "cells": v.n_cells, "time_s": v.time_s})
             best_c, best = (lo_c, v) if v.verified else (0.0, None)

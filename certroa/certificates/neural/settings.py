@@ -47,6 +47,10 @@ class NeuralSettings:
             neighbourhood, `sep_neighbourhood`).
         quadratic_max_cells: cell budget per verifier call of that quadratic bisection.
         quadratic_rel_tol: relative tolerance of that bisection (`largest_level`).
+        warm_start: which verified quadratic certificate of a `certroa run` the neural stage starts from and
+            excludes: "quadratic" (the optimised one) or "lqr" (a smaller exclusion: more of the set to prove,
+            less of it already covered).  Read by the pipeline; `certify_neural` itself takes `P=` and
+            `exclude=`.
     """
 
     widths: tuple[int, ...] = (16, 16)
@@ -74,6 +78,7 @@ class NeuralSettings:
     exclusion: str = "quadratic"
     quadratic_max_cells: int = 1_000_000
     quadratic_rel_tol: float = 0.1
+    warm_start: str = "quadratic"
 
     def __post_init__(self):
         if not self.widths or min(self.widths) < 1:
@@ -81,6 +86,8 @@ class NeuralSettings:
         for name in ("eps", "R", "lr", "temperature"):
             if not getattr(self, name) > 0:
                 raise ConfigError(f"neural.{name} must be > 0, got {getattr(self, name)}")
+        if self.warm_start not in ("quadratic", "lqr"):
+            raise ConfigError(f"neural.warm_start must be 'quadratic' or 'lqr', got {self.warm_start!r}")
         if self.exclusion not in ("quadratic", "sep"):
             raise ConfigError(f"neural.exclusion must be 'quadratic' or 'sep', got {self.exclusion!r}")
         if not (self.verify_max_cells >= 1 and self.quadratic_max_cells >= 1 and self.quadratic_rel_tol > 0):

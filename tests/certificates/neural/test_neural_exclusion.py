@@ -41,6 +41,10 @@ def test_sep_and_given_exclusions_and_bad_choices(cases):
         resolve_exclusion(system, "nearby", None, s)
     with pytest.raises(ConfigError):
         NeuralSettings.for_system(system, exclusion="nearby")
+    with pytest.raises(ConfigError, match="warm_start"):
+        NeuralSettings.for_system(system, warm_start="optimised")
+    with pytest.raises(ConfigError, match="verify_max_cells"):  # budgets are cells, never seconds
+        NeuralSettings.for_system(system, verify_max_cells=0)
 
 
 def test_load_region_finds_neural_sublevel_without_prior_import():
