@@ -87,6 +87,22 @@ def build_readout(post, core, system, st: ExpansionSettings, base: int, depth: i
                       name=f"{system.name}_lcb_readout", evidence=evidence)
 
 
+def _probe_seeds(system, st: ExpansionSettings, s: float, rng) -> np.ndarray:
+    """`(n_init_probes, n)` seeds of the UGFS archive: uniform in `[-s, s]^n`, a fraction `slice_probes` of them
+    uniform on the evaluation slice planes (other coordinates 0)."""
+    X = rng.uniform(-s, s, size=(st.n_init_probes, system.n))
+    k = int(round(st.slice_probes * st.n_init_probes))
+    pairs = list(system.evaluation.slices)
+    if k and pairs and system.n > 2:  # in 2-D the one slice is the whole box: nothing to do
+        which = rng.integers(0, len(pairs), k)
+        P = np.zeros((k, system.n))
+        for j, (a, b) in enumerate(pairs):
+            rows = which == j
+            P[rows, a], P[rows, b] = X[:k][rows, a], X[:k][rows, b]
+        X[:k] = P
+    return X
+
+
 def _roa_percent(readout: LCBReadout, window: float) -> list[float]:
     return [100.0 * readout.slice_fraction(k, window) for k in range(len(readout.pairs))]
 
@@ -144,7 +160,7 @@ def expand(system, core, oracle, settings: ExpansionSettings | None = None, prog
     r = 0
     while used < st.budget:
         r += 1
-        seeds = np.vstack([rng.uniform(-s, s, size=(st.n_init_probes, system.n)),
+        seeds = np.vstack([_probe_seeds(system, st, s, rng),
                            data.X[data.y > 0.5][rng.permutation(int((data.y > 0.5).sum()))[:500]]])
         k = min(st.batch, st.budget - used)
         search = frontier_search(gp.predict, seeds, s, st, rng, avoid=queried, k=k)

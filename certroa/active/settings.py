@@ -34,6 +34,11 @@ class ExpansionSettings:
             first-fit pitfall: a first fit with a huge length scale makes every J tiny).
         iterations: UGFS iterations (each N_m probes) per round.
         n_init_probes: uniform samples of Omega_sr that, with the current positives, seed the archive.
+        slice_probes: fraction of those seeds drawn on the evaluation slice planes (`system.evaluation.slices`,
+            the other coordinates 0) instead of the whole box: the queries then concentrate where the ROA
+            is read out and reported.  0 = the paper's search over the whole Omega_sr.  0.5 keeps half of the
+            search on the whole box; measured on Case III (220 queries, quadratic core): 14.1 % (0), 18.8 %
+            (0.5), 20.5 % (1.0) mean slice ROA (benchmarks/RESULTS.md).  No effect when n = 2.
         budget: oracle query budget (a query = one simulated initial state; inherited points are free).
         domain_scale: the search domain Omega_sr is the box `[-s, s]^n`, `s = domain_scale * w`, so it
             covers every evaluation slice window; probes outside are radially projected onto it.
@@ -70,6 +75,7 @@ class ExpansionSettings:
     min_rounds: int = 1
     iterations: int = 25
     n_init_probes: int = 2000
+    slice_probes: float = 0.5
     budget: int = 220
     domain_scale: float = 1.0
     n_core: int = 30
@@ -98,6 +104,8 @@ class ExpansionSettings:
                      "readout_depth", "readout_max_depth"):
             if getattr(self, name) < 0:
                 raise ConfigError(f"ExpansionSettings.{name} must be >= 0, got {getattr(self, name)!r}")
+        if not 0 <= self.slice_probes <= 1:
+            raise ConfigError(f"ExpansionSettings.slice_probes is a fraction in [0, 1], got {self.slice_probes}")
         if not 0 < self.gamma < 1:
             raise ConfigError(f"gamma is a membership level of a 0/1 label; need 0 < gamma < 1, got {self.gamma}")
         if not 0 < self.xi < 1:
