@@ -63,6 +63,8 @@ def main(argv=None) -> int:
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--out", default="runs/bench")
     p.add_argument("--md", default="benchmarks/results/pipeline.md")
+    p.add_argument("--note", default="Wall times are upper bounds when other jobs share the two cores; the CPU "
+                   "column is this process's CPU time.", help="a sentence on the machine's load during the runs")
     p.add_argument("--from-runs", nargs="+", default=None, metavar="DIR",
                    help="do not run: write the report from finished run directories (`certroa run ... --out DIR`)")
     args = p.parse_args(argv)
@@ -79,8 +81,7 @@ def main(argv=None) -> int:
               "DIR ...`" if args.from_runs else
               f"Command: `python benchmarks/pipeline.py --cases {' '.join(args.cases)}"
               f"{' --truth' if args.truth else ''}{' --smoke' if args.smoke else ''}`"), "",
-             "Wall times were measured while other jobs shared the two cores (load average 5-10), so they are "
-             "upper bounds; `user` CPU time per run is given where measured.", ""]
+             args.note, ""]
     for k, case in enumerate(args.cases):
         if args.from_runs:
             lines += _row(docs[k])

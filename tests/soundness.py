@@ -75,7 +75,8 @@ def assert_sound(system, region, n: int = 10_000, seed: int = 0) -> BatteryResul
     assert region.kind == "verified" and region.status == "verified"
     r = battery(system, region, n, seed)
     assert r.X.shape[0] == n
-    assert r.n_unstable == 0, f"{r.n_unstable} of {n} samples of {region.name} are unstable, e.g. {r.X[r.labels != 1][:3]}"
+    assert r.n_unstable == 0, \
+        f"{r.n_unstable} of {n} samples of {region.name} are unstable, e.g. {r.X[r.labels != 1][:3]}"
     return r
 
 

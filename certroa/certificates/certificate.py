@@ -21,7 +21,8 @@ from certroa.regions import QuadraticSublevel
 
 BOUNDS_USED = ("Lie derivative: min of the Lipschitz bound g(z) + (sup||Hess V|| sup||f|| + sup||grad V|| sup||Df||) "
                "r_2 and the quadratic candidate's direct interval bounds (quadratic part + mean-value remainder, "
-               "Taylor remainder with sup||D2f||, second-order Taylor form of g with interval Hess g); cells contracted "
+               "Taylor remainder with sup||D2f||, second-order Taylor form of g with interval Hess g); "
+               "cells contracted "
                "to cell ∩ {V <= c}; f, Df, D2f enclosed by interval replay of the CasADi graph")
 
 
@@ -47,7 +48,7 @@ def certificate_region(P: np.ndarray, verdict: Verdict, *, method: str, exclude=
 
 
 def certify_quadratic(system, P, *, method: str = "quadratic", exclude=None, c_init: float | None = None,
-                      rel_tol: float = 0.03, settings: VerifierSettings = VerifierSettings(),
+                      rel_tol: float = 0.03, settings: VerifierSettings | None = None,
                       name: str | None = None, c_upper: float | str | None = "sampled", bracket_samples: int = 20_000,
                       seed: int = 0, max_calls: int = 40) -> QuadraticSublevel:
     """Largest verified sublevel set of `x^T P x` as a Region (see module docstring).
@@ -63,6 +64,7 @@ def certify_quadratic(system, P, *, method: str = "quadratic", exclude=None, c_i
             bounds the search, nothing sampled is claimed), a number, or None (bracket by doubling).
     """
     t0 = time.perf_counter()
+    settings = VerifierSettings() if settings is None else settings
     P = np.asarray(P, float)
     exclude = sep_neighbourhood(system) if exclude is None else exclude
     t_sep = time.perf_counter() - t0

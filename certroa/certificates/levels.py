@@ -30,7 +30,7 @@ class LevelResult:
 
 
 def largest_level(system, candidate: Candidate, *, c_init: float, exclude=None, domain=None, rel_tol: float = 0.02,
-                  max_iter: int = 40, settings: VerifierSettings = VerifierSettings(),
+                  max_iter: int = 40, settings: VerifierSettings | None = None,
                   c_upper: float | None = None) -> LevelResult:
     """Largest c in a geometric bisection that `verify_level` proves.
 
@@ -47,6 +47,7 @@ def largest_level(system, candidate: Candidate, *, c_init: float, exclude=None, 
     if c_upper is not None and not c_upper > 0:
         raise ConfigError("largest_level: c_upper must be > 0")
     t0 = time.perf_counter()
+    settings = VerifierSettings() if settings is None else settings
     hist, best = [], (0.0, None)
     lo, hi = 0.0, (np.inf if c_upper is None else float(c_upper))
     c_init = c_init if hi == np.inf else min(float(c_init), hi / (1 + 2 * rel_tol))

@@ -12,7 +12,8 @@ level is 1 (`sampled_level`):
 all linear in P.  The first constraint family keeps the proposal decreasing where P_k decreases; the second
 keeps the new ellipsoid away from states where decrease failed; `P >= I / window^2` stops growth beyond the
 evaluation window (nothing is gained there); `Q_0 = -(A^T P_0 + P_0 A)` keeps a decrease rate at the SEP that the
-verifier can prove (without it the SDP drives the local rate to zero and the proof fails next to the SEP).  Every random step takes `seed`.
+verifier can prove (without it the SDP drives the local rate to zero and the proof fails next to the SEP).
+Every random step takes `seed`.
 """
 
 from __future__ import annotations

@@ -139,7 +139,8 @@ def _inside_exclusion(exclude: Region | None, lo: np.ndarray, hi: np.ndarray) ->
         return far * (1 + 1e-12) <= exclude.radius
     P = exclude.P
     # x = z + d, |d| <= h:  x^T P x <= z^T P z + 2 |P z| . h + h^T |P| h
-    vmax = np.einsum("mi,ij,mj->m", z, P, z) + 2 * np.sum(np.abs(z @ P) * h, 1) + np.einsum("mi,ij,mj->m", h, np.abs(P), h)
+    vmax = (np.einsum("mi,ij,mj->m", z, P, z) + 2 * np.sum(np.abs(z @ P) * h, 1)
+            + np.einsum("mi,ij,mj->m", h, np.abs(P), h))
     return vmax * (1 + 1e-12) + 1e-300 <= exclude.c
 
 
@@ -346,7 +347,8 @@ def verify_level(system, candidate: Candidate, c: float, *, exclude: Region | No
         if np.any(bad):
             k = s.max_counterexamples
             cex, cex_lo, cex_hi = z[bad][:k], blo[bad][:k], bhi[bad][:k]
-            return done("refuted", f"Vdot >= 0 at {int(bad.sum())} cell centres inside {{V <= c}} outside the exclusion")
+            return done("refuted",
+                        f"Vdot >= 0 at {int(bad.sum())} cell centres inside {{V <= c}} outside the exclusion")
         fail = code == 0
         deep = fail & (bd >= s.max_depth)
         if np.any(deep):

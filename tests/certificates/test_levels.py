@@ -4,8 +4,14 @@ import numpy as np
 import pytest
 
 import certroa
-from certroa.certificates import (QuadraticCandidate, largest_level, level_on_sphere_lower_bound, lqr_matrix,
-                                  sep_neighbourhood, verify_level)
+from certroa.certificates import (
+    QuadraticCandidate,
+    largest_level,
+    level_on_sphere_lower_bound,
+    lqr_matrix,
+    sep_neighbourhood,
+    verify_level,
+)
 from certroa.errors import ConfigError
 
 
