@@ -20,8 +20,7 @@ from pathlib import Path
 import numpy as np
 
 import certroa
-from certroa.certificates import (VerifierSettings, certify_quadratic, lqr_matrix, optimise_quadratic,
-                                  sep_neighbourhood)
+from certroa.certificates import VerifierSettings, certify_quadratic, lqr_matrix, optimise_quadratic, sep_neighbourhood
 
 
 def slice_percent(region, system, pair, samples: int, seed: int) -> tuple[float, float | None]:

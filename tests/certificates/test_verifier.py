@@ -5,8 +5,7 @@ import numpy as np
 import pytest
 
 import certroa
-from certroa.certificates import (QuadraticCandidate, VerifierSettings, lqr_matrix, sep_neighbourhood,
-                                  verify_level)
+from certroa.certificates import QuadraticCandidate, VerifierSettings, lqr_matrix, sep_neighbourhood, verify_level
 from certroa.errors import ConfigError
 from certroa.regions import Ball
 from certroa.systems import generic
