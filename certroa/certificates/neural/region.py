@@ -31,6 +31,10 @@ class NeuralSublevel(Region):
         self.net, self.c = net, float(c)
         self.lo, self.hi = np.asarray(lo, float), np.asarray(hi, float)
 
+    def bounding_box(self) -> tuple[np.ndarray, np.ndarray]:
+        """`(lo, hi)`: the domain box, which contains the region."""
+        return self.lo.copy(), self.hi.copy()
+
     def value(self, X: np.ndarray) -> np.ndarray:
         return self.net.value(np.asarray(X, float))
 

@@ -67,5 +67,5 @@ def test_certify_neural_default_path_excludes_the_quadratic_certificate_and_reve
     assert region.kind == "verified", region.evidence["history"]
     E = QuadraticSublevel(np.asarray(info["P"]), info["c"])
     v = verify_level(system, NeuralCandidate(region.net), region.c, exclude=E, domain=(region.lo, region.hi),
-                     settings=VerifierSettings(time_limit=60, roundoff=1e-9))
+                     settings=VerifierSettings(max_cells=1_000_000, roundoff=1e-9))
     assert v.verified, v.reason

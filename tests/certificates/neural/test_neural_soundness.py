@@ -35,7 +35,7 @@ def _exclusion(system, region):
         return sep_neighbourhood(system)
     E = QuadraticSublevel(np.asarray(info["P"]), info["c"])
     v = verify_level(system, QuadraticCandidate(E.P), E.c, exclude=sep_neighbourhood(system),
-                     settings=VerifierSettings(time_limit=120))
+                     settings=VerifierSettings(max_cells=2_000_000))
     assert v.verified, f"stored exclusion does not verify: {v.reason}"
     return E
 
@@ -51,16 +51,17 @@ def _uniform_in(region, m, rng):
 
 
 # Every case with a stored verified neural certificate (make_test_data.py); case2 was verified with the quadratic
-# exclusion (re-verified here too).  case3: see benchmarks/results/neural.md.
-STORED = ["case1", "case2"]
+# exclusion (re-verified here too).  case1_R1: the Case I default of `certroa run` (R = 1.0, 16-16 network, made by
+# `python benchmarks/neural.py --configs case1:wide`).  case3: see benchmarks/results/neural.md.
+STORED = [("case1", "case1"), ("case2", "case2"), ("case1", "case1_R1")]
 
 
-@pytest.mark.parametrize("name", STORED)
-def test_stored_certificate_reverifies_and_passes_battery(cases, name, rng):
-    system, region = cases[name], _load(name)
+@pytest.mark.parametrize(("case", "name"), STORED)
+def test_stored_certificate_reverifies_and_passes_battery(cases, case, name, rng):
+    system, region = cases[case], _load(name)
     E = _exclusion(system, region)
     verdict = verify_level(system, NeuralCandidate(region.net), region.c, exclude=E, domain=(region.lo, region.hi),
-                           settings=VerifierSettings(time_limit=120, roundoff=1e-9))
+                           settings=VerifierSettings(max_cells=2_000_000, roundoff=1e-9))
     assert verdict.verified, verdict.reason
     X = _uniform_in(region, 10_000, rng)
     # the oracle's early exit uses only the independent SEP neighbourhood, not the certificate's exclusion
@@ -97,7 +98,7 @@ def test_verifier_rejects_network_with_increasing_bump(cases, rng):
     vdot = np.einsum("mi,mi->m", broken.grad(X), system.f(X))
     assert X.shape[0] > 1000 and np.any(vdot > 0)
     verdict = verify_level(system, NeuralCandidate(broken), c, exclude=sep_neighbourhood(system),
-                           domain=(region.lo, region.hi), settings=VerifierSettings(time_limit=120))
+                           domain=(region.lo, region.hi), settings=VerifierSettings(max_cells=2_000_000))
     assert verdict.status == "refuted"
     cex = verdict.counterexamples
     assert cex.shape[0] > 0 and np.all(broken.value(cex) <= c)
