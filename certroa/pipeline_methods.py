@@ -10,7 +10,10 @@ Every adapter has the signature `(system, config, context) -> MethodOutput` (see
 
 from __future__ import annotations
 
+import sys
+
 import numpy as np
+from tqdm.auto import tqdm
 
 from certroa.pipeline_stages import MethodOutput, _settings_dict, known_fields, require
 
@@ -105,14 +108,9 @@ def choose_core(system, regions: dict, seed: int = 0, samples: int = 5_000):
 
 
 def _query_bar(system, st, config):
-    """A tqdm bar over the query budget, updated after every expansion round (None when progress is off)."""
-    if not config.progress:
-        return None
-    import sys
-
-    from tqdm.auto import tqdm
-
-    bar = tqdm(total=int(st.budget), desc=f"{system.name}: expansion queries", leave=False, file=sys.stderr)
+    """`(callback, bar)`: a tqdm bar over the query budget, updated after every expansion round."""
+    bar = tqdm(total=int(st.budget), desc=f"{system.name}: expansion queries", leave=False, file=sys.stderr,
+               disable=not config.progress)
 
     def update(row):
         bar.n = int(row["queries_used"])
@@ -121,7 +119,7 @@ def _query_bar(system, st, config):
             post["roa_%"] = round(row["roa_mean"], 1)
         bar.set_postfix(post)
         bar.refresh()
-    return update
+    return update, bar
 
 
 def run_proposed(system, config, context) -> MethodOutput:
@@ -129,7 +127,11 @@ def run_proposed(system, config, context) -> MethodOutput:
     ExpansionSettings = require("certroa.active", "ExpansionSettings", "GP expansion, issue 6")
     core_name, core = choose_core(system, context["regions"], seed=int(config.seed))
     st = ExpansionSettings.from_system(system, **config.stage_overrides("expansion", known_fields(ExpansionSettings)))
-    res = expand(system, core, context["oracle"], st, progress=_query_bar(system, st, config))
+    update, bar = _query_bar(system, st, config)
+    try:
+        res = expand(system, core, context["oracle"], st, progress=update)
+    finally:
+        bar.close()
     region = res.readout
     region.name = "proposed"
     summary = {"core": core_name, "stop_reason": res.stop_reason, "rounds": len(res.history) - 1,

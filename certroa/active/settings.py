@@ -8,9 +8,10 @@ are multiples of the case's evaluation window half-width `w` (`System.evaluation
 
 from __future__ import annotations
 
-from dataclasses import asdict, dataclass, fields
+from dataclasses import asdict, dataclass
 
 from certroa.errors import ConfigError
+from certroa.stage_table import stage_table
 
 
 @dataclass(frozen=True)
@@ -123,12 +124,7 @@ class ExpansionSettings:
     @classmethod
     def from_system(cls, system, **overrides) -> "ExpansionSettings":
         """Defaults, then the case file's `[expansion]` table, then `overrides`."""
-        table = dict(system.settings.get("expansion", {}))
-        table.update(overrides)
-        known = {f.name for f in fields(cls)}
-        unknown = sorted(set(table) - known)
-        if unknown:
-            raise ConfigError(f"unknown expansion settings {unknown}; known: {sorted(known)}")
+        table = stage_table(system, "expansion", cls, overrides)
         for name in ("lengthscale_bounds", "outputscale_bounds"):
             if name in table:
                 table[name] = tuple(table[name])

@@ -22,8 +22,7 @@ from certroa.regions import QuadraticSublevel
 BOUNDS_USED = ("Lie derivative: min of the Lipschitz bound g(z) + (sup||Hess V|| sup||f|| + sup||grad V|| sup||Df||) "
                "r_2 and the quadratic candidate's direct interval bounds (quadratic part + mean-value remainder, "
                "Taylor remainder with sup||D2f||, second-order Taylor form of g with interval Hess g); "
-               "cells contracted "
-               "to cell ∩ {V <= c}; f, Df, D2f enclosed by interval replay of the CasADi graph")
+               "cells contracted to cell ∩ {V <= c}; f, Df, D2f enclosed by interval replay of the CasADi graph")
 
 
 def level_inside(P: np.ndarray, exclude: QuadraticSublevel) -> float:
@@ -75,9 +74,9 @@ def certify_quadratic(system, P, *, method: str = "quadratic", exclude=None, c_i
         if bracket_samples > 0:
             from certroa.certificates.optimised import sampled_level
 
-            w = system.evaluation.window
-            c_max = float(np.max(np.linalg.eigvalsh(cand.P))) * system.n * w * w  # covers the window cube
-            r_ex = float(np.sqrt(c_in / np.max(np.linalg.eigvalsh(cand.P))))  # a ball inside the exclusion
+            w, lam_max = system.evaluation.window, float(np.linalg.eigvalsh(cand.P)[-1])
+            c_max = lam_max * system.n * w * w  # {V <= c_max} covers the window cube
+            r_ex = float(np.sqrt(c_in / lam_max))  # a ball inside the exclusion
             c_s = sampled_level(system, cand.P, c_max, int(bracket_samples), np.random.default_rng(seed), r_ex)
             c_upper = c_s if c_s > 4 * c_in * (1 + 2 * rel_tol) else None
     if c_init is None:

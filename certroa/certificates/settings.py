@@ -8,10 +8,11 @@ depend on machine speed and load).
 
 from __future__ import annotations
 
-from dataclasses import asdict, dataclass, fields, replace
+from dataclasses import asdict, dataclass, replace
 
 from certroa.certificates.verifier import VerifierSettings
 from certroa.errors import ConfigError
+from certroa.stage_table import stage_table
 
 
 @dataclass(frozen=True)
@@ -44,13 +45,7 @@ class CertificateSettings:
     @classmethod
     def for_system(cls, system, **overrides) -> "CertificateSettings":
         """Defaults, then the case file's `[certificate]` table, then `overrides` (None values ignored)."""
-        table = dict((getattr(system, "settings", {}) or {}).get("certificate", {}) or {})
-        table.update({k: v for k, v in overrides.items() if v is not None})
-        known = {f.name for f in fields(cls)}
-        unknown = sorted(set(table) - known)
-        if unknown:
-            raise ConfigError(f"unknown [certificate] settings {unknown}; known: {sorted(known)}")
-        return replace(cls(), **table)
+        return replace(cls(), **stage_table(system, "certificate", cls, overrides))
 
     def verifier(self, **kw) -> VerifierSettings:
         """The `VerifierSettings` of every call (cell budget `max_cells`, no wall-clock limit)."""

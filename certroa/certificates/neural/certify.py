@@ -29,10 +29,12 @@ minimum is the level tried and `c_star` is reported as 0 (not guaranteed).
 
 from __future__ import annotations
 
+import sys
 import time
 
 import numpy as np
 import torch
+from tqdm.auto import tqdm
 
 from certroa.certificates.candidate import CellBounds
 from certroa.certificates.levels import level_on_sphere_lower_bound
@@ -90,10 +92,6 @@ def _verify(system, cand, c, exclude, R, vs, progress=False):
     dom = (-R * np.ones(system.n), R * np.ones(system.n))
     v = verify_level(system, cand, c, exclude=exclude, domain=dom, settings=vs)
     if progress:  # one line per verifier call: a call can take a while in 4-D / 6-D
-        import sys
-
-        from tqdm.auto import tqdm
-
         tqdm.write(f"  {system.name} neural verifier: c = {c:.4g}: {v.status} ({v.n_cells} cells, {v.time_s:.1f} s)",
                    file=sys.stderr)
     return v

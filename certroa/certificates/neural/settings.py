@@ -6,9 +6,10 @@ arguments to `NeuralSettings.for_system` win over the case file.
 
 from __future__ import annotations
 
-from dataclasses import asdict, dataclass, fields, replace
+from dataclasses import asdict, dataclass, replace
 
 from certroa.errors import ConfigError
+from certroa.stage_table import stage_table
 
 
 @dataclass(frozen=True)
@@ -105,12 +106,7 @@ class NeuralSettings:
     @classmethod
     def for_system(cls, system, **overrides) -> "NeuralSettings":
         """Defaults, then the case file's `[neural]` table, then `overrides`."""
-        table = dict(system.settings.get("neural", {}) or {})
-        table.update({k: v for k, v in overrides.items() if v is not None})
-        known = {f.name for f in fields(cls)}
-        unknown = sorted(set(table) - known)
-        if unknown:
-            raise ConfigError(f"unknown [neural] settings {unknown}; known: {sorted(known)}")
+        table = stage_table(system, "neural", cls, overrides)
         if "widths" in table:
             table["widths"] = tuple(int(w) for w in table["widths"])
         return replace(cls(), **table)
