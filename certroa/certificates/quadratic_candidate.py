@@ -152,14 +152,16 @@ class QuadraticCandidate(Candidate):
         """`(m,)` rigorous upper bounds of `sup 2 x^T P f(x)` over each box (module docstring)."""
         out = np.full(lo.shape[0], np.inf)
         rest = np.arange(lo.shape[0])
-        if self.second_order:  # usually the tightest: the other bounds only where it does not prove
+        smooth = system.twice_differentiable  # no second-derivative bounds for a field with kinks (fabs)
+        if self.second_order and smooth:  # usually the tightest: the other bounds only where it does not prove
             out = self._second_order_upper(system, lo, hi)
             rest = np.flatnonzero(~(out < 0))
         if rest.size:
             L, H = lo[rest], hi[rest]
             _, natural = self._lie_tape(system).interval(L, H)
-            other = np.minimum(np.minimum(natural.reshape(-1), self._remainder_upper(system, L, H)),
-                               self._taylor_upper(system, L, H))
+            other = np.minimum(natural.reshape(-1), self._remainder_upper(system, L, H))
+            if smooth:
+                other = np.minimum(other, self._taylor_upper(system, L, H))
             out[rest] = np.minimum(out[rest], other)
         return out
 

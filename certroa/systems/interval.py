@@ -135,6 +135,10 @@ class Interval:
         lo = np.where(self.contains_zero(), 0.0, np.minimum(np.abs(self.lo), np.abs(self.hi)))
         return Interval(lo, self.mag)
 
+    def sign(self):
+        """Exact: sign is non-decreasing, so its range is `[sign(lo), sign(hi)]` (the derivative of fabs)."""
+        return Interval(np.sign(self.lo), np.sign(self.hi))
+
     def sin(self):
         return self._periodic(np.sin, peak=_HALF_PI, trough=-_HALF_PI)
 

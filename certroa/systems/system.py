@@ -77,12 +77,26 @@ class System:
     def jac_expr(self) -> ca.SX:
         return ca.jacobian(self.f_expr, self.x_sym)
 
+    @property
+    def twice_differentiable(self) -> bool:
+        """False when f uses `fabs` (f is then only Lipschitz): CasADi differentiates `fabs` to `sign` and
+        `sign` to 0, so second derivatives would miss the kinks and every second-derivative bound would be
+        unsound.  First derivatives stay rigorous: `sign`'s interval hull contains the Clarke Jacobian."""
+        return ca.OP_FABS not in self._tape_f.ops and ca.OP_SIGN not in self._tape_f.ops
+
     @cached_property
     def _tape_jac(self) -> Tape:
+        if ca.OP_SIGN in self._tape_f.ops:  # sign in f: f is discontinuous, CasADi's derivative 0 is wrong
+            raise ModelError(f"{self.name}: the vector field uses sign(), so it is discontinuous and has no "
+                             "Jacobian bounds; write it with continuous operations (fabs is fine)")
         return Tape(self.x_sym, self.jac_expr)
 
     @cached_property
     def _tape_hess(self) -> Tape:
+        if not self.twice_differentiable:
+            raise ModelError(f"{self.name}: the vector field uses fabs, so it is not twice differentiable and has "
+                             "no second-derivative bounds (sep_neighbourhood, Taylor bounds); give the verifier "
+                             "an exclusion set of your own, or write f with smooth operations")
         # Rows k*n + i, columns j: d^2 f_k / dx_i dx_j
         rows = [ca.jacobian(self.jac_expr[k, :].T, self.x_sym) for k in range(self.n)]
         return Tape(self.x_sym, ca.vertcat(*rows))

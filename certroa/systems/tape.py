@@ -25,6 +25,7 @@ def numpy_ops() -> dict[int, Callable]:
         ca.OP_SIN: np.sin, ca.OP_COS: np.cos, ca.OP_TAN: np.tan, ca.OP_EXP: np.exp,
         ca.OP_LOG: np.log, ca.OP_SQRT: np.sqrt, ca.OP_TANH: np.tanh, ca.OP_ATAN: np.arctan,
         ca.OP_FABS: np.abs, ca.OP_POW: np.power, ca.OP_CONSTPOW: np.power,
+        ca.OP_SIGN: np.sign,  # the derivative of fabs
     }
 
 
@@ -35,6 +36,7 @@ def torch_ops() -> dict[int, Callable]:
         ca.OP_SIN: torch.sin, ca.OP_COS: torch.cos, ca.OP_TAN: torch.tan, ca.OP_EXP: torch.exp,
         ca.OP_LOG: torch.log, ca.OP_SQRT: torch.sqrt, ca.OP_TANH: torch.tanh, ca.OP_ATAN: torch.atan,
         ca.OP_FABS: torch.abs, ca.OP_POW: torch.pow, ca.OP_CONSTPOW: torch.pow,
+        ca.OP_SIGN: torch.sign,
     }
 
 
@@ -43,6 +45,7 @@ def interval_ops() -> dict[int, Callable]:
         ca.OP_SIN: Interval.sin, ca.OP_COS: Interval.cos, ca.OP_EXP: Interval.exp, ca.OP_LOG: Interval.log,
         ca.OP_SQRT: Interval.sqrt, ca.OP_TANH: Interval.tanh, ca.OP_ATAN: Interval.atan,
         ca.OP_FABS: Interval.fabs, ca.OP_POW: Interval.pow, ca.OP_CONSTPOW: Interval.pow,
+        ca.OP_SIGN: Interval.sign,
     }
 
 
@@ -81,6 +84,7 @@ class Tape:
                 raise ModelError(f"operation code {op} in the model is not supported by certroa's evaluators; "
                                  "write the vector field with + - * / sin cos tan exp log sqrt tanh atan fabs pow")
             self.code.append((op, fun.instruction_input(k), fun.instruction_output(k), fun.instruction_constant(k)))
+        self.ops = frozenset(op for op, *_ in self.code)  # which operations the graph uses (smoothness checks)
         self.n_work = fun.sz_w()
         self.n_out = self.shape[0] * self.shape[1]
 

@@ -7,6 +7,7 @@
 * `QuarticCandidate`: `V = sum_i x_i^4` with exact cell bounds (each term is monotone in |x_i|); its sublevel
   sets are squircles whose corners poke out of a disk first, inside one corner cell of the verifier grid.
 * `DentCandidate`: `V = |x|^2` with a narrow C^2 dent where grad V turns sharply (mutation (a), region level).
+* `kink_system`: `f = -(1 - w(x)) x`, w a tent peaked at a grid vertex p (mutation (b), region level).
 """
 
 from __future__ import annotations
@@ -32,6 +33,24 @@ def disk_system(a=1.0, omega=1.0):
         rho = s / a**2 - 1.0
         return ca.vertcat(rho * x[0] - omega * s * x[1], rho * x[1] + omega * s * x[0])
     return generic(f, 2, name="disk")
+
+
+def kink_system(p: float, r: float = 0.2, delta: float = 0.03):
+    """`f(x) = -(1 - w(x)) x`, `w = (1 + delta) max(0, 1 - |x - (p, p)|_1 / r)`: a Lipschitz field (written with
+    fabs) that is `-x` outside the l1 ball of radius r around `(p, p)`.
+
+    With `V = |x|^2`, `Vdot = -2 (1 - w) |x|^2` is `>= 0` only on the small diamond `w >= 1` around the kink
+    (`|x - (p, p)|_1 <= r delta / (1 + delta)`); there `f` points outwards, and the diamond's boundary is a curve
+    of equilibria, so those states and the radial shadow behind them never reach the SEP.  Around the kink
+    `grad Vdot` points along the cell diagonals towards (p, p), with `||grad Vdot||_2` close to the verifier's
+    Lipschitz constant: the rise over a cell with corner (p, p) is about `sqrt 2` times `L_g` times the l-inf
+    half-width, the margin that mutation (b) drops.
+    """
+    def f(x):
+        t = 1 - (ca.fabs(x[0] - p) + ca.fabs(x[1] - p)) / r
+        w = (1 + delta) * 0.5 * (t + ca.fabs(t))  # (1 + delta) max(0, t)
+        return ca.vertcat(-x[0] * (1 - w), -x[1] * (1 - w))
+    return generic(f, 2, name="kink")
 
 
 class QuarticCandidate(Candidate):

@@ -10,20 +10,24 @@
     with a counterexample inside the dent.  The refuted claim is the decrease condition, not "in the ROA": the
     flow is globally stable, so no oracle label can refute it (see benchmarks/results/quadratic.md).
     Also shown at cell level (skewed quadratic P on the saturated flow).
-(b) l2 Lipschitz constant with the l-inf half-width (`linf_radius`): cell level only - on a purpose-built
-    cell the mutated cell test claims `Vdot < 0` on a cell that contains a point with `Vdot > 0` (dense check);
-    the correct cell test does not.  Why no region-level version: benchmarks/results/quadratic.md.
+(b) l2 Lipschitz constant with the l-inf half-width (`linf_radius`), region level: on `kink_system` (a
+    Lipschitz field whose Vdot, for `V = |x|^2`, is a sharp l1 pyramid peaked at a vertex (p, p) of the
+    verifier's initial grid, positive only on a small diamond there) the mutated verifier *verifies* `{V <= 1.5}`
+    minus a ball around the SEP: each of the four cells around the peak has `g(z) + L_g h < 0` while the true
+    rise to the corner is about `sqrt 2 L_g h`.  The decrease battery finds samples with `Vdot >= 0`, the
+    oracle battery finds unstable states (they stop on the curve of equilibria around the diamond), and the
+    correct verifier with the same settings refutes the level.  Also shown at cell level (diagonal saddle).
 """
 
 import casadi as ca
 import numpy as np
 import pytest
-from purpose_built import DentCandidate, ring_system
+from purpose_built import DentCandidate, kink_system, ring_system
 from soundness import CandidateSublevel, battery, decrease_battery
 
 from certroa.certificates import QuadraticCandidate, VerifierSettings, sep_neighbourhood, verify_level
 from certroa.certificates.verifier import _test_cells
-from certroa.regions import QuadraticSublevel
+from certroa.regions import Ball, QuadraticSublevel
 from certroa.systems import generic
 
 PROVEN = 3
@@ -91,6 +95,32 @@ def test_dropped_hessian_term_proves_a_violated_cell():
     assert _dense_max_lie(system, cand, lo, hi) > 0.5
     assert _cell_code(system, cand, lo, hi, "drop_hessian") == PROVEN
     assert _cell_code(system, cand, lo, hi, None) != PROVEN
+
+
+def test_linf_radius_accepts_a_level_both_batteries_refute():
+    cand, c, k = QuadraticCandidate(np.eye(2)), 1.5, 61
+    lo0, hi0 = cand.sublevel_box(c)
+    edges = np.linspace(lo0[0], hi0[0], k + 1)  # the verifier's initial grid (initial_split = k)
+    p = edges[np.argmin(np.abs(edges - 0.72))]  # a grid vertex near the diagonal point at radius 1
+    system = kink_system(p)
+    E = Ball(0.3, 2, name="sep ball", kind="verified", status="verified")  # f = -x on |x|_1 < 1.2: invariant
+    s = dict(initial_split=k, use_lie_upper=False)  # the Lipschitz path only: the one the mutation changes
+    broken = verify_level(system, cand, c, exclude=E, settings=VerifierSettings(**s, _mutation="linf_radius"))
+    assert broken.status == "verified"
+    region = CandidateSublevel(cand, c)
+    dec = decrease_battery(system, cand, region, E, n=1_000_000, seed=0)
+    assert dec.n_violating >= 10  # 27 measured (seed 0)
+    assert np.all(np.abs(dec.X[dec.violating] - p).sum(1) < 0.2 * 0.03 / 1.03 * (1 + 1e-6))  # all in the diamond
+    res = battery(system, QuadraticSublevel(np.eye(2), c, kind="probabilistic", status="estimated"),
+                  n=20_000, seed=0, safe_region=E)
+    assert res.n_unstable >= 3  # 9 measured: states that stop on the equilibria around the diamond
+    bad = res.X[res.labels != 1]
+    r = np.linalg.norm(bad, axis=1)
+    assert np.all(np.abs(bad[:, 0] - bad[:, 1]) / np.sqrt(2) < 0.005 * r)  # all in the diamond's radial shadow
+    assert np.all(r > np.sqrt(2) * p - 0.01)
+    correct = verify_level(system, cand, c, exclude=E, settings=VerifierSettings(**s))
+    assert correct.status == "refuted"
+    assert np.all(cand.lie(system, correct.counterexamples) >= 0)
 
 
 @pytest.mark.parametrize("frac", [0.8, 0.9])

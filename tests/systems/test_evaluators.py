@@ -2,6 +2,7 @@
 
 import casadi as ca
 import numpy as np
+import pytest
 import torch
 
 from certroa.systems.tape import Tape
@@ -59,3 +60,27 @@ def test_tape_handles_constant_outputs_and_matrices():
     assert out.shape == (2, 2, 2)
     expected = np.array([[[0.3 * -2.0, 3.0], [np.sin(0.3), 4.0]], [[0.5, 3.0], [np.sin(1.0), 0.25]]])
     assert np.allclose(out, expected, atol=1e-15)
+
+
+def test_fabs_field_has_rigorous_first_derivatives_and_no_second():
+    # f = -x + 0.5 |x|: Lipschitz, kinked at 0.  The Jacobian enclosure must hold the Clarke Jacobian
+    # (slopes -1.5 and -0.5 on a box straddling the kink); second derivatives must be refused, not zero
+    import casadi as ca
+
+    from certroa.certificates import QuadraticCandidate
+    from certroa.errors import ModelError
+    from certroa.systems import generic
+
+    s = generic(lambda x: ca.vertcat(-x[0] + 0.5 * ca.fabs(x[0]), -x[1]), 2, name="kinked")
+    assert not s.twice_differentiable
+    lo, hi = s.jacobian_interval(np.array([[-0.1, 0.0]]), np.array([[0.1, 0.1]]))
+    assert lo[0, 0, 0] <= -1.5 and hi[0, 0, 0] >= -0.5
+    with pytest.raises(ModelError, match="not twice differentiable"):
+        s.hessian_interval(np.array([[-0.1, 0.0]]), np.array([[0.1, 0.1]]))
+    # the quadratic candidate's Lie bound falls back to its first-order forms (still rigorous)
+    cand = QuadraticCandidate(np.eye(2))
+    blo, bhi = np.array([[0.2, 0.2]]), np.array([[0.3, 0.3]])
+    X = np.random.default_rng(0).uniform(blo, bhi, (500, 2))
+    assert cand.lie(s, X).max() <= cand.lie_upper(s, blo, bhi)[0]
+    with pytest.raises(ModelError, match="discontinuous"):  # refused when built (the SEP check needs Df)
+        generic(lambda x: ca.vertcat(-x[0] - 0.1 * ca.sign(x[0]), -x[1]), 2, name="discontinuous")
