@@ -56,9 +56,24 @@ class Candidate(ABC):
     def cell_bounds(self, lo: np.ndarray, hi: np.ndarray) -> CellBounds:
         """Rigorous bounds over the boxes `[lo_k, hi_k]` (`lo`, `hi` each `(m, n)`, `lo <= hi`)."""
 
-    def lie_upper(self, system, lo: np.ndarray, hi: np.ndarray) -> np.ndarray | None:
-        """Optional `(m,)` rigorous upper bounds of `sup grad V . f` over each box, or None."""
+    def value_bounds(self, lo: np.ndarray, hi: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """`(m,)` rigorous `(v_lo, v_hi)` over each box; override when cheaper than `cell_bounds`."""
+        cb = self.cell_bounds(lo, hi)
+        return cb.v_lo, cb.v_hi
+
+    def lie_upper(self, system, lo: np.ndarray, hi: np.ndarray, level: float | None = None,
+                  exclude=None) -> np.ndarray | None:
+        """Optional `(m,)` rigorous upper bounds of `sup grad V . f` over each box, or None.
+
+        With `level` and/or `exclude` (a verified QuadraticSublevel/Ball) the bound may be of the supremum over
+        only the part of the box inside `{V <= level}` and outside `exclude` (all the verifier has to prove);
+        a candidate may ignore them."""
         return None
+
+    def bounds_and_lie(self, system, lo: np.ndarray, hi: np.ndarray, level: float | None = None, exclude=None,
+                       lie: bool = True) -> tuple[CellBounds, np.ndarray | None]:
+        """`cell_bounds(lo, hi)` and (if `lie`) `lie_upper(system, lo, hi, level, exclude)`; override to share work."""
+        return self.cell_bounds(lo, hi), (self.lie_upper(system, lo, hi, level, exclude) if lie else None)
 
     def contract(self, lo: np.ndarray, hi: np.ndarray, c: float) -> tuple[np.ndarray, np.ndarray] | None:
         """Optional rigorous contraction: boxes `(lo', hi')` (each `(m, n)`, inside `[lo, hi]`) that still

@@ -148,13 +148,13 @@ class QuadraticCandidate(Candidate):
             self._tapes[key] = Tape(x, 2.0 * ca.mtimes([x.T, ca.DM(self.P), system.f_expr]))
         return self._tapes[key]
 
-    def lie_upper(self, system, lo, hi):
+    def lie_upper(self, system, lo, hi, level=None, exclude=None):
         """`(m,)` rigorous upper bounds of `sup 2 x^T P f(x)` over each box (module docstring)."""
         out = np.full(lo.shape[0], np.inf)
         rest = np.arange(lo.shape[0])
         smooth = system.twice_differentiable  # no second-derivative bounds for a field with kinks (fabs)
         if self.second_order and smooth:  # usually the tightest: the other bounds only where it does not prove
-            out = self._second_order_upper(system, lo, hi)
+            out = self._second_order_upper(system, lo, hi, level)
             rest = np.flatnonzero(~(out < 0))
         if rest.size:
             L, H = lo[rest], hi[rest]
@@ -173,18 +173,46 @@ class QuadraticCandidate(Candidate):
             self._tapes[key] = (Tape(x, ca.vertcat(g, ca.gradient(g, x))), Tape(x, ca.hessian(g, x)[0]))
         return self._tapes[key]
 
-    def _second_order_upper(self, system, lo, hi):
+    def _second_order_upper(self, system, lo, hi, level=None):
         """Taylor form with Lagrange remainder, `g(z + d) = g(z) + grad g(z) . d + d^T Hess g(xi) d / 2`:
-        `sup g <= g_hi(z) + |grad g(z)| . h + h^T |Hess g|_box h / 2` (all enclosures by interval replay)."""
+        `sup g <= g_hi(z) + |grad g(z)| . h + rem / 2` (all enclosures by interval replay), where
+        `rem = sum_i max(H_ii, 0) h_i^2 + sum_{i != j} |H_ij| h_i h_j` bounds `d^T H d` for every H in the box
+        enclosure of Hess g (a negative diagonal can only lower `d^T H d`, since `d_i^2 >= 0`).
+
+        With `level` c the bound is of `h = g + l (c - V)`, `l >= 0` (`h >= g` on `{V <= c}`, so it bounds g on
+        the part of the box inside the sublevel set): `grad h = grad g - 2 l P x`, `Hess h = Hess g - 2 l P`,
+        l by least squares of `|h (grad g(z) - 2 l P z)|` (any l >= 0 is sound); the smaller bound is kept."""
         t1, t2 = self._second_order_tapes(system)
         z, h = 0.5 * (lo + hi), 0.5 * (hi - lo)
+        m, n = z.shape
         a, b = t1.interval(z, z)
-        a, b = a.reshape(z.shape[0], -1), b.reshape(z.shape[0], -1)
-        lin = np.sum(np.maximum(np.abs(a[:, 1:]), np.abs(b[:, 1:])) * h, 1)
+        a, b = a.reshape(m, -1), b.reshape(m, -1)
         Hl, Hh = t2.interval(lo, hi)
-        Hm = np.maximum(np.abs(Hl), np.abs(Hh)).reshape(z.shape[0], self.n, self.n)
-        quad = 0.5 * np.einsum("mi,mij,mj->m", h, Hm, h)
-        return b[:, 0] + (lin + quad) * (1 + _SUM) + _SUM * np.abs(b[:, 0]) + 1e-300
+        Hl, Hh = Hl.reshape(m, n, n), Hh.reshape(m, n, n)
+        off = ~np.eye(n, dtype=bool)
+
+        def bound(g_hi, glo, ghi, Hlo, Hhi):
+            lin = np.sum(np.maximum(np.abs(glo), np.abs(ghi)) * h, 1)
+            Hm = np.where(off, np.maximum(np.abs(Hlo), np.abs(Hhi)), np.maximum(Hhi, 0.0))
+            quad = 0.5 * np.einsum("mi,mij,mj->m", h, Hm, h)
+            return g_hi + (lin + quad) * (1 + _SUM) + _SUM * np.abs(g_hi) + 1e-300
+
+        out = bound(b[:, 0], a[:, 1:], b[:, 1:], Hl, Hh)
+        if level is None:
+            return out
+        gv = 2.0 * z @ self.P                                       # grad V(z)
+        gm = 0.5 * (a[:, 1:] + b[:, 1:])
+        h2 = h * h
+        lam = np.maximum(0.0, np.sum(h2 * gm * gv, 1) / (np.sum(h2 * gv * gv, 1) + 1e-300))
+        vz = np.einsum("mi,mi->m", z, z @ self.P)
+        err = _SUM * (np.abs(vz) + abs(float(level)) + np.sum(np.abs(gv) * h, 1)) * lam  # round-off of the l terms
+        shift = (lam[:, None] * gv)
+        slack = _SUM * np.abs(shift) + 1e-300
+        P2 = 2.0 * lam[:, None, None] * self.P[None]
+        Pslack = _SUM * np.abs(P2) + 1e-300
+        mult = bound(b[:, 0] + lam * (float(level) - vz) + err, a[:, 1:] - shift - slack, b[:, 1:] - shift + slack,
+                     Hl - P2 - Pslack, Hh - P2 + Pslack)
+        return np.minimum(out, mult)
 
     def _remainder_upper(self, system, lo, hi):
         """`g = -x^T Q x + 2 (P x) . r(x)` with `r(x) in r(z) + [Df - A]_box (x - z)` (interval mean value)."""

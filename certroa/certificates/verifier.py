@@ -19,7 +19,10 @@ Cell test.  `D` is covered by axis boxes (cells), refined by bisection of the lo
   * proven when `g_hi(z) + L_g r < 0`, `g = grad V . f`, z the centre, `r = ||hi - lo||_2 / 2` the l2
     covering radius, `L_g = sup||Hess V|| sup||f|| + sup||grad V|| sup||Df||` over the cell (all l2
     norms, rigorous: candidate `cell_bounds`, `systems.bounds.f_norm` / `jac_norm`), since
-    `|g(x) - g(z)| <= L_g ||x - z||_2 <= L_g r`; or when the candidate's direct bound `lie_upper` is `< 0`.
+    `|g(x) - g(z)| <= L_g ||x - z||_2 <= L_g r`; or when the candidate's direct bound `lie_upper` is `< 0`
+    (given `c` and E, it may bound g on `cell ∩ S \\ E` only - e.g. `g + l (c - V) + m (q_E - c_E)`, `l, m >= 0`,
+    which is `>= g` there - the only part of the cell the claim needs).  The value bound `v_lo` comes first
+    (`Candidate.value_bounds`, cheap); derivative bounds are computed for the remaining cells only.
     `g_hi(z)` encloses f(z) by interval evaluation and covers round-off of grad V(z) by `roundoff`;
   * a counterexample when its centre is in `S`, outside `E` and `g(z) >= 0` (rigorous lower bound);
   * otherwise split, up to `max_depth` bisections; cells still failing then leave the verdict inconclusive.
@@ -60,6 +63,8 @@ class VerifierSettings:
         time_limit: seconds before giving up (inconclusive); None for no limit.
         max_counterexamples: counterexample states kept in the verdict.
         contract: shrink each cell to the candidate's box around `cell ∩ {V <= c}` first (`Candidate.contract`).
+        multipliers: pass the level and the exclusion to the candidate's `lie_upper`, which may then bound Vdot
+            on `cell ∩ {V <= c} \\ E` only (per-cell S-procedure multipliers, e.g. the neural candidate's).
         _mutation: TEST ONLY - deliberately unsound variants used by the mutation tests:
             "drop_hessian" (L_g without the Hessian term), "linf_radius" (l2 L_g with the l-inf half-width),
             "skip_sep_cells" (cells containing the SEP accepted with zero margin, no exclusion needed).
@@ -74,6 +79,7 @@ class VerifierSettings:
     time_limit: float | None = None
     max_counterexamples: int = 64
     contract: bool = True
+    multipliers: bool = True
     _mutation: str | None = None
 
     def __post_init__(self):
@@ -107,6 +113,7 @@ class Verdict:
     depth_reached: int = 0
     time_s: float = 0.0
     settings: dict = field(default_factory=dict)
+    domain_boundary: bool = False  # inconclusive because V > c could not be proven on the domain's faces
 
     @property
     def verified(self) -> bool:
@@ -159,8 +166,8 @@ def _test_cells(system, candidate, c, exclude, lo, hi, s: VerifierSettings):
     directly, 5 counterexample) and the centres."""
     m = lo.shape[0]
     code = np.zeros(m, np.int8)
-    cb = candidate.cell_bounds(lo, hi)
-    code[cb.v_lo > c] = 1
+    v_lo, _ = candidate.value_bounds(lo, hi)  # cheap first: cells outside {V <= c} need nothing more
+    code[v_lo > c] = 1
     live = code == 0
     if s._mutation == "skip_sep_cells":  # TEST ONLY: zero margin at the SEP, cells around it accepted unproven
         code[live & np.all((lo <= 0) & (hi >= 0), axis=1)] = 3
@@ -176,27 +183,28 @@ def _test_cells(system, candidate, c, exclude, lo, hi, s: VerifierSettings):
     g_lo, g_hi = _centre_lie(system, candidate, Z, s.roundoff)
     proven = np.zeros(idx.size, bool)
     delta = float(system.meta.get("field_rel_error", 0.0))
-    if s.use_lie_upper:  # cheap direct bound first; the Lipschitz bound only where it did not prove
-        direct = candidate.lie_upper(system, L, H)
-        if direct is not None:
-            direct = np.asarray(direct, dtype=np.float64)
-            if delta > 0:  # exact field = (I + G) f, ||G|| <= delta (systems.transform)
-                direct = direct + delta * cb.grad_sup[idx] * f_norm(system, L, H) * (1 + 1e-12)
-            proven = direct < 0
-            code[idx[proven]] = 4
+    # multipliers: the candidate may bound Vdot on cell ∩ {V <= c} \ E only (module docstring)
+    level, ex_set = (c, exclude) if s.multipliers else (None, None)
+    cb, direct = candidate.bounds_and_lie(system, L, H, level, ex_set, lie=s.use_lie_upper)
+    if direct is not None:  # cheap direct bound first; the Lipschitz bound only where it did not prove
+        direct = np.asarray(direct, dtype=np.float64)
+        if delta > 0:  # exact field = (I + G) f, ||G|| <= delta (systems.transform)
+            direct = direct + delta * cb.grad_sup * f_norm(system, L, H) * (1 + 1e-12)
+        proven = direct < 0
+        code[idx[proven]] = 4
     rest = np.flatnonzero(~proven)
     if rest.size:
         Lr, Hr = L[rest], H[rest]
         fs, dfs = f_norm(system, Lr, Hr), jac_norm(system, Lr, Hr)
-        lip = cb.hess_sup[idx[rest]] * fs + cb.grad_sup[idx[rest]] * dfs
+        lip = cb.hess_sup[rest] * fs + cb.grad_sup[rest] * dfs
         if s._mutation == "drop_hessian":  # TEST ONLY: unsound, misses the change of grad V along the cell
-            lip = cb.grad_sup[idx[rest]] * dfs
+            lip = cb.grad_sup[rest] * dfs
         r = 0.5 * np.linalg.norm(Hr - Lr, axis=1)
         if s._mutation == "linf_radius":  # TEST ONLY: unsound pairing of the l2 constant with the l-inf radius
             r = 0.5 * np.max(Hr - Lr, axis=1)
         bound = g_hi[rest] + lip * r * (1 + 1e-12)
         if delta > 0:
-            bound = bound + delta * cb.grad_sup[idx[rest]] * fs * (1 + 1e-12)
+            bound = bound + delta * cb.grad_sup[rest] * fs * (1 + 1e-12)
         ok = bound < 0
         code[idx[rest[ok]]] = 3
         proven[rest[ok]] = True
@@ -303,9 +311,9 @@ def verify_level(system, candidate: Candidate, c: float, *, exclude: Region | No
     empty = np.zeros((0, system.n))
     cex, cex_lo, cex_hi = empty, empty, empty
 
-    def done(status, reason):
+    def done(status, reason, boundary=False):
         return Verdict(status, c, reason, cex, cex_lo, cex_hi, time_s=time.perf_counter() - t0,
-                       settings=asdict(s), **stats)
+                       settings=asdict(s), domain_boundary=boundary, **stats)
 
     if faces:  # V > c on the domain boundary, proven on face cells (same budget rules)
         flo, fhi = _faces(lo0, hi0, s.initial_split)
@@ -313,13 +321,12 @@ def verify_level(system, candidate: Candidate, c: float, *, exclude: Region | No
         while flo.shape[0]:
             if s.time_limit is not None and time.perf_counter() - t0 > s.time_limit:  # the face check counts too
                 return done("inconclusive", f"time limit {s.time_limit} s reached (domain boundary check)")
-            cb = candidate.cell_bounds(flo, fhi)
-            fail = ~(cb.v_lo > c)
+            fail = ~(candidate.value_bounds(flo, fhi)[0] > c)
             stats["n_cells"] += flo.shape[0]
             if np.any(fail & (candidate.value(0.5 * (flo + fhi)) <= c)):
-                return done("inconclusive", "the sublevel set {V <= c} reaches the boundary of the domain")
+                return done("inconclusive", "the sublevel set {V <= c} reaches the boundary of the domain", True)
             if np.any(fail & (depth >= s.max_depth)) or stats["n_cells"] > s.max_cells:
-                return done("inconclusive", "could not prove V > c on the domain boundary within the budget")
+                return done("inconclusive", "could not prove V > c on the domain boundary within the budget", True)
             flo, fhi = _split(flo[fail], fhi[fail])
             depth = np.concatenate([depth[fail], depth[fail]]) + 1
 

@@ -91,3 +91,22 @@ def test_second_order_lie_bound_encloses_and_tightens(case2):
     for k in range(lo.shape[0]):
         X = np.vstack([rng.uniform(lo[k], hi[k], (300, 4)), lo[k], hi[k]])
         assert second.lie(case2, X).max() <= u2[k]
+
+
+def test_level_multiplier_bound_covers_the_sublevel_part(case2):
+    # boxes straddling {V = c}: with the level the bound is of g on box ∩ {V <= c} only (it may drop below the
+    # max over the whole box, never below the max over that part), and it is lower on some boxes
+    rng = np.random.default_rng(4)
+    P = lqr_matrix(case2)
+    cand = QuadraticCandidate(P)
+    d = rng.standard_normal((200, 4))
+    c = 3.0  # near the LQR decrease limit, where g grows outwards along grad V
+    z = d / np.sqrt(np.einsum("mi,ij,mj->m", d, P, d))[:, None] * np.sqrt(c)  # on the level set
+    lo, hi = z - 0.04, z + 0.04
+    plain, mult = cand.lie_upper(case2, lo, hi), cand.lie_upper(case2, lo, hi, level=c)
+    assert np.all(mult <= plain) and np.mean(mult < plain) > 0.05  # 15 % measured
+    for k in range(lo.shape[0]):
+        X = np.vstack([rng.uniform(lo[k], hi[k], (400, 4)), lo[k], hi[k]])
+        X = X[cand.value(X) <= c]
+        if X.shape[0]:
+            assert cand.lie(case2, X).max() <= mult[k]

@@ -180,8 +180,10 @@ def value_interval(net: NetworkArrays, lo: np.ndarray, hi: np.ndarray, enc: NetE
 
 
 def lie_upper(net: NetworkArrays, system, lo: np.ndarray, hi: np.ndarray,
-              enc: NetEnclosure | None = None) -> np.ndarray:
-    """`(m,)` guaranteed upper bounds of `Vdot = grad V . f` over each box (centred form, see module doc)."""
+              enc: NetEnclosure | None = None, level: float | None = None, exclude=None) -> np.ndarray:
+    """`(m,)` guaranteed upper bounds of `Vdot = grad V . f` over each box (centred form, see module doc), or,
+    when `level` / `exclude` are given, of `Vdot` on the part of the box the verifier must prove
+    (`{V <= level}` outside the exclusion set E; `multiplier_upper`)."""
     lo, hi = np.asarray(lo, float), np.asarray(hi, float)
     enc = enclose(net, lo, hi, second=True) if enc is None or enc.hess is None else enc
     f = Interval(*system.f_interval(lo, hi))
@@ -193,6 +195,71 @@ def lie_upper(net: NetworkArrays, system, lo: np.ndarray, hi: np.ndarray,
     grad_g = hf + dfg
     c = 0.5 * (lo + hi)
     w = _up(np.maximum(hi - c, c - lo))
-    gc = _isum(enclose(net, c, c, second=False).grad * Interval(*system.f_interval(c, c)), 1).hi
+    cen = enclose(net, c, c, second=False)
+    gc = _isum(cen.grad * Interval(*system.f_interval(c, c)), 1).hi
     centred = _up(gc + _up(np.sum(grad_g.mag * w, axis=1) * (1 + 4 * _EPS)))
-    return np.minimum(natural, centred)
+    out = np.minimum(natural, centred)
+    terms = []
+    if level is not None:  # (level - V) >= 0 on {V <= level}; gradient -grad V
+        terms.append((_up(float(level) - cen.v.lo), -enc.grad))
+    if exclude is not None:
+        terms.append(_exclusion_term(exclude, c, w, lo, hi))
+    if terms:
+        out = np.minimum(out, multiplier_upper(gc, grad_g, terms, w))
+    return out
+
+
+def _exclusion_term(E, z: np.ndarray, w: np.ndarray, lo: np.ndarray, hi: np.ndarray):
+    """`(q(z) - c_E)` upper bound `(m,)` and the interval gradient of q over the boxes, where E = `{q <= c_E}`:
+    `q = x^T P x` (QuadraticSublevel) or `|x - centre|^2` (Ball).  `q - c_E >= 0` outside E."""
+    from certroa.regions import Ball
+
+    if isinstance(E, Ball):
+        d = Interval(z - E.center)
+        dq = _isum(d.sq(), 1) - float(E.radius) ** 2
+        box = Interval(lo - E.center, hi - E.center)
+        return _up(dq.hi), Interval(_down(2.0 * box.lo), _up(2.0 * box.hi))
+    P = np.asarray(E.P, float)
+    zi = Interval(z)
+    q = _isum(zi * _linear(P, zi), 1) - float(E.c)
+    return q.hi, _linear(2.0 * P, Interval(lo, hi))
+
+
+def multiplier_upper(gc: np.ndarray, grad_g: Interval, terms: list, w: np.ndarray) -> np.ndarray:
+    """Lagrangian (S-procedure) bound per box: `(m,)` upper bounds of `Vdot` on `{x in box : s_k(x) >= 0 all k}`.
+
+    Each term k is `(s_k(z)_hi, grad s_k over the box)` with `s_k >= 0` on the set to prove: `level - V` on
+    `{V <= level}`, `q - c_E` outside E.  For any multipliers `lambda_k >= 0`, `h = Vdot + sum_k lambda_k s_k` is
+    `>= Vdot` on that set, and by the mean-value theorem
+    `sup_box h <= Vdot(z)_hi + sum_k lambda_k s_k(z)_hi + sum_i sup|d_i h| w_i`,
+    `grad h in grad Vdot_box + sum_k lambda_k grad s_k_box`; so a negative bound proves `Vdot < 0` on the part
+    of the box inside `{V <= level}` and outside E, while the parts outside it (where `s_k < 0`) only lower h.
+
+    The multipliers are chosen per box by least squares on the midpoint gradients (what they cancel is the
+    gradient term: near the level set Vdot grows along grad V, near E it falls along grad q), among a few
+    candidates (each term alone and all together, clipped at 0); every candidate gives a valid bound and the
+    least is kept.
+    """
+    a = 0.5 * (grad_g.lo + grad_g.hi)
+    best = np.full(gc.shape, np.inf)
+    mids = [0.5 * (t[1].lo + t[1].hi) for t in terms]
+    w2 = w * w
+    cands = []
+    for k, b in enumerate(mids):  # one term alone: argmin_l |w (a + l b)|_2
+        lam = np.maximum(0.0, -np.sum(w2 * a * b, 1) / (np.sum(w2 * b * b, 1) + _TINY))
+        cands.append({k: lam})
+    if len(terms) == 2:  # both: 2x2 normal equations, clipped
+        b0, b1 = mids
+        A00, A01, A11 = np.sum(w2 * b0 * b0, 1), np.sum(w2 * b0 * b1, 1), np.sum(w2 * b1 * b1, 1)
+        r0, r1 = -np.sum(w2 * a * b0, 1), -np.sum(w2 * a * b1, 1)
+        det = A00 * A11 - A01 * A01 + _TINY
+        cands.append({0: np.maximum(0.0, (A11 * r0 - A01 * r1) / det), 1: np.maximum(0.0, (A00 * r1 - A01 * r0) / det)})
+    for cand in cands:
+        val, grad = Interval(gc), grad_g
+        for k, lam in cand.items():
+            lam_i = Interval(lam[:, None])
+            val = val + Interval(lam) * Interval(terms[k][0])
+            grad = grad + lam_i * terms[k][1]
+        bound = _up(val.hi + _up(np.sum(grad.mag * w, axis=1) * (1 + 4 * _EPS)))
+        best = np.minimum(best, bound)
+    return best

@@ -10,8 +10,13 @@ from __future__ import annotations
 import numpy as np
 
 from certroa.certificates.candidate import Candidate, CellBounds
+from certroa.certificates.neural import affine as af
 from certroa.certificates.neural import bounds as nb
 from certroa.certificates.neural.network import NetworkArrays
+from certroa.errors import ConfigError
+
+
+_BOUNDS = ("affine", "interval", "both")
 
 
 class NeuralCandidate(Candidate):
@@ -20,10 +25,16 @@ class NeuralCandidate(Candidate):
     Args:
         net: the network weights (`LyapunovNet.arrays()` or loaded from a region file).
         chunk: cells bounded per numpy pass.
+        bounds: what the verifier's cell test uses: "affine" (first-order Taylor models, `affine.py`: about 3x
+            tighter Lie bounds than intervals on Case II cells and cheaper, no Hessian enclosure; the verifier's
+            Lipschitz fallback is then off), "interval" (`bounds.py`: interval enclosures of V, grad V, Hess V,
+            the centred-form Lie bound and the Lipschitz fallback) or "both" (the smaller of the two).
     """
 
-    def __init__(self, net: NetworkArrays, chunk: int = 4096):
-        self.net, self.n, self.chunk = net, net.n, int(chunk)
+    def __init__(self, net: NetworkArrays, chunk: int = 4096, bounds: str = "affine"):
+        if bounds not in _BOUNDS:
+            raise ConfigError(f"bounds must be one of {_BOUNDS}, got {bounds!r}")
+        self.net, self.n, self.chunk, self.bounds = net, net.n, int(chunk), bounds
 
     def value(self, X: np.ndarray) -> np.ndarray:
         return self.net.value(np.asarray(X, float))
@@ -49,13 +60,53 @@ class NeuralCandidate(Candidate):
 
     def value_bounds(self, lo: np.ndarray, hi: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """`(m,)` rigorous `(v_lo, v_hi)` only (no second derivatives; cheaper)."""
-        out = [nb.value_interval(self.net, L, H) for L, H in self._chunks(lo, hi)]
-        return np.concatenate([o.lo for o in out]), np.concatenate([o.hi for o in out])
+        los, his = [], []
+        for L, H in self._chunks(lo, hi):
+            a, b = np.full(L.shape[0], -np.inf), np.full(L.shape[0], np.inf)
+            if self.bounds != "interval":
+                a, b = af.value_bounds(self.net, L, H)
+            if self.bounds != "affine":
+                iv = nb.value_interval(self.net, L, H)
+                a, b = np.maximum(a, iv.lo), np.minimum(b, iv.hi)
+            los.append(a)
+            his.append(b)
+        if not los:
+            return np.zeros(0), np.zeros(0)
+        return np.concatenate(los), np.concatenate(his)
 
-    def lie_upper(self, system, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
-        """`(m,)` rigorous upper bounds of `grad V . f` per cell (centred form, `bounds.lie_upper`)."""
-        out = [nb.lie_upper(self.net, system, L, H) for L, H in self._chunks(lo, hi)]
+    def lie_upper(self, system, lo: np.ndarray, hi: np.ndarray, level=None, exclude=None) -> np.ndarray:
+        """`(m,)` rigorous upper bounds of `grad V . f` per cell (`bounds` setting), on the part inside
+        `{V <= level}` and outside `exclude` when those are given (multiplier bound)."""
+        out = [self._lie(system, L, H, None, level, exclude) for L, H in self._chunks(lo, hi)]
         return np.concatenate(out) if out else np.zeros(0)
+
+    def _lie(self, system, L, H, enc, level, exclude):
+        out = np.full(L.shape[0], np.inf)
+        if self.bounds != "interval":
+            out = af.lie_upper(self.net, system, L, H, level=level, exclude=exclude)
+        if self.bounds != "affine":
+            out = np.minimum(out, nb.lie_upper(self.net, system, L, H, enc, level=level, exclude=exclude))
+        return out
+
+    def bounds_and_lie(self, system, lo, hi, level=None, exclude=None, lie: bool = True):
+        """`cell_bounds` and `lie_upper` with one second-order enclosure per chunk (the expensive part), or, with
+        affine bounds only, none at all: grad/Hess sups are then reported as inf (no Lipschitz fallback)."""
+        parts, direct = [], []
+        for L, H in self._chunks(lo, hi):
+            if self.bounds == "affine":
+                inf = np.full(L.shape[0], np.inf)
+                parts.append((-inf, inf, inf, inf))
+                enc = None
+            else:
+                enc = nb.enclose(self.net, L, H, second=True)
+                parts.append((enc.v.lo, enc.v.hi, nb.vec_norm_sup(enc.grad), nb.spectral_sup(enc.hess)))
+            if lie:
+                direct.append(self._lie(system, L, H, enc, level, exclude))
+        if not parts:
+            e = np.zeros(0)
+            return CellBounds(e, e, e, e), (e if lie else None)
+        cb = CellBounds(*(np.concatenate(p) for p in zip(*parts, strict=True)))
+        return cb, (np.concatenate(direct) if lie else None)
 
     def sublevel_box(self, c: float):
         """`V >= eps ||x||^2`, so `{V <= c}` lies in the ball, hence the box, of radius `sqrt(c / eps)`."""

@@ -19,8 +19,9 @@ Steps.
 5. The answer is a `NeuralSublevel` of kind `verified` only when a level verified; otherwise a region of
    kind `reference`, status `refuted`/`inconclusive`, with the same evidence.
 
-The verifier proves `V > c` on the faces of the domain box `[-R, R]^n`, so `{V <= c} ∩ [-R, R]^n` is sound
-whatever c.  When the level is at most the guaranteed `c*` (evidence `inside_ball`), the set also lies in B_R
+The verifier proves `V > c` on the faces of the domain box D, so `{V <= c} ∩ D` is sound whatever c.  D is
+first a tight box around the sampled extent of `{V <= c}` (`level_box`, two margins) and `[-R, R]^n` only if
+V > c cannot be proven on its faces: in 6-D most cells of `[-R, R]^n` lie far outside the set.  When the level is at most the guaranteed `c*` (evidence `inside_ball`), the set also lies in B_R
 (paper eq. base).  The guaranteed c* (branch and bound on interval cells) is computed for
 `n <= sphere_bound_max_n` only: in 4-D and 6-D it stays far too loose within any affordable cell budget
 (measured: 6-D, 40k cells, 170 s, lower bound 1000x below the sampled minimum), so there the sampled sphere
@@ -88,13 +89,45 @@ class _Clock:
         return _Ctx()
 
 
-def _verify(system, cand, c, exclude, R, vs, progress=False):
-    dom = (-R * np.ones(system.n), R * np.ones(system.n))
-    v = verify_level(system, cand, c, exclude=exclude, domain=dom, settings=vs)
-    if progress:  # one line per verifier call: a call can take a while in 4-D / 6-D
-        tqdm.write(f"  {system.name} neural verifier: c = {c:.4g}: {v.status} ({v.n_cells} cells, {v.time_s:.1f} s)",
-                   file=sys.stderr)
-    return v
+def _verify(system, cand, c, exclude, R, vs, progress=False, rng=None, margins=(1.2, 1.6)):
+    """Verify level c on a domain box D: first tight boxes around the sampled extent of `{V <= c}` (`level_box`,
+    enlarged by each of `margins`), then `[-R, R]^n`.  The verifier proves `V > c` on the faces of D (else the
+    verdict says `domain_boundary` and the next box is tried), so each D is sound; a tight D only saves the cells
+    that `[-R, R]^n` spends proving `V > c` far outside the set (in 6-D most of the box).  Returns
+    `(verdict, (lo, hi))`."""
+    full = (-R * np.ones(system.n), R * np.ones(system.n))
+    boxes = [level_box(cand, c, R, rng, m) for m in margins] if rng is not None else []
+    boxes = [b for b in boxes if b is not None] + [full]
+    for lo, hi in boxes:
+        v = verify_level(system, cand, c, exclude=exclude, domain=(lo, hi), settings=vs)
+        if progress:  # one line per verifier call: a call can take a while in 4-D / 6-D
+            tqdm.write(f"  {system.name} neural verifier: c = {c:.4g}, box half-width <= {float(hi.max()):.3g}: "
+                       f"{v.status} ({v.n_cells} cells, {v.time_s:.1f} s)", file=sys.stderr)
+        if not v.domain_boundary:
+            return v, (lo, hi)
+    return v, (lo, hi)
+
+
+def level_box(cand, c: float, R: float, rng, margin: float, dirs: int = 4000, steps: int = 400):
+    """A box `[-b, b]` around the sampled extent of the component of `{V <= c}` at the SEP, times `margin`,
+    capped at R (None if it would be the whole `[-R, R]^n`).  A search aid only: `verify_level` proves V > c on
+    the box's faces before anything is claimed."""
+    n = cand.n
+    d = rng.standard_normal((dirs, n))
+    d /= np.linalg.norm(d, axis=1, keepdims=True)
+    d = np.vstack([d, np.eye(n), -np.eye(n)])
+    t = np.linspace(0.0, R * np.sqrt(n), steps + 1)[1:]
+    X = (d[:, None, :] * t[None, :, None]).reshape(-1, n)
+    inside = np.all(np.abs(X) <= R, axis=1)
+    v = np.full(X.shape[0], np.inf)
+    v[inside] = cand.value(X[inside])
+    out = (v > c).reshape(d.shape[0], steps)
+    first = np.where(out.any(1), out.argmax(1), steps - 1)  # first sample beyond the level along each ray
+    ext = np.max(np.abs(d * t[first][:, None]), axis=0) * margin
+    b = np.minimum(ext, R)
+    if np.all(b >= R):
+        return None
+    return -b, b
 
 
 def resolve_exclusion(system, exclude, P: np.ndarray, s: NeuralSettings):
@@ -192,6 +225,7 @@ def _certify(system, *, P=None, exclude=None, verifier: VerifierSettings | None 
     # roundoff 1e-9 (not 1e-12): float64 gradients of a network can lose more digits than a quadratic form
     vs = verifier or VerifierSettings(max_cells=s.verify_max_cells, roundoff=1e-9)
     rng = np.random.default_rng(s.seed + 1)
+    box = (-s.R * np.ones(system.n), s.R * np.ones(system.n))
 
     clock = _Clock()
     with clock("train"):
@@ -216,11 +250,12 @@ def _certify(system, *, P=None, exclude=None, verifier: VerifierSettings | None 
                             "states": int(X.shape[0])})
             clock.stop()
         else:
-            verdict = _verify(system, cand, c_try, exclude, s.R, vs, progress)
+            verdict, box = _verify(system, cand, c_try, exclude, s.R, vs, progress, rng)
             clock.stop()
             history.append({"round": rnd, "c_star": c_lb, "c_star_upper": c_ub, "c_try": c_try,
                             "status": verdict.status,
-                            "reason": verdict.reason, "cells": verdict.n_cells, "time_s": verdict.time_s})
+                            "reason": verdict.reason, "cells": verdict.n_cells, "time_s": verdict.time_s,
+                            "box": float(box[1].max())})
             if verdict.verified or last:
                 break
             X = _cex_states(verdict, rng, CEX_PER_CELL)
@@ -237,18 +272,20 @@ def _certify(system, *, P=None, exclude=None, verifier: VerifierSettings | None 
         lo_c, hi_c = min(_level_inside(cand, exclude, rng), 0.5 * c_try), c_try
         for _ in range(s.levels):
             mid = 0.5 * (lo_c + hi_c)
-            v = _verify(system, cand, mid, exclude, s.R, vs, progress)
+            v, vbox = _verify(system, cand, mid, exclude, s.R, vs, progress, rng)
             history.append({"round": "bisection", "c": mid, "status": v.status, "reason": v.reason,
-                            "cells": v.n_cells, "time_s": v.time_s})
+                            "cells": v.n_cells, "time_s": v.time_s, "box": float(vbox[1].max())})
             if v.verified:
-                lo_c, best_c, best = mid, mid, v
+                lo_c, best_c, best, box = mid, mid, v, vbox
             else:
                 hi_c = mid
         if best is None and lo_c > 0:  # the start itself (a guess from samples: verified like any level)
-            v = _verify(system, cand, lo_c, exclude, s.R, vs, progress)
+            v, vbox = _verify(system, cand, lo_c, exclude, s.R, vs, progress, rng)
             history.append({"round": "bisection start", "c": lo_c, "status": v.status, "reason": v.reason,
-                            "cells": v.n_cells, "time_s": v.time_s})
+                            "cells": v.n_cells, "time_s": v.time_s, "box": float(vbox[1].max())})
             best_c, best = (lo_c, v) if v.verified else (0.0, None)
+            if v.verified:
+                box = vbox
         clock.stop()
 
     if curve_path is not None:
@@ -265,7 +302,8 @@ def _certify(system, *, P=None, exclude=None, verifier: VerifierSettings | None 
                 "train_time_s": clock.wall["train"], "verify_time_s": clock.wall["verify"],
                 "train_cpu_s": clock.cpu["train"], "verify_cpu_s": clock.cpu["verify"],
                 "history": history, "settings": s.as_dict(), "verdict": final.evidence()}
-    lo, hi = -s.R * np.ones(system.n), s.R * np.ones(system.n)
+    lo, hi = box if best is not None else (-s.R * np.ones(system.n), s.R * np.ones(system.n))
+    evidence["domain_box"] = [np.asarray(lo).tolist(), np.asarray(hi).tolist()]
     if best is not None:
         return NeuralSublevel(net, best_c, lo, hi, name=f"{system.name}_neural", evidence=evidence)
     return NeuralSublevel(net, c_lb, lo, hi, name=f"{system.name}_neural", kind="reference",
