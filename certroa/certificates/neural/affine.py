@@ -118,6 +118,17 @@ def mul(u: Aff, v: Aff, w: np.ndarray) -> Aff:
     return Aff(c, g, e * _GROW + _TINY)
 
 
+def square(u: Aff, w: np.ndarray) -> Aff:
+    """`u^2 = c^2 + 2 c g . d + 2 c eps + (g . d + eps)^2`, `|eps| <= e`: the last term lies in `[0, (s + e)^2]`, so
+    it is held as its midpoint plus a radius (half the symmetric product remainder, and never below 0)."""
+    q = u.spread(w) + u.e
+    q = q * q * _GROW
+    g = 2.0 * u.c[..., None] * u.g
+    c = u.c * u.c + 0.5 * q
+    e = 2.0 * np.abs(u.c) * u.e + 0.5 * q + 8 * _EPS * (np.abs(c) + _span(g, w))
+    return Aff(c, g, e * _GROW + _TINY)
+
+
 def add(u: Aff, v: Aff, w: np.ndarray, a: float = 1.0, b: float = 1.0) -> Aff:
     """`a u + b v` (a, b floats)."""
     c = a * u.c + b * v.c
@@ -193,7 +204,7 @@ def value_and_grad(net: NetworkArrays, z: np.ndarray, w: np.ndarray, grad: bool 
     r = add(phi, constant(Interval(np.broadcast_to(phi0.lo, phi.c.shape), np.broadcast_to(phi0.hi, phi.c.shape)),
                           n), w, 1.0, -1.0)
     x = variable(z, w)
-    V = add(total(mul(r, r, w), 1, w), total(mul(x, x, w), 1, w), w, 1.0, net.eps)
+    V = add(total(square(r, w), 1, w), total(square(x, w), 1, w), w, 1.0, net.eps)
     if not grad:
         return V, None
     rJ = mul(Aff(r.c[:, :, None], r.g[:, :, None, :], r.e[:, :, None]), J, w)       # r_p J_pi
@@ -296,5 +307,15 @@ def value_bounds(net: NetworkArrays, lo: np.ndarray, hi: np.ndarray) -> tuple[np
     lo, hi = np.asarray(lo, float), np.asarray(hi, float)
     z = 0.5 * (lo + hi)
     w = np.maximum(hi - z, z - lo) * _GROW
-    V, _ = value_and_grad(net, z, w, grad=False)
-    return V.lower(w), V.upper(w)
+    m, n = z.shape
+    phi, _ = network(net, z, w, jacobian=False)
+    phi0 = forward(net, np.zeros((1, n)), np.zeros((1, n)), second=False)[0]
+    r = add(phi, constant(Interval(np.broadcast_to(phi0.lo, phi.c.shape), np.broadcast_to(phi0.hi, phi.c.shape)),
+                          n), w, 1.0, -1.0)
+    x = variable(z, w)
+    V = add(total(square(r, w), 1, w), total(square(x, w), 1, w), w, 1.0, net.eps)
+    # natural lower bound: each r_p stays in [c - rho, c + rho], so r_p^2 >= (|c| - rho)_+^2; same for x
+    far = np.maximum(np.abs(r.c) - (r.spread(w) + r.e), 0.0)
+    near = np.maximum(np.abs(z) - w, 0.0)
+    natural = (np.sum(far * far, 1) + net.eps * np.sum(near * near, 1)) * (1 - 1e-13)
+    return np.maximum(V.lower(w), natural), V.upper(w)
