@@ -292,12 +292,13 @@ def _certify(system, *, P=None, exclude=None, verifier: VerifierSettings | None 
         trainer.log.save(curve_path)
     net = trainer.net.arrays()
     final = best if best is not None else verdict
-    evidence = {"method": "neural Lyapunov, interval bounds through the network + shared verifier",
+    evidence = {"method": "neural Lyapunov, first-order Taylor models through the network + shared verifier",
                 "level": best_c, "c_star": c_lb, "c_star_upper": c_ub, "inside_ball": bool(best_c <= c_lb),
                 "R": s.R, "widths": list(s.widths),
                 "cells": final.n_cells, "cells_proven": final.n_proven, "cells_proven_direct": final.n_proven_direct,
-                "depth": final.depth_reached, "bounds": "forward-mode interval propagation (V, grad V, Hess V), "
-                "centred-form Lie-derivative bound, Lipschitz bound of the shared verifier",
+                "depth": final.depth_reached, "bounds": "first-order Taylor models of V, grad V, f and Vdot per cell "
+                "(neural/affine.py), per-cell multipliers for the level and the exclusion, tight domain box "
+                "proven by the verifier's face check",
                 "exclude": exclusion_info, "exclusion_time_s": t_ex,
                 "train_time_s": clock.wall["train"], "verify_time_s": clock.wall["verify"],
                 "train_cpu_s": clock.cpu["train"], "verify_cpu_s": clock.cpu["verify"],

@@ -54,8 +54,10 @@ def _uniform_in(region, m, rng):
 # exclusion (re-verified here too).  case1_R1: the Case I default of `certroa run` (R = 1.0, 16-16 network, made by
 # `python benchmarks/neural.py --configs case1:wide`).  case2_R08: Case II, R = 0.8, 8-8 network, optimised-quadratic
 # warm start and exclusion, level 0.505 (33.1 % of the slice windows; benchmarks/results/neural.md).
-# case3: see benchmarks/results/neural.md.
-STORED = [("case1", "case1"), ("case2", "case2"), ("case1", "case1_R1"), ("case2", "case2_R08")]
+# case3_R01: Case III, R = 0.1, 8-8 network, 2 CEGIS rounds, verified at the sampled sphere level 0.0463 (the
+# largest radius verified in 6-D; the set lies inside its quadratic exclusion, benchmarks/results/neural.md).
+STORED = [("case1", "case1"), ("case2", "case2"), ("case1", "case1_R1"), ("case2", "case2_R08"),
+          ("case3", "case3_R01")]
 
 
 @pytest.mark.parametrize(("case", "name"), STORED)
