@@ -215,7 +215,6 @@ def value_and_grad(net: NetworkArrays, z: np.ndarray, w: np.ndarray, grad: bool 
 def field(system, lo: np.ndarray, hi: np.ndarray, z: np.ndarray, w: np.ndarray) -> Aff:
     """Affine form of f over the boxes: `f(z) + Df(z) d` plus the smaller of the Taylor (D2f) and the
     mean-value (Df over the box) remainders."""
-    n = z.shape[1]
     f0 = Interval(*system.f_interval(z, z))
     J0 = Interval(*system.jacobian_interval(z, z))
     Jb = Interval(*system.jacobian_interval(lo, hi))

@@ -15,7 +15,6 @@ from certroa.certificates.neural import bounds as nb
 from certroa.certificates.neural.network import NetworkArrays
 from certroa.errors import ConfigError
 
-
 _BOUNDS = ("affine", "interval", "both")
 
 

@@ -21,8 +21,9 @@ Steps.
 
 The verifier proves `V > c` on the faces of the domain box D, so `{V <= c} ∩ D` is sound whatever c.  D is
 first a tight box around the sampled extent of `{V <= c}` (`level_box`, two margins) and `[-R, R]^n` only if
-V > c cannot be proven on its faces: in 6-D most cells of `[-R, R]^n` lie far outside the set.  When the level is at most the guaranteed `c*` (evidence `inside_ball`), the set also lies in B_R
-(paper eq. base).  The guaranteed c* (branch and bound on interval cells) is computed for
+V > c cannot be proven on its faces: in 6-D most cells of `[-R, R]^n` lie far outside the set.  When the
+level is at most the guaranteed `c*` (evidence `inside_ball`), the set also lies in B_R (paper eq. base).
+The guaranteed c* (branch and bound on interval cells) is computed for
 `n <= sphere_bound_max_n` only: in 4-D and 6-D it stays far too loose within any affordable cell budget
 (measured: 6-D, 40k cells, 170 s, lower bound 1000x below the sampled minimum), so there the sampled sphere
 minimum is the level tried and `c_star` is reported as 0 (not guaranteed).
