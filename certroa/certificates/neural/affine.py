@@ -36,7 +36,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from certroa.certificates.neural.bounds import _tanh_dd, forward
+from certroa.certificates.neural.bounds import _tanh_dd, forward, multiplier_candidates
 from certroa.certificates.neural.network import NetworkArrays
 from certroa.systems.interval import Interval
 
@@ -196,15 +196,21 @@ def network(net: NetworkArrays, z: np.ndarray, w: np.ndarray, jacobian: bool = T
     raise AssertionError("unreachable")
 
 
-def value_and_grad(net: NetworkArrays, z: np.ndarray, w: np.ndarray, grad: bool = True):
-    """Affine forms of V `(m,)` and (if `grad`) grad V `(m, n)` over the boxes."""
-    m, n = z.shape
-    phi, J = network(net, z, w, jacobian=grad)
+def _residual(net: NetworkArrays, z: np.ndarray, w: np.ndarray, jacobian: bool):
+    """Affine forms of `r = phi - phi(0)` `(m, p)`, its Jacobian (or None), the state x, and V."""
+    n = z.shape[1]
+    phi, J = network(net, z, w, jacobian=jacobian)
     phi0 = forward(net, np.zeros((1, n)), np.zeros((1, n)), second=False)[0]
     r = add(phi, constant(Interval(np.broadcast_to(phi0.lo, phi.c.shape), np.broadcast_to(phi0.hi, phi.c.shape)),
                           n), w, 1.0, -1.0)
     x = variable(z, w)
     V = add(total(square(r, w), 1, w), total(square(x, w), 1, w), w, 1.0, net.eps)
+    return r, J, x, V
+
+
+def value_and_grad(net: NetworkArrays, z: np.ndarray, w: np.ndarray, grad: bool = True):
+    """Affine forms of V `(m,)` and (if `grad`) grad V `(m, n)` over the boxes."""
+    r, J, x, V = _residual(net, z, w, jacobian=grad)
     if not grad:
         return V, None
     rJ = mul(Aff(r.c[:, :, None], r.g[:, :, None, :], r.e[:, :, None]), J, w)       # r_p J_pi
@@ -270,7 +276,7 @@ def lie_upper(net: NetworkArrays, system, lo: np.ndarray, hi: np.ndarray, level:
         terms.append(Aff(float(level) - V.c, -V.g, (V.e + 8 * _EPS * (abs(float(level)) + np.abs(V.c))) * _GROW))
     if exclude is not None:
         terms.append(exclusion_form(exclude, z, w))
-    for lams in _multipliers(Vd.g, [t.g for t in terms], w):
+    for lams in multiplier_candidates(Vd.g, [t.g for t in terms], w):
         c, g, e = Vd.c.copy(), Vd.g.copy(), Vd.e.copy()
         mag = np.abs(Vd.c) + _span(Vd.g, w)
         for lam, t in zip(lams, terms, strict=True):
@@ -282,37 +288,12 @@ def lie_upper(net: NetworkArrays, system, lo: np.ndarray, hi: np.ndarray, level:
     return best
 
 
-def _multipliers(a: np.ndarray, bs: list, w: np.ndarray) -> list:
-    """Candidate multipliers `(m,)` per term, `>= 0`: each term alone and all together, by least squares of the
-    weighted gradient `|w (a + sum_k l_k b_k)|_2` (any choice is sound; these make the gradient term small)."""
-    if not bs:
-        return []
-    w2 = w * w
-    out = []
-    for k, b in enumerate(bs):
-        lam = np.maximum(0.0, -np.sum(w2 * a * b, 1) / (np.sum(w2 * b * b, 1) + _TINY))
-        out.append([lam if j == k else np.zeros_like(lam) for j in range(len(bs))])
-    if len(bs) == 2:
-        b0, b1 = bs
-        A00, A01, A11 = np.sum(w2 * b0 * b0, 1), np.sum(w2 * b0 * b1, 1), np.sum(w2 * b1 * b1, 1)
-        r0, r1 = -np.sum(w2 * a * b0, 1), -np.sum(w2 * a * b1, 1)
-        det = A00 * A11 - A01 * A01 + _TINY
-        out.append([np.maximum(0.0, (A11 * r0 - A01 * r1) / det), np.maximum(0.0, (A00 * r1 - A01 * r0) / det)])
-    return out
-
-
 def value_bounds(net: NetworkArrays, lo: np.ndarray, hi: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """`(m,)` guaranteed `(inf, sup)` of V over each box from its affine form (no Jacobian needed)."""
     lo, hi = np.asarray(lo, float), np.asarray(hi, float)
     z = 0.5 * (lo + hi)
     w = np.maximum(hi - z, z - lo) * _GROW
-    m, n = z.shape
-    phi, _ = network(net, z, w, jacobian=False)
-    phi0 = forward(net, np.zeros((1, n)), np.zeros((1, n)), second=False)[0]
-    r = add(phi, constant(Interval(np.broadcast_to(phi0.lo, phi.c.shape), np.broadcast_to(phi0.hi, phi.c.shape)),
-                          n), w, 1.0, -1.0)
-    x = variable(z, w)
-    V = add(total(square(r, w), 1, w), total(square(x, w), 1, w), w, 1.0, net.eps)
+    r, _, _, V = _residual(net, z, w, jacobian=False)
     # natural lower bound: each r_p stays in [c - rho, c + rho], so r_p^2 >= (|c| - rho)_+^2; same for x
     far = np.maximum(np.abs(r.c) - (r.spread(w) + r.e), 0.0)
     near = np.maximum(np.abs(z) - w, 0.0)

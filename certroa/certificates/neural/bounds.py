@@ -240,26 +240,34 @@ def multiplier_upper(gc: np.ndarray, grad_g: Interval, terms: list, w: np.ndarra
     candidates (each term alone and all together, clipped at 0); every candidate gives a valid bound and the
     least is kept.
     """
-    a = 0.5 * (grad_g.lo + grad_g.hi)
     best = np.full(gc.shape, np.inf)
-    mids = [0.5 * (t[1].lo + t[1].hi) for t in terms]
-    w2 = w * w
-    cands = []
-    for k, b in enumerate(mids):  # one term alone: argmin_l |w (a + l b)|_2
-        lam = np.maximum(0.0, -np.sum(w2 * a * b, 1) / (np.sum(w2 * b * b, 1) + _TINY))
-        cands.append({k: lam})
-    if len(terms) == 2:  # both: 2x2 normal equations, clipped
-        b0, b1 = mids
-        A00, A01, A11 = np.sum(w2 * b0 * b0, 1), np.sum(w2 * b0 * b1, 1), np.sum(w2 * b1 * b1, 1)
-        r0, r1 = -np.sum(w2 * a * b0, 1), -np.sum(w2 * a * b1, 1)
-        det = A00 * A11 - A01 * A01 + _TINY
-        cands.append({0: np.maximum(0.0, (A11 * r0 - A01 * r1) / det), 1: np.maximum(0.0, (A00 * r1 - A01 * r0) / det)})
-    for cand in cands:
+    a = 0.5 * (grad_g.lo + grad_g.hi)
+    for lams in multiplier_candidates(a, [0.5 * (t[1].lo + t[1].hi) for t in terms], w):
         val, grad = Interval(gc), grad_g
-        for k, lam in cand.items():
-            lam_i = Interval(lam[:, None])
-            val = val + Interval(lam) * Interval(terms[k][0])
-            grad = grad + lam_i * terms[k][1]
+        for lam, (s_hi, s_grad) in zip(lams, terms, strict=True):
+            val = val + Interval(lam) * Interval(s_hi)
+            grad = grad + Interval(lam[:, None]) * s_grad
         bound = _up(val.hi + _up(np.sum(grad.mag * w, axis=1) * (1 + 4 * _EPS)))
         best = np.minimum(best, bound)
     return best
+
+
+def multiplier_candidates(a: np.ndarray, bs: list, w: np.ndarray) -> list:
+    """Candidate multipliers, a list of `[l_1, ..., l_K]` (each `(m,)`, `>= 0`): each term alone and (for two
+    terms) both together, by least squares of the weighted gradient `|w (a + sum_k l_k b_k)|_2`; `a` `(m, n)` is
+    the midpoint gradient of Vdot, `bs` those of the terms.  Any choice is sound; these make the gradient term
+    small."""
+    if not bs:
+        return []
+    w2 = w * w
+    out = []
+    for k, b in enumerate(bs):
+        lam = np.maximum(0.0, -np.sum(w2 * a * b, 1) / (np.sum(w2 * b * b, 1) + _TINY))
+        out.append([lam if j == k else np.zeros_like(lam) for j in range(len(bs))])
+    if len(bs) == 2:
+        b0, b1 = bs
+        A00, A01, A11 = np.sum(w2 * b0 * b0, 1), np.sum(w2 * b0 * b1, 1), np.sum(w2 * b1 * b1, 1)
+        r0, r1 = -np.sum(w2 * a * b0, 1), -np.sum(w2 * a * b1, 1)
+        det = A00 * A11 - A01 * A01 + _TINY
+        out.append([np.maximum(0.0, (A11 * r0 - A01 * r1) / det), np.maximum(0.0, (A00 * r1 - A01 * r0) / det)])
+    return out
