@@ -1,0 +1,96 @@
+"""Outward-rounded midpoint-radius matrix products and the enclosed inverse of a nearly orthogonal matrix.
+
+A midpoint-radius quantity `(c, r)` stands for every real matrix `X` with `|X - c| <= r` entrywise.  For a float
+dot product of length k (any summation order, FMA or not) `|fl(x.y) - x.y| <= gamma_k |x|.|y|` with
+`gamma_k = k u / (1 - k u)`, `u = 2^-53` (Higham, *Accuracy and Stability of Numerical Algorithms*, 3.1), so
+
+    (C1 + [-R1, R1]) (C2 + [-R2, R2])  in  fl(C1 C2) +- [ |C1| R2 + R1 (|C2| + R2) + gamma_k |C1| |C2| ],
+
+and the radius, itself computed in round-to-nearest, is inflated by `(1 + 4 gamma_{k+2})` plus an underflow term
+(Rump, *Fast and parallel interval arithmetic*, BIT 39, 1999).  Why by hand: no maintained vectorised interval
+linear-algebra package for numpy exists on PyPI (the interval packages are scalar).
+
+Inverse of a float matrix Q that is orthogonal up to round-off (`orthogonal_inverse`): with `Q^T Q = I + E`
+(E enclosed by the product above) and `delta >= ||E||_inf`, `delta < 1`,
+
+    Q^-1 = (I + E)^-1 Q^T = (I + F) Q^T,  ||F||_inf <= delta / (1 - delta) = eps,
+    |Q^-1 - Q^T|_ij <= eps max_k |Q_jk|,
+
+so `Q^T +- eps max_k |Q_jk|` encloses the exact inverse (a float `Q^T` alone does not).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from certroa.systems.interval import Interval, _down, _up
+
+U = 2.0**-53
+TINY = 1e-300
+
+
+def gamma(k: int) -> float:
+    return k * U / (1.0 - k * U)
+
+
+def midrad(iv: Interval) -> tuple[np.ndarray, np.ndarray]:
+    """`(c, r)` with `[lo, hi]` inside `c +- r`."""
+    c = 0.5 * (iv.lo + iv.hi)
+    return c, _up(np.maximum(iv.hi - c, c - iv.lo))
+
+
+def to_interval(c: np.ndarray, r: np.ndarray) -> Interval:
+    """The interval `[c - r, c + r]`, rounded outward."""
+    return Interval(_down(c - r), _up(c + r))
+
+
+def matmul(C1: np.ndarray, R1: np.ndarray | None, C2: np.ndarray, R2: np.ndarray | None):
+    """`(c, r)` enclosing every product `X1 X2`, `|X1 - C1| <= R1`, `|X2 - C2| <= R2` (None: exact point matrix).
+
+    Shapes as `np.matmul`: `(..., p, k) @ (..., k, q)`.
+    """
+    k = C1.shape[-1]
+    g = gamma(k)
+    c = np.matmul(C1, C2)
+    a1, a2 = np.abs(C1), np.abs(C2)
+    rad = g * np.matmul(a1, a2)
+    if R2 is not None:
+        rad = rad + np.matmul(a1, R2)
+    if R1 is not None:
+        rad = rad + np.matmul(R1, a2 if R2 is None else a2 + R2)
+    return c, rad * (1.0 + 4.0 * gamma(k + 2)) + k * TINY
+
+
+def matvec(C1: np.ndarray, R1: np.ndarray | None, c2: np.ndarray, r2: np.ndarray | None):
+    """`(c, r)` enclosing `X v` for `X` in `C1 +- R1` `(m, p, k)` and `v` in `c2 +- r2` `(m, k)`."""
+    c, r = matmul(C1, R1, c2[..., None], None if r2 is None else r2[..., None])
+    return c[..., 0], r[..., 0]
+
+
+def add(c1, r1, c2, r2):
+    """`(c, r)` enclosing the sum of two midpoint-radius quantities."""
+    c = c1 + c2
+    return c, (r1 + r2 + U * np.abs(c)) * (1.0 + 4.0 * U) + TINY
+
+
+def inverse_enclosure(B: np.ndarray, M: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """`(c, r, ok)`: the exact inverse of each float matrix `B` `(m, n, n)` lies in `c +- r`, given an approximate
+    inverse `M` (float), where `ok` (`(m,)`: `||M B - I||_inf < 1/2`).
+
+    With `M B = I + E`, `delta >= ||E||_inf < 1`: `B^-1 = (I + E)^-1 M = (I + F) M`, `||F||_inf <= delta / (1 -
+    delta) = eps`, so `|B^-1 - M|_ij <= eps max_k |M_kj|` (a Krawczyk-style bound; for an orthogonal B, `M = B^T`
+    and E is `Q^T Q - I`, the module docstring)."""
+    n = B.shape[-1]
+    G, Gr = matmul(M, None, B, None)
+    E = np.abs(G - np.eye(n)) * (1.0 + 2.0 * U) + Gr   # |fl(g - 1) - (g - 1)| <= u |g - 1|
+    delta = _up(np.sum(E, axis=-1).max(axis=-1) * (1.0 + gamma(n + 1)), 2)
+    ok = delta < 0.5
+    eps = _up(delta / (1.0 - np.minimum(delta, 0.5)), 4)
+    col_max = np.abs(M).max(axis=-2)                    # (m, n): max_k |M_kj| for column j
+    r = _up(eps[:, None, None] * col_max[:, None, :], 2) + TINY
+    return M.copy(), np.broadcast_to(r, B.shape).copy(), ok
+
+
+def orthogonal_inverse(Q: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """`inverse_enclosure(Q, Q^T)` for a float matrix Q that is orthogonal up to round-off."""
+    return inverse_enclosure(Q, np.swapaxes(Q, -1, -2))

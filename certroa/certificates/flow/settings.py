@@ -1,0 +1,101 @@
+"""`FlowSettings`: every number that changes what the flow certifier proves (written into the region's evidence).
+
+Budgets are counts (boxes, steps, rounds) and simulated seconds, never wall-clock seconds, so a certificate does
+not depend on the machine.  The lead moves this class to `certroa/settings/flow.py` after the layout refactor.
+"""
+
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass, fields, replace
+
+from certroa.errors import ConfigError
+
+
+@dataclass(frozen=True)
+class FlowSettings:
+    """Settings of the validated integrator and of the subdivision.
+
+    Integrator (one validated Taylor step, `step.py`):
+        order: Taylor order p (1 for fields that are only Lipschitz; 2-6 otherwise).
+        h0: first step size tried (s); h_max, h_min: step-size limits (a box whose a-priori enclosure fails
+            below h_min stops with reason `stalled`).
+        rel_tol, abs_tol: target radius of the Taylor remainder per step, `rel_tol * width + abs_tol`
+            (width = largest edge of the enclosure's box hull); steps adapt to it, per box.
+        apriori_iters: Picard iterations tried before the step is halved; apriori_inflate: relative
+            inflation of the first guess of the a-priori box.
+    Stops (per box):
+        t_max: simulated seconds; max_steps: steps per box; width_limit: largest edge of the enclosure's box
+            hull; domain: the enclosure must stay in `[-domain, domain]^n`.
+    Subdivision (`certify.py`):
+        window: half-width of the slice windows and of the window box (None: the case's evaluation window).
+        grid: initial cells per axis of each slice plane (and of the window box); max_depth: bisection levels
+            below that; off_plane: half-width of slice boxes in the other coordinates (> 0: proven sets have
+            volume in n-D).
+        point_width, point_depth: half-width of the first box around a requested point, and how many halvings
+            are tried after it fails.
+        box_grid, box_depth: initial cells per axis and levels of the 2^n-tree on the window box.
+        max_boxes: boxes integrated in all, over every round; chunk: boxes per integrator call (results do
+            not depend on it).
+        chain: use boxes proven in earlier rounds as targets.
+    """
+
+    order: int = 4
+    h0: float = 0.05
+    h_max: float = 0.5
+    h_min: float = 1e-5
+    rel_tol: float = 1e-4
+    abs_tol: float = 1e-10
+    apriori_iters: int = 3
+    apriori_inflate: float = 0.1
+    t_max: float = 150.0
+    max_steps: int = 4000
+    width_limit: float = 0.5
+    domain: float = 5.0
+    window: float | None = None
+    grid: int = 8
+    max_depth: int = 5
+    off_plane: float = 1e-3
+    point_width: float = 0.02
+    point_depth: int = 3
+    box_grid: int = 4
+    box_depth: int = 2
+    max_boxes: int = 200_000
+    chunk: int = 2048
+    chain: bool = True
+
+    def __post_init__(self):
+        if not (isinstance(self.order, int) and 1 <= self.order <= 8):
+            raise ConfigError(f"order must be an integer in 1..8, got {self.order!r}")
+        if not (0 < self.h_min <= self.h0 <= self.h_max):
+            raise ConfigError(f"need 0 < h_min <= h0 <= h_max, got {self.h_min}, {self.h0}, {self.h_max}")
+        if not (self.rel_tol >= 0 and self.abs_tol > 0):
+            raise ConfigError(f"need rel_tol >= 0 and abs_tol > 0, got {self.rel_tol}, {self.abs_tol}")
+        if not (self.apriori_iters >= 1 and self.apriori_inflate > 0):
+            raise ConfigError("apriori_iters must be >= 1 and apriori_inflate > 0")
+        if not (self.t_max > 0 and self.max_steps >= 1 and self.width_limit > 0 and self.domain > 0):
+            raise ConfigError("t_max, max_steps, width_limit and domain must be positive")
+        if self.window is not None and not self.window > 0:
+            raise ConfigError(f"window must be positive or None, got {self.window}")
+        if not (self.grid >= 1 and self.max_depth >= 0 and self.box_grid >= 1 and self.box_depth >= 0):
+            raise ConfigError("grid, box_grid must be >= 1 and max_depth, box_depth >= 0")
+        if not self.off_plane > 0:
+            raise ConfigError(f"off_plane must be > 0 (slice boxes need volume in n-D), got {self.off_plane}")
+        if not (self.point_width > 0 and self.point_depth >= 0):
+            raise ConfigError("point_width must be > 0 and point_depth >= 0")
+        if not (self.max_boxes >= 1 and self.chunk >= 1):
+            raise ConfigError("max_boxes and chunk must be >= 1")
+
+    @classmethod
+    def from_dict(cls, table: dict) -> "FlowSettings":
+        """From a case file's `[flow]` table; unknown keys are an error."""
+        names = {f.name for f in fields(cls)}
+        unknown = set(table) - names
+        if unknown:
+            raise ConfigError(f"[flow]: unknown key(s) {sorted(unknown)}; allowed: {sorted(names)}")
+        return cls(**table)
+
+    def replace(self, **changes) -> "FlowSettings":
+        return replace(self, **changes)
+
+    def to_dict(self) -> dict:
+        return asdict(self)

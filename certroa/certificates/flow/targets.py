@@ -1,0 +1,141 @@
+"""Targets K of the flow certificate: proven sets in the ROA, and the rigorous test "the enclosure lies in K".
+
+Only regions the verifier produced count: every trust decision goes through `require_verified` (today: kind and
+status `verified`, matching dimension, recursively for unions; after the proof record of issue #14 lands, the
+record's check).  Entry tests, each in the coordinates the proof of K was made in (all of certroa's verified
+regions are stated in the system's own SEP-shifted coordinates):
+
+* ellipsoid `{(x - z)^T P (x - z) <= c}` (`QuadraticSublevel`, `Ball`): with the float Cholesky factor R of P and
+  `eps >= ||P - R^T R||_2` (enclosed), `(x - z)^T P (x - z) <= |R (x - z)|^2 + eps |x - z|^2`, and
+  `R (x - z) in R (xhat - z) + (R A) r` over the Lohner set, all outward rounded (no 2^n vertices);
+* neural sublevel set `{x in D : V <= c}`: the box hull inside the domain box D AND the rigorous upper bound of V
+  over the hull (`NeuralCandidate.value_bounds`, first-order Taylor models) `<= c`;
+* proven boxes (chaining, `FlowCertified`'s boxes, a verified `Box`): the hull inside one of them (`BoxIndex`);
+* a union: any member.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from certroa.certificates.flow import rigorous as rg
+from certroa.certificates.flow.box_index import BoxIndex
+from certroa.certificates.flow.lohner import LohnerSet
+from certroa.errors import ConfigError, VerificationError
+from certroa.regions import Ball, Box, QuadraticSublevel, Region, Union
+from certroa.systems.interval import Interval, _up
+
+
+def require_verified(region: Region, system) -> Region:
+    """`region` if it may serve as a target K for `system`, else `VerificationError`.
+
+    The one place that decides trust (the lead swaps its body for the proof-record check of issue #14)."""
+    if not isinstance(region, Region):
+        raise ConfigError(f"a flow target must be a certroa Region, got {type(region).__name__}")
+    if region.kind != "verified" or region.status != "verified":
+        raise VerificationError(f"region {region.name!r} is {region.kind}/{region.status}: only regions a verifier "
+                                "proved (kind and status 'verified') can be flow targets")
+    if region.n != system.n:
+        raise ConfigError(f"region {region.name!r} lives in R^{region.n}, the system in R^{system.n}")
+    for member in getattr(region, "members", ()):
+        require_verified(member, system)
+    return region
+
+
+class EllipsoidTarget:
+    """`{x : (x - z)^T P (x - z) <= c}` (module docstring)."""
+
+    def __init__(self, P: np.ndarray, c: float, centre: np.ndarray | None = None, name: str = "ellipsoid"):
+        P = 0.5 * (np.asarray(P, float) + np.asarray(P, float).T)
+        self.n, self.c, self.name = P.shape[0], float(c), name
+        self.z = np.zeros(self.n) if centre is None else np.asarray(centre, float)
+        self.R = np.linalg.cholesky(P).T                      # P ~ R^T R
+        G, Gr = rg.matmul(self.R.T, None, self.R, None)
+        diff = np.abs(P - G) * (1 + 2 * rg.U) + Gr
+        self.eps = float(_up(np.sqrt(np.sum(diff * diff)) * (1 + 4 * rg.U), 4))
+
+    def inside(self, S: LohnerSet, hull: Interval) -> np.ndarray:
+        d = Interval(S.xhat) - Interval(self.z)
+        w1c, w1r = rg.matvec(np.broadcast_to(self.R, S.C.shape), None, *rg.midrad(d))
+        wc, wr = rg.add(w1c, w1r, *S.image(self.R))
+        mag = np.abs(wc) + wr
+        q = np.sum(mag * mag, axis=1)
+        dx = hull - Interval(self.z)
+        x2 = np.sum(dx.mag ** 2, axis=1)
+        bound = _up((q + self.eps * x2) * (1 + (self.n + 4) * rg.U), 2)
+        return bound <= self.c
+
+
+class NeuralTarget:
+    """`{x in [lo, hi] : V(x) <= c}` of a `NeuralSublevel`."""
+
+    def __init__(self, region, name: str = "neural"):
+        from certroa.certificates.neural.candidate import NeuralCandidate
+
+        self.cand, self.c, self.name = NeuralCandidate(region.net), float(region.c), name
+        self.lo, self.hi = np.asarray(region.lo, float), np.asarray(region.hi, float)
+
+    def inside(self, S: LohnerSet, hull: Interval) -> np.ndarray:
+        out = np.all((hull.lo >= self.lo) & (hull.hi <= self.hi), axis=1)
+        idx = np.flatnonzero(out)
+        if idx.size:
+            centre = 0.5 * (hull.lo[idx] + hull.hi[idx])
+            near = self.cand.value(centre) <= self.c               # cheap filter; the bound below decides
+            out[idx[~near]] = False
+            idx = idx[near]
+        if idx.size:
+            _, v_hi = self.cand.value_bounds(hull.lo[idx], hull.hi[idx])
+            out[idx] = v_hi <= self.c
+        return out
+
+
+class BoxTarget:
+    """Proven axis boxes (chaining): the hull inside one of them."""
+
+    def __init__(self, lo: np.ndarray, hi: np.ndarray, name: str = "boxes"):
+        self.index, self.name = BoxIndex(lo, hi), name
+
+    def inside(self, S: LohnerSet, hull: Interval) -> np.ndarray:
+        return self.index.find(hull.lo, hull.hi) >= 0
+
+
+def targets_of(region: Region, system) -> list:
+    """Entry tests for a verified region (after `require_verified`), in a fixed order."""
+    require_verified(region, system)
+    from certroa.certificates.neural.region import NeuralSublevel
+
+    if isinstance(region, QuadraticSublevel):
+        return [EllipsoidTarget(region.P, region.c, name=region.name)]
+    if isinstance(region, Ball):
+        return [EllipsoidTarget(np.eye(region.n), region.radius**2, region.center, name=region.name)]
+    if isinstance(region, NeuralSublevel):
+        return [NeuralTarget(region, name=region.name)]
+    if isinstance(region, Box):
+        return [BoxTarget(region.lo[None], region.hi[None], name=region.name)]
+    if isinstance(region, Union):
+        return [t for member in region.members for t in targets_of(member, system)]
+    if hasattr(region, "flow_targets"):
+        return region.flow_targets(system)
+    raise ConfigError(f"no entry test for region type {type(region).__name__}; use a quadratic, ball, box, neural, "
+                      "union or flow region as K")
+
+
+class TargetSet:
+    """An ordered list of targets; `first(S, hull)` is the index of the first one containing each set."""
+
+    def __init__(self, targets: list):
+        self.targets = list(targets)
+
+    @property
+    def names(self) -> list[str]:
+        return [t.name for t in self.targets]
+
+    def first(self, S: LohnerSet, hull: Interval) -> np.ndarray:
+        out = np.full(S.m, -1, dtype=np.int64)
+        for k, t in enumerate(self.targets):
+            todo = np.flatnonzero(out < 0)
+            if todo.size == 0:
+                break
+            hit = t.inside(S.take(todo), Interval(hull.lo[todo], hull.hi[todo]))
+            out[todo[hit]] = k
+        return out
