@@ -1,11 +1,13 @@
 """Flow certificates: boxes of initial states proven in the ROA by validated integration into a verified set K."""
 
+from certroa.certificates.flow.certify import certify_flow
 from certroa.certificates.flow.integrate import REASONS, FlowOutcome, integrate
 from certroa.certificates.flow.lohner import LohnerSet
+from certroa.certificates.flow.region import FlowCertified
 from certroa.certificates.flow.settings import FlowSettings
 from certroa.certificates.flow.step import TaylorStep
 from certroa.certificates.flow.targets import TargetSet, require_verified, targets_of
 from certroa.certificates.flow.taylor import TaylorTapes
 
-__all__ = ["FlowSettings", "TaylorTapes", "TaylorStep", "LohnerSet", "integrate", "FlowOutcome", "REASONS",
-           "TargetSet", "require_verified", "targets_of"]
+__all__ = ["certify_flow", "FlowCertified", "FlowSettings", "TaylorTapes", "TaylorStep", "LohnerSet", "integrate",
+           "FlowOutcome", "REASONS", "TargetSet", "require_verified", "targets_of"]

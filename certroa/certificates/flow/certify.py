@@ -1,0 +1,163 @@
+"""`certify_flow`: prove boxes of initial states in the ROA by validated integration into a verified K.
+
+Work proceeds in deterministic rounds.  Round 0 integrates the root cells (slice quadtrees, boxes around requested
+points, the window 2^n-tree); each later round integrates the children of the cells that failed, with the boxes
+proven in earlier rounds as extra targets (chaining, `FlowSettings.chain`).  Within a round the targets are fixed
+and every box is integrated independently (per-box step control), so the result does not depend on the chunking
+of a round or on the executor.  A float probe (`probe.py`) skips cells whose centre does not reach K and stops
+splitting cells none of whose children's centres does; it only steers work.
+
+Budgets are counts: `max_boxes` integrated boxes in all, `max_depth` / `point_depth` / `box_depth` levels.
+"""
+
+from __future__ import annotations
+
+import sys
+
+import numpy as np
+
+from certroa.certificates.flow import cells as cl
+from certroa.certificates.flow.integrate import REASONS, integrate
+from certroa.certificates.flow.probe import reaches
+from certroa.certificates.flow.region import FlowCertified
+from certroa.certificates.flow.settings import FlowSettings
+from certroa.certificates.flow.step import TaylorStep
+from certroa.certificates.flow.targets import BoxTarget, TargetSet, require_verified, targets_of
+from certroa.certificates.flow.taylor import TaylorTapes
+from certroa.errors import ConfigError
+
+
+def _slices(system, slices) -> list[tuple[int, int]]:
+    if slices is None:
+        return []
+    if isinstance(slices, str):
+        if slices != "all":
+            raise ConfigError(f"slices must be 'all', None or a list of coordinate pairs, got {slices!r}")
+        return list(system.evaluation.slices)
+    pairs = [tuple(int(a) for a in p) for p in slices]
+    for a, b in pairs:
+        if not (0 <= a < system.n and 0 <= b < system.n and a != b):
+            raise ConfigError(f"slice {(a, b)} needs two different coordinates among 0..{system.n - 1}")
+    return pairs
+
+
+def _run_round(step, targets, cells, settings, executor, bar):
+    """Integrate the cells in chunks; outcome arrays in cell order."""
+    chunks = [(k, min(k + settings.chunk, cells.m)) for k in range(0, cells.m, settings.chunk)]
+    if executor is None:
+        outs = []
+        for a, b in chunks:
+            outs.append(integrate(step, targets, cells.lo[a:b], cells.hi[a:b], settings))
+            bar.update(b - a)
+    else:
+        futures = [executor.submit(integrate, step, targets, cells.lo[a:b], cells.hi[a:b], settings)
+                   for a, b in chunks]
+        outs = []
+        for f, (a, b) in zip(futures, chunks, strict=True):
+            outs.append(f.result())
+            bar.update(b - a)
+    keys = ("reason", "t", "steps", "target", "width")
+    return {k: np.concatenate([getattr(o, k) for o in outs]) if outs else np.zeros(0) for k in keys}
+
+
+def certify_flow(system, K, settings: FlowSettings | None = None, *, slices="all", points=None, box: bool = False,
+                 executor=None, progress: bool = True, name: str = "flow") -> FlowCertified:
+    """Boxes proven in the ROA by validated integration into K, united with K.
+
+    Args:
+        system: the `System`.
+        K: a verified region (`require_verified`): the SEP ellipsoid, a quadratic / neural certificate, a union,
+            or an earlier `FlowCertified`.
+        settings: `FlowSettings` (default: the case file's `[flow]` table, else the defaults).
+        slices: "all" (the case's evaluation slices), None, or a list of 0-based coordinate pairs: a quadtree on
+            each plane, boxes of half-width `off_plane` in the other coordinates.
+        points: `(m, n)` states; a box around each (half-width `point_width`, halved up to `point_depth` times).
+        box: also a 2^n-tree on the window box `[-w, w]^n` (`box_grid`, `box_depth`).
+        executor: any `concurrent.futures.Executor` for the chunks of a round (None: this process).
+        progress: tqdm bar (only on a terminal).
+
+    Returns:
+        `FlowCertified` of kind `verified`: K united with the proven boxes, with evidence.
+    """
+    require_verified(K, system)
+    if settings is None:
+        settings = FlowSettings.from_dict(dict(getattr(system, "settings", {}).get("flow", {})))
+    n = system.n
+    w = float(settings.window if settings.window is not None else system.evaluation.window)
+    step = TaylorStep(TaylorTapes(system, settings.order), settings.apriori_iters, settings.apriori_inflate)
+    core = targets_of(K, system)
+    roots = [cl.slice_cells(n, p, w, settings.grid, settings.off_plane) for p in _slices(system, slices)]
+    if points is not None:
+        P = np.asarray(points, float)
+        if P.ndim != 2 or P.shape[1] != n:
+            raise ConfigError(f"points must be an (m, {n}) array, got shape {P.shape}")
+        roots.append(cl.point_cells(P, settings.point_width))
+    if box:
+        roots.append(cl.window_cells(n, w, settings.box_grid))
+    pending = cl.Cells.concat(roots, n)
+    max_depth = np.array([settings.max_depth, settings.point_depth, settings.box_depth])
+
+    def probe(c: cl.Cells) -> np.ndarray:
+        return reaches(system, K, c.centre, settings.t_max, settings.domain)
+
+    reach = probe(pending)
+    proven: dict[str, list] = {k: [] for k in ("lo", "hi", "t_entry", "width", "target", "family", "depth")}
+    stats = {"integrated": 0, "proven": 0, "skipped_by_probe": 0, "rounds": 0,
+             "reasons": {r: 0 for r in REASONS[1:]}, "proven_at_t0_in_chain": 0}
+    from tqdm.auto import tqdm
+
+    bar = tqdm(total=0, desc="flow", unit="box", disable=not (progress and sys.stderr.isatty()))
+    try:
+        while pending.m:
+            budget = settings.max_boxes - stats["integrated"]
+            todo = np.flatnonzero(reach)
+            if budget <= 0:
+                break
+            todo = todo[:budget]
+            stats["skipped_by_probe"] += int(np.sum(~reach))
+            tset = list(core)
+            chain_id = -1
+            if settings.chain and proven["lo"]:
+                chain_id = len(tset)
+                tset.append(BoxTarget(np.vstack(proven["lo"]), np.vstack(proven["hi"]), name="chain"))
+            batch = pending.take(todo)
+            bar.total += batch.m
+            bar.refresh()
+            res = _run_round(step, TargetSet(tset), batch, settings, executor, bar)
+            stats["integrated"] += batch.m
+            stats["rounds"] += 1
+            for k, r in enumerate(REASONS[1:], start=1):
+                stats["reasons"][r] += int(np.sum(res["reason"] == k))
+            ok = res["reason"] == 1
+            redundant = ok & (res["t"] == 0) & (res["target"] == chain_id)  # inside an earlier box already
+            stats["proven_at_t0_in_chain"] += int(redundant.sum())
+            keep = ok & ~redundant
+            for key, arr in (("lo", batch.lo), ("hi", batch.hi), ("t_entry", res["t"]), ("width", res["width"]),
+                             ("target", res["target"]), ("family", batch.family), ("depth", batch.depth)):
+                proven[key].append(arr[keep])
+            stats["proven"] += int(ok.sum())
+            if todo.size < int(reach.sum()):
+                break  # budget spent
+            failed = np.ones(pending.m, bool)
+            failed[todo[ok]] = False
+            parents = pending.take(np.flatnonzero(failed & (pending.depth < max_depth[pending.family])))
+            kids = cl.children(parents)
+            kreach = probe(kids)
+            # a parent none of whose children's centres reaches K is not split (its children are dropped)
+            owner = np.repeat(np.arange(parents.m), 2 ** parents.split.sum(axis=1))
+            alive = np.bincount(owner, weights=kreach, minlength=parents.m) > 0
+            keep_kids = alive[owner]
+            pending, reach = kids.take(np.flatnonzero(keep_kids)), kreach[keep_kids]
+    finally:
+        bar.close()
+    boxes = {k: (np.concatenate(v) if v else np.zeros((0, n) if k in ("lo", "hi") else 0))
+             for k, v in proven.items()}
+    names = [t.name for t in core] + ["chain"]
+    boxes["target"] = np.where(boxes["target"] >= len(core), len(core), boxes["target"]).astype(np.int64)
+    evidence = {"method": "flow: validated Taylor/Lohner integration into K", "targets": names,
+                "K": {"name": K.name, "type": K.type_name, "evidence_keys": sorted(K.evidence)},
+                "settings": settings.to_dict(), "window": w,
+                "slices": [list(p) for p in _slices(system, slices)],
+                "points": 0 if points is None else int(np.asarray(points).shape[0]), "box": bool(box),
+                "stats": stats, "families": list(cl.FAMILIES)}
+    return FlowCertified(K, boxes, name=name, evidence=evidence)
