@@ -61,7 +61,8 @@ def _run_round(step, targets, cells, settings, executor, bar):
 
 
 def certify_flow(system, K, settings: FlowSettings | None = None, *, slices="all", points=None, box: bool = False,
-                 executor=None, progress: bool = True, name: str = "flow") -> FlowCertified:
+                 executor=None, progress: bool = True, name: str = "flow", step: TaylorStep | None = None
+                 ) -> FlowCertified:
     """Boxes proven in the ROA by validated integration into K, united with K.
 
     Args:
@@ -75,6 +76,8 @@ def certify_flow(system, K, settings: FlowSettings | None = None, *, slices="all
         box: also a 2^n-tree on the window box `[-w, w]^n` (`box_grid`, `box_depth`).
         executor: any `concurrent.futures.Executor` for the chunks of a round (None: this process).
         progress: tqdm bar (only on a terminal).
+        step: the validated step (default `TaylorStep` of `settings.order`); a strategy object, so tests can pass
+            a mutated one.
 
     Returns:
         `FlowCertified` of kind `verified`: K united with the proven boxes, with evidence.
@@ -84,7 +87,8 @@ def certify_flow(system, K, settings: FlowSettings | None = None, *, slices="all
         settings = FlowSettings.from_dict(dict(getattr(system, "settings", {}).get("flow", {})))
     n = system.n
     w = float(settings.window if settings.window is not None else system.evaluation.window)
-    step = TaylorStep(TaylorTapes(system, settings.order), settings.apriori_iters, settings.apriori_inflate)
+    if step is None:
+        step = TaylorStep(TaylorTapes(system, settings.order), settings.apriori_iters, settings.apriori_inflate)
     core = targets_of(K, system)
     roots = [cl.slice_cells(n, p, w, settings.grid, settings.off_plane) for p in _slices(system, slices)]
     if points is not None:
@@ -98,6 +102,8 @@ def certify_flow(system, K, settings: FlowSettings | None = None, *, slices="all
     max_depth = np.array([settings.max_depth, settings.point_depth, settings.box_depth])
 
     def probe(c: cl.Cells) -> np.ndarray:
+        if not settings.probe:
+            return np.ones(c.m, bool)
         return reaches(system, K, c.centre, settings.t_max, settings.domain)
 
     reach = probe(pending)

@@ -37,6 +37,8 @@ class FlowSettings:
         max_boxes: boxes integrated in all, over every round; chunk: boxes per integrator call (results do
             not depend on it).
         chain: use boxes proven in earlier rounds as targets.
+        probe: skip cells whose centre's float trajectory (`probe.py`) does not reach K within t_max (steers
+            work only; False integrates every cell).
     """
 
     order: int = 4
@@ -62,6 +64,7 @@ class FlowSettings:
     max_boxes: int = 200_000
     chunk: int = 2048
     chain: bool = True
+    probe: bool = True
 
     def __post_init__(self):
         if not (isinstance(self.order, int) and 1 <= self.order <= 8):
