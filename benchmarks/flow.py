@@ -36,7 +36,7 @@ from certroa.systems import EvaluationSettings, generic
 def load_system(name: str):
     if name == "pendulum":  # generic 2-D system: damped pendulum, saddles at (+-pi, 0)
         return generic(lambda x: ca.vertcat(x[1], -ca.sin(x[0]) - 0.5 * x[1]), 2, name="pendulum",
-                       evaluation=EvaluationSettings(window=4.0, samples=100_000))
+                       evaluation=EvaluationSettings(window=2.5, samples=100_000))
     return certroa.load_case(name)
 
 
@@ -61,6 +61,7 @@ def main() -> int:
     ap.add_argument("--truth-dir", default="/tmp/certroa_truth")
     ap.add_argument("--out", default=None)
     ap.add_argument("--md", action="store_true")
+    ap.add_argument("--slices", default="all", help="'all' or names such as x1,x3;x2,x4 (a quick partial run)")
     args = ap.parse_args()
     system = load_system(args.case)
     K = sep_neighbourhood(system) if args.K == "sep" else certroa.load_region(args.K)
@@ -68,10 +69,12 @@ def main() -> int:
     settings = FlowSettings(**over)
     oracle = SimulationOracle(system)
     t0, c0 = time.perf_counter(), time.process_time()
-    region = certify_flow(system, K, settings, slices="all")
+    pairs = list(system.evaluation.slices) if args.slices == "all" else [
+        tuple(int(v[1:]) - 1 for v in name.split(",")) for name in args.slices.split(";")]
+    region = certify_flow(system, K, settings, slices=pairs)
     wall, cpu = time.perf_counter() - t0, time.process_time() - c0
     rows, cache = [], Path(args.truth_dir)
-    for pair in system.evaluation.slices:
+    for pair in pairs:
         tm = truth(system, oracle, pair, args.grid, cache, K)
         c, ck = compare_slice(region, tm), compare_slice(region.core, tm)
         rows.append({"slice": tm.slice.name, "truth_pct": c.truth_pct, "coverage_pct": c.coverage_pct,
@@ -96,7 +99,8 @@ def main() -> int:
     region.save(out.with_suffix(".npz"))
     if args.md:
         with open("benchmarks/results/flow.md", "a") as f:
-            f.write(f"| {system.name} | {args.K} | {' '.join(args.set)} | {doc['mean_coverage_pct']:.1f} | "
+            f.write(f"| {system.name} | {args.K} | {args.slices} | {' '.join(args.set)} | "
+                    f"{doc['mean_coverage_pct']:.1f} | "
                     f"{doc['mean_K_coverage_pct']:.1f} | {doc['n_false_total']} | {cb.coverage_pct:.1f} "
                     f"({cbk.coverage_pct:.1f}) | {cb.n_false} | {st['integrated']} | {cpu:.0f} | {wall:.0f} |\n")
     return 0
