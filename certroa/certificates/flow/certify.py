@@ -18,7 +18,7 @@ import numpy as np
 
 from certroa.certificates.flow import cells as cl
 from certroa.certificates.flow.integrate import REASONS, integrate
-from certroa.certificates.flow.probe import reaches
+from certroa.certificates.flow.probe import Probe
 from certroa.certificates.flow.region import FlowCertified
 from certroa.certificates.flow.settings import FlowSettings
 from certroa.certificates.flow.step import TaylorStep
@@ -88,7 +88,8 @@ def certify_flow(system, K, settings: FlowSettings | None = None, *, slices="all
     n = system.n
     w = float(settings.window if settings.window is not None else system.evaluation.window)
     if step is None:
-        step = TaylorStep(TaylorTapes(system, settings.order), settings.apriori_iters, settings.apriori_inflate)
+        step = TaylorStep(TaylorTapes(system, settings.order, settings.backend), settings.apriori_iters,
+                          settings.apriori_inflate)
     core = targets_of(K, system)
     roots = [cl.slice_cells(n, p, w, settings.grid, settings.off_plane) for p in _slices(system, slices)]
     if points is not None:
@@ -101,10 +102,10 @@ def certify_flow(system, K, settings: FlowSettings | None = None, *, slices="all
     pending = cl.Cells.concat(roots, n)
     max_depth = np.array([settings.max_depth, settings.point_depth, settings.box_depth])
 
+    prober = Probe(system, K, settings.t_max, settings.domain) if settings.probe else None
+
     def probe(c: cl.Cells) -> np.ndarray:
-        if not settings.probe:
-            return np.ones(c.m, bool)
-        return reaches(system, K, c.centre, settings.t_max, settings.domain)
+        return np.ones(c.m, bool) if prober is None else prober(c.centre)
 
     reach = probe(pending)
     proven: dict[str, list] = {k: [] for k in ("lo", "hi", "t_entry", "width", "target", "family", "depth")}

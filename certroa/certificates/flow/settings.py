@@ -23,6 +23,8 @@ class FlowSettings:
             (width = largest edge of the enclosure's box hull); steps adapt to it, per box.
         apriori_iters: Picard iterations tried before the step is halved; apriori_inflate: relative
             inflation of the first guess of the a-priori box.
+        backend: interval evaluation of the Taylor tapes: "auto" (compiled C when a compiler works, else
+            numpy), "c" or "numpy" (`ctape.py`; the same rules, enclosures equal up to a few ulps).
     Stops (per box):
         t_max: simulated seconds; max_steps: steps per box; width_limit: largest edge of the enclosure's box
             hull; domain: the enclosure must stay in `[-domain, domain]^n`.
@@ -49,6 +51,7 @@ class FlowSettings:
     abs_tol: float = 1e-10
     apriori_iters: int = 3
     apriori_inflate: float = 0.1
+    backend: str = "auto"
     t_max: float = 150.0
     max_steps: int = 4000
     width_limit: float = 0.5
@@ -73,6 +76,8 @@ class FlowSettings:
             raise ConfigError(f"need 0 < h_min <= h0 <= h_max, got {self.h_min}, {self.h0}, {self.h_max}")
         if not (self.rel_tol >= 0 and self.abs_tol > 0):
             raise ConfigError(f"need rel_tol >= 0 and abs_tol > 0, got {self.rel_tol}, {self.abs_tol}")
+        if self.backend not in ("auto", "c", "numpy"):
+            raise ConfigError(f"backend must be 'auto', 'c' or 'numpy', got {self.backend!r}")
         if not (self.apriori_iters >= 1 and self.apriori_inflate > 0):
             raise ConfigError("apriori_iters must be >= 1 and apriori_inflate > 0")
         if not (self.t_max > 0 and self.max_steps >= 1 and self.width_limit > 0 and self.domain > 0):

@@ -33,17 +33,6 @@ from certroa.certificates.flow.taylor import TaylorTapes
 from certroa.systems.interval import Interval, _down, _up
 
 
-def _hpow(h: np.ndarray, j: int) -> Interval:
-    """Enclosure of `h^j` `(m,)`."""
-    return Interval(h).powi(j)
-
-
-def _col(iv: Interval, shape_tail: int) -> Interval:
-    """An `(m,)` interval as `(m, 1, ..., 1)` for broadcasting."""
-    s = (-1,) + (1,) * shape_tail
-    return Interval(iv.lo.reshape(s), iv.hi.reshape(s))
-
-
 class TaylorStep:
     """The validated step above for order `tapes.order`.
 
@@ -91,27 +80,18 @@ class TaylorStep:
     # -- 2. Taylor step -----------------------------------------------------------------------------
     def remainder(self, Y: Interval, h: np.ndarray) -> Interval:
         """`h^p f^[p](Y)` `(m, n)`: the Lagrange remainder of the Taylor series over the step."""
-        return _col(_hpow(h, self.order), 1) * self.tapes.top(Y)
+        return self.tapes.remainder(Y, h)
 
     def point_part(self, xhat: np.ndarray, h: np.ndarray) -> Interval:
         """`T(xhat) = xhat + sum_{1<=j<p} h^j f^[j](xhat)` `(m, n)`."""
-        T = Interval(xhat)
-        if self.order >= 2:
-            F = self.tapes.low(xhat)
-            for j in range(1, self.order):
-                T = T + _col(_hpow(h, j), 1) * Interval(F.lo[:, j - 1], F.hi[:, j - 1])
-        return T
+        return self.tapes.point(xhat, h) if self.order >= 2 else Interval(xhat)
 
     def linear_part(self, X: Interval, h: np.ndarray) -> tuple[np.ndarray, np.ndarray | None]:
         """Midpoint-radius `[S] = I + sum_{1<=j<p} h^j D f^[j](X)` `(m, n, n)` (radius None: exactly I)."""
         m, n = X.lo.shape
         if self.order < 2:
             return np.broadcast_to(np.eye(n), (m, n, n)).copy(), None
-        D = self.tapes.jacobians(X)
-        S = Interval(np.broadcast_to(np.eye(n), (m, n, n)))
-        for j in range(1, self.order):
-            S = S + _col(_hpow(h, j), 2) * Interval(D.lo[:, j - 1], D.hi[:, j - 1])
-        return rg.midrad(S)
+        return rg.midrad(self.tapes.jacobian(X, h))
 
     # -- 3. QR re-orthogonalisation ------------------------------------------------------------------
     def advance(self, S: LohnerSet, X: Interval, Y: Interval, h: np.ndarray) -> tuple[LohnerSet, np.ndarray]:

@@ -2,8 +2,16 @@
 
 With `f^[0](x) = x`, `f^[1] = f` and `f^[j] = (1/j) (D f^[j-1]) f`, the solution through x is
 `x(t + h) = sum_{j<p} h^j f^[j](x(t)) + h^p f^[p](x(t + theta h))` (componentwise Lagrange remainder,
-`theta in [0, 1]`; needs f in C^p).  The coefficients and `D f^[j]` are built symbolically with CasADi and replayed
-with outward-rounded `Interval` arithmetic by `certroa.systems.tape.Tape`.
+`theta in [0, 1]`; needs f in C^p).  The coefficients and `D f^[j]` are built symbolically with CasADi, and the
+three maps a step needs are tapes in `(x, h)`, summed in Horner form in h inside the tape:
+
+    point(x, h) = x + sum_{1<=j<p} h^j f^[j](x),    jac(x, h) = I + sum_{1<=j<p} h^j D f^[j](x),
+    rem(y, h) = h^p f^[p](y),                        field(y) = f(y),
+
+(common subexpressions merged by `ca.cse`: an interval evaluated once and reused is the same enclosure as one
+evaluated twice).  They are evaluated in outward-rounded interval arithmetic by the compiled interpreter of
+`ctape.py`, or by the numpy replay of `certroa.systems.tape.Tape` (`backend`); h enters as the point interval
+`[h, h]`, so the powers of h are enclosed too.
 
 A field written with `fabs` (`System.twice_differentiable` False) is only Lipschitz: CasADi would differentiate
 `fabs` to `sign` and `sign` to 0, so every `f^[j]`, `j >= 2`, and its remainder would be wrong.  Such fields are
@@ -16,22 +24,24 @@ from __future__ import annotations
 import casadi as ca
 import numpy as np
 
+from certroa.certificates.flow.ctape import interval_evaluator
 from certroa.errors import ModelError
 from certroa.systems.interval import Interval
 from certroa.systems.tape import Tape
 
 
 class TaylorTapes:
-    """Tapes of `f`, `f^[1..p-1]` (point part), `f^[p]` (remainder) and `D f^[1..p-1]` for order p.
+    """Tapes of `field`, `point`, `jac` and `rem` (module docstring) for order p.
 
     Args:
         system: the `System` (its `x_sym`, `f_expr`).
-        order: Taylor order p >= 1.
+        order: Taylor order p >= 1 (p = 1: no `point` / `jac`; `rem(y, h) = h f(y)`).
+        backend: "auto", "c" or "numpy" (`ctape.interval_evaluator`); `self.backend` is the one in use.
 
-    Holds only tapes (plain instruction lists), so it pickles to executor workers.
+    Holds tapes (plain instruction lists) and their assembled programs, so it pickles to executor workers.
     """
 
-    def __init__(self, system, order: int):
+    def __init__(self, system, order: int, backend: str = "auto"):
         if ca.OP_SIGN in Tape(system.x_sym, system.f_expr).ops:
             raise ModelError(f"{system.name}: the vector field uses sign(), so it is discontinuous; validated "
                              "integration needs a continuous field (fabs is fine with order = 1)")
@@ -41,31 +51,44 @@ class TaylorTapes:
                              "Euler steps, no derivatives) or write f with smooth operations")
         x, f = system.x_sym, system.f_expr
         self.n, self.order = system.n, int(order)
+        h = ca.SX.sym("h")
+        xh = ca.vertcat(x, h)
         coeffs = [f]
         for j in range(2, order + 1):
             coeffs.append(ca.mtimes(ca.jacobian(coeffs[-1], x), f) / j)
-        self.field = Tape(x, f)
-        self.rem = Tape(x, coeffs[-1]) if order >= 2 else self.field
-        self.point = Tape(x, ca.vertcat(*coeffs[:-1])) if order >= 2 else None
-        self.jac = Tape(x, ca.vertcat(*[ca.jacobian(c, x) for c in coeffs[:-1]])) if order >= 2 else None
+        tapes = {"field": Tape(x, ca.cse(f)), "rem": Tape(xh, ca.cse(h ** order * coeffs[-1]))}
+        if order >= 2:
+            point, jac = coeffs[-2], ca.jacobian(coeffs[-2], x)
+            for c in reversed(coeffs[:-2]):        # Horner: c_1 + h (c_2 + h (... + h c_{p-1}))
+                point, jac = c + h * point, ca.jacobian(c, x) + h * jac
+            tapes["point"] = Tape(xh, ca.cse(x + h * point))
+            tapes["jac"] = Tape(xh, ca.cse(ca.SX.eye(self.n) + h * jac))
+        self.eval = interval_evaluator(tapes, backend)
+        self.backend = self.eval.backend
+
+    @property
+    def instructions(self) -> dict[str, int]:
+        """Interval instructions per tape (the cost of one evaluation per box)."""
+        return {k: len(t.code) for k, t in self.eval.tapes.items()}
+
+    @staticmethod
+    def _with_h(lo: np.ndarray, hi: np.ndarray, h: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        hc = np.asarray(h, float).reshape(-1, 1)
+        return np.hstack([lo, hc]), np.hstack([hi, hc])
 
     def f(self, box: Interval) -> Interval:
         """Enclosure of f over the boxes `(m, n)`."""
-        return Interval(*self.field.interval(box.lo, box.hi))
+        return Interval(*self.eval.interval("field", box.lo, box.hi))
 
-    def top(self, box: Interval) -> Interval:
-        """Enclosure of `f^[p]` over the boxes `(m, n)`."""
-        return Interval(*self.rem.interval(box.lo, box.hi))
+    def remainder(self, box: Interval, h: np.ndarray) -> Interval:
+        """Enclosure of `h^p f^[p]` over the boxes `(m, n)`, steps h `(m,)`."""
+        return Interval(*self.eval.interval("rem", *self._with_h(box.lo, box.hi, h)))
 
-    def low(self, x: np.ndarray) -> Interval:
-        """Enclosures of `f^[1..p-1]` at the points x `(m, n)`: `(m, p-1, n)`."""
-        m = x.shape[0]
-        lo, hi = self.point.interval(x, x)
-        return Interval(lo.reshape(m, self.order - 1, self.n), hi.reshape(m, self.order - 1, self.n))
+    def point(self, x: np.ndarray, h: np.ndarray) -> Interval:
+        """Enclosure of `x + sum_{1<=j<p} h^j f^[j](x)` at the points x `(m, n)` (p >= 2)."""
+        return Interval(*self.eval.interval("point", *self._with_h(x, x, h)))
 
-    def jacobians(self, box: Interval) -> Interval:
-        """Enclosures of `D f^[1..p-1]` over the boxes: `(m, p-1, n, n)`, `[k, j, a, b] = d f^[j+1]_a / d x_b`."""
-        m = box.lo.shape[0]
-        lo, hi = self.jac.interval(box.lo, box.hi)
-        shape = (m, self.order - 1, self.n, self.n)
-        return Interval(lo.reshape(shape), hi.reshape(shape))
+    def jacobian(self, box: Interval, h: np.ndarray) -> Interval:
+        """Enclosure of `I + sum_{1<=j<p} h^j D f^[j]` over the boxes: `(m, n, n)`, `[k, a, b] = d / d x_b` of
+        component a (p >= 2)."""
+        return Interval(*self.eval.interval("jac", *self._with_h(box.lo, box.hi, h)))
