@@ -22,8 +22,8 @@ from certroa.certificates.flow.probe import Probe
 from certroa.certificates.flow.region import FlowCertified
 from certroa.certificates.flow.settings import FlowSettings
 from certroa.certificates.flow.step import TaylorStep
+from certroa.certificates.flow.step2 import make_step
 from certroa.certificates.flow.targets import BoxTarget, TargetSet, require_verified, targets_of
-from certroa.certificates.flow.taylor import TaylorTapes
 from certroa.errors import ConfigError
 
 
@@ -76,7 +76,7 @@ def certify_flow(system, K, settings: FlowSettings | None = None, *, slices="all
         box: also a 2^n-tree on the window box `[-w, w]^n` (`box_grid`, `box_depth`).
         executor: any `concurrent.futures.Executor` for the chunks of a round (None: this process).
         progress: tqdm bar (only on a terminal).
-        step: the validated step (default `TaylorStep` of `settings.order`); a strategy object, so tests can pass
+        step: the validated step (default `make_step(system, settings)`); a strategy object, so tests can pass
             a mutated one.
 
     Returns:
@@ -88,8 +88,7 @@ def certify_flow(system, K, settings: FlowSettings | None = None, *, slices="all
     n = system.n
     w = float(settings.window if settings.window is not None else system.evaluation.window)
     if step is None:
-        step = TaylorStep(TaylorTapes(system, settings.order, settings.backend), settings.apriori_iters,
-                          settings.apriori_inflate)
+        step = make_step(system, settings)
     core = targets_of(K, system)
     roots = [cl.slice_cells(n, p, w, settings.grid, settings.off_plane) for p in _slices(system, slices)]
     if points is not None:

@@ -1,11 +1,16 @@
-"""The Lohner set (doubleton) `x in xhat + C r0 + B r`: a point, two float matrices and two interval vectors.
+"""The Lohner set (doubleton) `x in xhat + C r0 + (1/2) Q[r0, r0] + B r`: a point, float matrices / a float
+tensor and two interval vectors.
 
 For m boxes: `xhat` `(m, n)`; `C` `(m, n, n)` the float flow Jacobian carried from the start, applied to the
-initial box offsets `r0` (`(m, n)` lo/hi, never re-wrapped); `B` `(m, n, n)` a well-conditioned basis and `r`
-(`(m, n)` lo/hi) the accumulated local errors.  The first-order image of the initial box is the parallelepiped
-`C r0` exactly, so the wrapping effect touches only the small error part `B r` (Lohner 1987; the "doubleton" of
-CAPD, Kapela et al. 2021).  The matrices are exact float matrices; their products with the interval vectors are
-outward rounded (`rigorous.py`).
+initial box offsets `r0` (`(m, n)` lo/hi, never re-wrapped); `Q` `(m, n, n, n)` (or None: zero) the float second
+derivative of the flow in the initial state, `Q[r0, r0]_i = sum_jk Q_ijk r0_j r0_k`; `B` `(m, n, n)` a
+well-conditioned basis and `r` (`(m, n)` lo/hi) the accumulated local errors.  The image of the initial box up to
+second order is `C r0 + Q[r0, r0] / 2` exactly, so the wrapping effect touches only the small error part `B r`
+(Lohner 1987; the "doubleton" of CAPD, Kapela et al. 2021; the quadratic term as in the C^2 Lohner algorithm of
+Zgliczynski and the second-order Taylor models of Berz & Makino).  For every initial state x0 of the box,
+`phi(t, x0) = xhat + C r0(x0) + Q[r0(x0), r0(x0)] / 2 + B r` for some r in the box `[r_lo, r_hi]`, with
+`r0(x0) = x0 - xhat(0)`.  The matrices are exact float data; every product with an interval vector is outward
+rounded (`rigorous.py`).
 """
 
 from __future__ import annotations
@@ -27,6 +32,7 @@ class LohnerSet:
     B: np.ndarray
     r_lo: np.ndarray
     r_hi: np.ndarray
+    Q: np.ndarray | None = None
 
     @classmethod
     def from_boxes(cls, lo: np.ndarray, hi: np.ndarray) -> "LohnerSet":
@@ -49,18 +55,32 @@ class LohnerSet:
     def r_midrad(self):
         return rg.midrad(Interval(self.r_lo, self.r_hi))
 
+    def q_midrad(self) -> tuple[np.ndarray, np.ndarray]:
+        """`(c, r)` `(m, n)` enclosing `Q[r0, r0] / 2` over the box of r0 (zero when Q is None)."""
+        if self.Q is None:
+            z = np.zeros_like(self.xhat)
+            return z, z
+        if getattr(self, "_q", None) is None or self._q[0] is not self.Q:   # cached: hull and entry tests reuse it
+            self._q = (self.Q, rg.quadratic(self.Q, *self.r0_midrad()))
+        return self._q[1]
+
     def image(self, R: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
-        """`(c, r)` enclosing `R (C r0 + B r)` over the set (R `(n, n)` or `(m, n, n)` float; None: identity)."""
+        """`(c, r)` enclosing `R (C r0 + Q[r0, r0] / 2 + B r)` over the set (R `(k, n)` or `(m, k, n)` float;
+        None: identity)."""
         C, B = self.C, self.B
+        qc, qr = self.q_midrad()
         if R is not None:
-            Rb = np.broadcast_to(R, C.shape)
+            Rb = np.broadcast_to(R, (self.m,) + np.shape(R)[-2:])
             C, Cr = rg.matmul(Rb, None, C, None)
             B, Br = rg.matmul(Rb, None, B, None)
+            q = rg.matvec(Rb, None, qc, qr) if self.Q is not None else None
         else:
             Cr = Br = None
+            q = (qc, qr) if self.Q is not None else None
         a = rg.matvec(C, Cr, *self.r0_midrad())
         b = rg.matvec(B, Br, *self.r_midrad())
-        return rg.add(*a, *b)
+        out = rg.add(*a, *b)
+        return rg.add(*out, *q) if q is not None else out
 
     def hull(self) -> Interval:
         """Outward-rounded box hull `(m, n)` of the set."""
@@ -68,8 +88,13 @@ class LohnerSet:
 
     def take(self, idx) -> "LohnerSet":
         return LohnerSet(self.xhat[idx], self.C[idx], self.r0_lo[idx], self.r0_hi[idx], self.B[idx],
-                         self.r_lo[idx], self.r_hi[idx])
+                         self.r_lo[idx], self.r_hi[idx], None if self.Q is None else self.Q[idx])
 
     def put(self, idx, o: "LohnerSet") -> None:
+        self._q = None
         self.xhat[idx], self.C[idx], self.r0_lo[idx], self.r0_hi[idx] = o.xhat, o.C, o.r0_lo, o.r0_hi
         self.B[idx], self.r_lo[idx], self.r_hi[idx] = o.B, o.r_lo, o.r_hi
+        if o.Q is not None:
+            if self.Q is None:
+                self.Q = np.zeros(self.C.shape + (self.C.shape[-1],))
+            self.Q[idx] = o.Q

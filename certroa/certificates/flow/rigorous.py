@@ -67,6 +67,37 @@ def matvec(C1: np.ndarray, R1: np.ndarray | None, c2: np.ndarray, r2: np.ndarray
     return c[..., 0], r[..., 0]
 
 
+def absmatvec_up(A: np.ndarray, u: np.ndarray) -> np.ndarray:
+    """Upper bound `(m, k)` of `|A| u` for `A` `(m, k, n)` and non-negative `u` `(m, n)`."""
+    n = u.shape[-1]
+    return np.matmul(np.abs(A), u[..., None])[..., 0] * (1.0 + 4.0 * gamma(n + 2)) + (n + 1) * TINY
+
+
+def form_up(A: np.ndarray, u: np.ndarray, v: np.ndarray) -> np.ndarray:
+    """Upper bound `(m, k)` of `sum_jl A_ijl u_j v_l` for non-negative `A` `(m, k, n, n)`, `u`, `v` `(m, n)`.
+
+    All terms are non-negative, so the float sum of the `n^2` products is below the exact one by at most
+    `gamma_{n^2+2}` relatively (plus underflow); the result is inflated by that."""
+    n = u.shape[-1]
+    inner = np.matmul(A, v[:, None, :, None])[..., 0]           # (m, k, n): sum_l A_ijl v_l
+    out = np.sum(inner * u[:, None, :], axis=-1)
+    return out * (1.0 + 4.0 * gamma(n * n + 4)) + (n * n + 2) * TINY
+
+
+def quadratic(Q: np.ndarray, c: np.ndarray, r: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """`(qc, qr)` `(m, k)` enclosing `Q[x, x] / 2 = sum_jl Q_ijl x_j x_l / 2` for every `x` in `c +- r`
+    (`Q` `(m, k, n, n)` float).
+
+    With `x = c + u`, `|u| <= r`: `Q[x, x] - Q[c, c] = Q[c, u] + Q[u, c] + Q[u, u]`, whose size is at most
+    `|Q|[a, a] - |Q|[|c|, |c|] <= |Q|[a, a]`, `a = |c| + r`; the float `Q[c, c]` errs by at most
+    `gamma_{2n+2} |Q|[|c|, |c|] <= gamma_{2n+2} |Q|[a, a]`.  (The offsets r0 of a box from its midpoint have
+    `c ~ 0`, so little is lost.)"""
+    n = c.shape[-1]
+    qc = 0.5 * np.sum(np.matmul(Q, c[:, None, :, None])[..., 0] * c[:, None, :], axis=-1)
+    a = _up(np.abs(c) + r)
+    return qc, _up(0.5 * form_up(np.abs(Q), a, a) * (1.0 + gamma(2 * n + 2)) * (1.0 + 4.0 * U), 2) + TINY
+
+
 def add(c1, r1, c2, r2):
     """`(c, r)` enclosing the sum of two midpoint-radius quantities."""
     c = c1 + c2

@@ -15,8 +15,11 @@ from certroa.errors import ConfigError
 class FlowSettings:
     """Settings of the validated integrator and of the subdivision.
 
-    Integrator (one validated Taylor step, `step.py`):
+    Integrator (one validated Taylor step, `step.py`, `step2.py`):
         order: Taylor order p (1 for fields that are only Lipschitz; 2-6 otherwise).
+        degree: degree of the set's dependence on the initial state that is carried exactly: 2 (the
+            second-order step `step2.py`; needs order >= 2) or 1 (the first-order doubleton `step.py`); None
+            (default) resolves to 2 for order >= 2 and 1 for order 1 (the resolved value is recorded).
         h0: first step size tried (s); h_max, h_min: step-size limits (a box whose a-priori enclosure fails
             below h_min stops with reason `stalled`).
         rel_tol, abs_tol: target radius of the Taylor remainder per step, `rel_tol * width + abs_tol`
@@ -44,6 +47,7 @@ class FlowSettings:
     """
 
     order: int = 4
+    degree: int | None = None
     h0: float = 0.05
     h_max: float = 0.5
     h_min: float = 1e-5
@@ -72,6 +76,11 @@ class FlowSettings:
     def __post_init__(self):
         if not (isinstance(self.order, int) and 1 <= self.order <= 8):
             raise ConfigError(f"order must be an integer in 1..8, got {self.order!r}")
+        if self.degree is None:
+            object.__setattr__(self, "degree", 2 if isinstance(self.order, int) and self.order >= 2 else 1)
+        if self.degree not in (1, 2) or (self.degree == 2 and self.order < 2):
+            raise ConfigError(f"degree must be 1 or 2 (2 needs order >= 2), got degree={self.degree!r}, "
+                              f"order={self.order}")
         if not (0 < self.h_min <= self.h0 <= self.h_max):
             raise ConfigError(f"need 0 < h_min <= h0 <= h_max, got {self.h_min}, {self.h0}, {self.h_max}")
         if not (self.rel_tol >= 0 and self.abs_tol > 0):
@@ -103,6 +112,9 @@ class FlowSettings:
         return cls(**table)
 
     def replace(self, **changes) -> "FlowSettings":
+        """A copy with `changes`; a new order without a degree resolves the degree anew."""
+        if "order" in changes and "degree" not in changes:
+            changes["degree"] = None
         return replace(self, **changes)
 
     def to_dict(self) -> dict:

@@ -94,6 +94,21 @@ class TaylorStep:
         return rg.midrad(self.tapes.jacobian(X, h))
 
     # -- 3. QR re-orthogonalisation ------------------------------------------------------------------
+    @staticmethod
+    def _basis(SBc: np.ndarray, S: LohnerSet):
+        """`(Q, [Q^-1] mid, rad, perm)`: the new basis from the QR factorisation of `SBc` `(m, n, n)` with its
+        columns sorted by the edge lengths of the error parallelepiped (Lohner's pivoting), and the enclosed
+        inverse of Q (`rigorous.orthogonal_inverse`)."""
+        n = SBc.shape[-1]
+        width = np.linalg.norm(SBc, axis=1) * (S.r_hi - S.r_lo)     # edge lengths of the error parallelepiped
+        perm = np.argsort(-width, axis=1, kind="stable")
+        Q, _ = np.linalg.qr(np.take_along_axis(SBc, perm[:, None, :], axis=2))
+        Mc, Mr, ok = rg.orthogonal_inverse(Q)
+        if not ok.all():  # Q far from orthogonal (never seen): fall back to B' = I, whose inverse is exact
+            bad = ~ok
+            Q[bad], Mc[bad], Mr[bad] = np.eye(n), np.eye(n), 0.0
+        return Q, Mc, Mr, perm
+
     def advance(self, S: LohnerSet, X: Interval, Y: Interval, h: np.ndarray) -> tuple[LohnerSet, np.ndarray]:
         """`(set at t + h, (m,) largest radius of the remainder term)` for the boxes of S with hull X and
         a-priori box Y over the step."""
@@ -106,16 +121,10 @@ class TaylorStep:
         err0 = rg.matvec(np.zeros_like(Cn), SCr, *S.r0_midrad())    # ([S] C - C') r0
         e = rg.add(*rg.midrad(v - Interval(xnew)), *err0)
         SBc, SBr = rg.matmul(Sc, Sr, S.B, None)                     # [S] B
-        width = np.linalg.norm(SBc, axis=1) * (S.r_hi - S.r_lo)     # edge lengths of the error parallelepiped
-        perm = np.argsort(-width, axis=1, kind="stable")
+        Q, Mc, Mr, perm = self._basis(SBc, S)
         SBc = np.take_along_axis(SBc, perm[:, None, :], axis=2)
         SBr = np.take_along_axis(SBr, perm[:, None, :], axis=2)
         rc, rr = (np.take_along_axis(a, perm, axis=1) for a in S.r_midrad())
-        Q, _ = np.linalg.qr(SBc)
-        Mc, Mr, ok = rg.orthogonal_inverse(Q)
-        if not ok.all():  # Q far from orthogonal (never seen): fall back to B' = I, whose inverse is exact
-            bad = ~ok
-            Q[bad], Mc[bad], Mr[bad] = np.eye(n), np.eye(n), 0.0
         Tc, Tr = rg.matmul(Mc, Mr, SBc, SBr)                         # [B'^-1] [S] B
         a = rg.matvec(Tc, Tr, rc, rr)
         b = rg.matvec(Mc, Mr, *e)

@@ -8,8 +8,8 @@ regions are stated in the system's own SEP-shifted coordinates):
 * ellipsoid `{(x - z)^T P (x - z) <= c}` (`QuadraticSublevel`, `Ball`): with the float Cholesky factor R of P and
   `eps >= ||P - R^T R||_2` (enclosed), `(x - z)^T P (x - z) <= |R (x - z)|^2 + eps |x - z|^2`, and
   `R (x - z) in R (xhat - z) + (R A) r` over the Lohner set, all outward rounded (no 2^n vertices);
-* neural sublevel set `{x in D : V <= c}`: the box hull inside the domain box D AND the rigorous upper bound of V
-  over the hull (`NeuralCandidate.value_bounds`, first-order Taylor models) `<= c`;
+* neural sublevel set `{x in D : V <= c}`: the box hull inside the domain box D AND a rigorous upper bound of V
+  over the set `<= c` (the verifier's first-order Taylor model over the hull, maximised over the set itself);
 * proven boxes (chaining, `FlowCertified`'s boxes, a verified `Box`): the hull inside one of them (`BoxIndex`);
 * a union: any member.
 """
@@ -67,15 +67,25 @@ class EllipsoidTarget:
 
 
 class NeuralTarget:
-    """`{x in [lo, hi] : V(x) <= c}` of a `NeuralSublevel`."""
+    """`{x in [lo, hi] : V(x) <= c}` of a `NeuralSublevel`.
+
+    The hull H of the set (centre z, half-widths w) must lie in the domain box.  Over H the first-order Taylor
+    model of the verifier (`neural.affine`) gives `V(x) <= V_c + g . (x - z) + V_e` for every x in H, with
+    float coefficients g; its supremum over the Lohner set itself (not over H) is
+    `g . (xhat - z) + sup (C^T g) . r0 + sup (B^T g) . r`, outward rounded.  A thin, rotated set is judged by
+    its own extent along g instead of its box hull's.  The bound used is the smaller of this and the box bound.
+    """
 
     def __init__(self, region, name: str = "neural"):
         from certroa.certificates.neural.candidate import NeuralCandidate
 
         self.cand, self.c, self.name = NeuralCandidate(region.net), float(region.c), name
+        self.net = region.net
         self.lo, self.hi = np.asarray(region.lo, float), np.asarray(region.hi, float)
 
     def inside(self, S: LohnerSet, hull: Interval) -> np.ndarray:
+        from certroa.certificates.neural.affine import _GROW, _residual
+
         out = np.all((hull.lo >= self.lo) & (hull.hi <= self.hi), axis=1)
         idx = np.flatnonzero(out)
         if idx.size:
@@ -84,9 +94,25 @@ class NeuralTarget:
             out[idx[~near]] = False
             idx = idx[near]
         if idx.size:
-            _, v_hi = self.cand.value_bounds(hull.lo[idx], hull.hi[idx])
-            out[idx] = v_hi <= self.c
+            lo, hi = hull.lo[idx], hull.hi[idx]
+            z = 0.5 * (lo + hi)
+            w = np.maximum(hi - z, z - lo) * _GROW
+            V = _residual(self.net, z, w, jacobian=False)[3]
+            sup = _sup_linear(S.take(idx), V.g, z)
+            structured = V.c + V.e + sup
+            structured = structured + (np.abs(V.c) + V.e + np.abs(sup)) * 1e-13 + rg.TINY
+            out[idx] = np.minimum(structured, V.upper(w)) <= self.c
         return out
+
+
+def _sup_linear(S: LohnerSet, g: np.ndarray, z: np.ndarray) -> np.ndarray:
+    """`(m,)` upper bound of `g . (x - z)` over the Lohner sets S, g `(m, n)` float, z `(m, n)`."""
+    G = g[:, None, :]
+    d = rg.matvec(G, None, *rg.midrad(Interval(S.xhat) - Interval(z)))
+    a = rg.matvec(*rg.matmul(G, None, S.C, None), *S.r0_midrad())
+    b = rg.matvec(*rg.matmul(G, None, S.B, None), *S.r_midrad())
+    c, r = rg.add(*rg.add(*a, *b), *d)
+    return _up(c[:, 0] + r[:, 0], 2)
 
 
 class BoxTarget:

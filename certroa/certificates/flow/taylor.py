@@ -7,6 +7,7 @@ three maps a step needs are tapes in `(x, h)`, summed in Horner form in h inside
 
     point(x, h) = x + sum_{1<=j<p} h^j f^[j](x),    jac(x, h) = I + sum_{1<=j<p} h^j D f^[j](x),
     rem(y, h) = h^p f^[p](y),                        field(y) = f(y),
+    hess(x, h) = sum_{1<=j<p} h^j D^2 f^[j](x)       (with `second`)
 
 (common subexpressions merged by `ca.cse`: an interval evaluated once and reused is the same enclosure as one
 evaluated twice).  They are evaluated in outward-rounded interval arithmetic by the compiled interpreter of
@@ -36,12 +37,13 @@ class TaylorTapes:
     Args:
         system: the `System` (its `x_sym`, `f_expr`).
         order: Taylor order p >= 1 (p = 1: no `point` / `jac`; `rem(y, h) = h f(y)`).
+        second: also the `hess` tape (the second-order step, `step2.py`; needs p >= 2).
         backend: "auto", "c" or "numpy" (`ctape.interval_evaluator`); `self.backend` is the one in use.
 
     Holds tapes (plain instruction lists) and their assembled programs, so it pickles to executor workers.
     """
 
-    def __init__(self, system, order: int, backend: str = "auto"):
+    def __init__(self, system, order: int, backend: str = "auto", second: bool = False):
         if ca.OP_SIGN in Tape(system.x_sym, system.f_expr).ops:
             raise ModelError(f"{system.name}: the vector field uses sign(), so it is discontinuous; validated "
                              "integration needs a continuous field (fabs is fine with order = 1)")
@@ -63,6 +65,14 @@ class TaylorTapes:
                 point, jac = c + h * point, ca.jacobian(c, x) + h * jac
             tapes["point"] = Tape(xh, ca.cse(x + h * point))
             tapes["jac"] = Tape(xh, ca.cse(ca.SX.eye(self.n) + h * jac))
+            if second:
+                P = h * point
+                # every entry (a, b) and (b, a): the duplicate is the same CasADi node, one more output only
+                full = [ca.hessian(P[i], x)[0] for i in range(self.n)]
+                tapes["hess"] = Tape(xh, ca.cse(ca.vertcat(*[ca.reshape(H, 1, self.n * self.n) for H in full])))
+        elif second:
+            raise ModelError("the second-order step needs Taylor order >= 2")
+        self.second = bool(second)
         self.eval = interval_evaluator(tapes, backend)
         self.backend = self.eval.backend
 
@@ -92,3 +102,10 @@ class TaylorTapes:
         """Enclosure of `I + sum_{1<=j<p} h^j D f^[j]` over the boxes: `(m, n, n)`, `[k, a, b] = d / d x_b` of
         component a (p >= 2)."""
         return Interval(*self.eval.interval("jac", *self._with_h(box.lo, box.hi, h)))
+
+    def hessian(self, box: Interval, h: np.ndarray) -> Interval:
+        """Enclosure of `sum_{1<=j<p} h^j D^2 f^[j]` over the boxes: `(m, n, n, n)`, `[k, i, a, b]` the second
+        derivative of component i in `x_a, x_b` (symmetric in a, b; needs `second`)."""
+        lo, hi = self.eval.interval("hess", *self._with_h(box.lo, box.hi, h))
+        shape = (lo.shape[0], self.n, self.n, self.n)
+        return Interval(lo.reshape(shape), hi.reshape(shape))

@@ -4,7 +4,8 @@
 solve for the points of each box, dense output) and checks, for every step of `integrate(..., trace=True)`:
 
 * at the step end `t0 + h`: each point lies in the box hull of the enclosure, and its doubleton coordinates
-  `B^T (x - xhat - C r0(x0))` lie in `[r_lo, r_hi]` (slack `1e-9`, for the float evaluation of that residual);
+  `B^-1 (x - xhat - C r0(x0) - Q[r0(x0), r0(x0)] / 2)` lie in `[r_lo, r_hi]` (slack `1e-9`, for the float
+  evaluation of that residual);
 * at times inside the step: each point lies in the a-priori box Y of the step.
 """
 
@@ -75,7 +76,9 @@ def check_trace(system, lo, hi, out, points, owner, interior_times: int = 2) -> 
             f"box {b}: reference outside the hull at t = {t}")
         S = rec["set"]
         resid = x - S.xhat[j] - r0[sel] @ S.C[j].T
-        coords = resid @ S.B[j]                            # B orthogonal: B^-1 ~ B^T
+        if S.Q is not None:
+            resid -= 0.5 * np.einsum("ijk,pj,pk->pi", S.Q[j], r0[sel], r0[sel])
+        coords = np.linalg.solve(S.B[j], resid.T).T
         slack = 1e-9 * (1 + np.abs(x).max())
         assert np.all(coords >= S.r_lo[j] - slack) and np.all(coords <= S.r_hi[j] + slack), (
             f"box {b}: reference outside the doubleton set at t = {t}")

@@ -13,7 +13,17 @@ from flow_reference import check_trace, sample_points
 
 import certroa
 from certroa.certificates import sep_neighbourhood
-from certroa.certificates.flow import REASONS, FlowSettings, TargetSet, TaylorStep, TaylorTapes, integrate, targets_of
+from certroa.certificates.flow import (
+    REASONS,
+    FlowSettings,
+    SecondOrderStep,
+    TargetSet,
+    TaylorStep,
+    TaylorTapes,
+    integrate,
+    make_step,
+    targets_of,
+)
 from certroa.regions import Ball
 from certroa.systems import generic
 
@@ -28,7 +38,7 @@ def reversed_vdp(mu=1.0):
 
 def run(system, centres, half, settings, seed=0, k_random=20):
     K = sep_neighbourhood(system)
-    step = TaylorStep(TaylorTapes(system, settings.order))
+    step = make_step(system, settings)
     lo, hi = centres - half, centres + half
     out = integrate(step, TargetSet(targets_of(K, system)), lo, hi, settings, trace=True)
     pts, owner = sample_points(lo, hi, k_random, np.random.default_rng(seed))
@@ -36,15 +46,16 @@ def run(system, centres, half, settings, seed=0, k_random=20):
     return out, counts
 
 
+@pytest.mark.parametrize("degree", [1, 2])
 @pytest.mark.parametrize("name", ["case1", "case2", "case3"])
-def test_paper_cases(name):
+def test_paper_cases(name, degree):
     system = certroa.load_case(name)
     n = system.n
     rng = np.random.default_rng(1)
     near = rng.uniform(-0.02, 0.02, (2, n))
     far = rng.uniform(-0.6, 0.6, (2, n))
     # a few seconds of flow in 4-D / 6-D (each step replays thousands of interval instructions); longer below
-    settings = FlowSettings(t_max=1.5 if n > 2 else 20.0, width_limit=0.2)
+    settings = FlowSettings(t_max=1.5 if n > 2 else 20.0, width_limit=0.2, degree=degree)
     out, counts = run(system, np.vstack([near, far]), 0.002, settings, k_random=10)
     assert counts["end_checks"] > 300 and counts["inside_checks"] > 300
     assert set(REASONS[r] for r in out.reason) <= {"entered", "width", "time"}
@@ -98,3 +109,24 @@ def test_order_one_for_lipschitz_field():
     pts, owner = sample_points(lo, hi, 20, np.random.default_rng(0))
     assert check_trace(system, lo, hi, out, pts, owner)["end_checks"] > 100
     assert out.proven[0] and not out.proven[1]
+
+
+def test_reference_catches_dropped_second_order_terms():
+    """Mutation at enclosure level: the second-order step without its cross / Hessian-remainder terms loses
+    reference solutions of the pendulum within one step; the correct step keeps every one."""
+
+    class NoSecondOrderTerms(SecondOrderStep):
+        def second_order_terms(self, Hc, Hr, Cb, b, dlt):
+            return np.zeros_like(Cb)
+
+    system = pendulum()
+    centres = np.array([[-2.0, 3.6730], [1.0, 1.0], [2.0, -1.0]])
+    lo, hi = centres - 0.1, centres + 0.1
+    s = FlowSettings(t_max=3.0, width_limit=5.0, domain=8.0)
+    pts, owner = sample_points(lo, hi, 30, np.random.default_rng(0))
+    tapes = TaylorTapes(system, 4, second=True)
+    good = integrate(SecondOrderStep(tapes), TargetSet([]), lo, hi, s, trace=True)
+    assert check_trace(system, lo, hi, good, pts, owner)["end_checks"] > 1000
+    bad = integrate(NoSecondOrderTerms(tapes), TargetSet([]), lo, hi, s, trace=True)
+    with pytest.raises(AssertionError, match="reference outside"):
+        check_trace(system, lo, hi, bad, pts, owner)

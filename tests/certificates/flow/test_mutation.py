@@ -12,9 +12,10 @@ ellipsoid.  The correct certifier keeps both, its steps stay small, and the box 
 
 import casadi as ca
 import numpy as np
+import pytest
 
 from certroa.certificates import sep_neighbourhood
-from certroa.certificates.flow import FlowSettings, TaylorStep, TaylorTapes, certify_flow
+from certroa.certificates.flow import FlowSettings, SecondOrderStep, TaylorStep, TaylorTapes, certify_flow
 from certroa.oracle import SimulationOracle
 from certroa.systems import generic
 from certroa.systems.interval import Interval
@@ -27,24 +28,29 @@ def spiral_system(eps=0.2, omega=3.0):
     return generic(f, 2, name="spiral")
 
 
-class DroppedRemainder(TaylorStep):
-    """Mutant: no remainder term, and no a-priori enclosure (every step 'succeeds' with Y = X)."""
+def dropped_remainder(base):
+    """Mutant of a step class: no remainder term, and no a-priori enclosure (every step 'succeeds' with Y = X)."""
 
-    def remainder(self, Y, h):
-        return Interval(np.zeros_like(Y.lo))
+    class DroppedRemainder(base):
+        def remainder(self, Y, h):
+            return Interval(np.zeros_like(Y.lo))
 
-    def apriori(self, X, h):
-        return X, np.ones(X.lo.shape[0], bool)
+        def apriori(self, X, h):
+            return X, np.ones(X.lo.shape[0], bool)
+
+    return DroppedRemainder
 
 
-def test_dropped_remainder_certifies_an_unstable_box():
+@pytest.mark.parametrize("degree", [1, 2])
+def test_dropped_remainder_certifies_an_unstable_box(degree):
     system = spiral_system()
     K = sep_neighbourhood(system)
-    s = FlowSettings(order=4, h0=0.15, h_max=0.3, t_max=60.0, point_width=0.005, point_depth=0, probe=False,
-                     width_limit=1.0)
+    s = FlowSettings(order=4, degree=degree, h0=0.15, h_max=0.3, t_max=60.0, point_width=0.005, point_depth=0,
+                     probe=False, width_limit=1.0)
     P = np.array([[1.03, 0.0]])
+    base = SecondOrderStep if degree == 2 else TaylorStep
     mutant = certify_flow(system, K, s, slices=None, points=P, progress=False,
-                          step=DroppedRemainder(TaylorTapes(system, 4)))
+                          step=dropped_remainder(base)(TaylorTapes(system, 4, second=degree == 2)))
     correct = certify_flow(system, K, s, slices=None, points=P, progress=False)
     assert mutant.n_boxes == 1 and correct.n_boxes == 0
     lo, hi = mutant.boxes["lo"][0], mutant.boxes["hi"][0]
