@@ -69,7 +69,8 @@ def certify_flow(system, K, settings: FlowSettings | None = None, *, slices="all
         system: the `System`.
         K: a verified region (`require_verified`): the SEP ellipsoid, a quadratic / neural certificate, a union,
             or an earlier `FlowCertified`.
-        settings: `FlowSettings` (default: the case file's `[flow]` table, else the defaults).
+        settings: `FlowSettings` (default `FlowSettings.for_system`: dimension-aware, the case file's `[flow]`
+            table on top); None fields are resolved per system (`FlowSettings.resolve`).
         slices: "all" (the case's evaluation slices), None, or a list of 0-based coordinate pairs: a quadtree on
             each plane, boxes of half-width `off_plane` in the other coordinates.
         points: `(m, n)` states; a box around each (half-width `point_width`, halved up to `point_depth` times).
@@ -84,9 +85,10 @@ def certify_flow(system, K, settings: FlowSettings | None = None, *, slices="all
     """
     require_verified(K, system)
     if settings is None:
-        settings = FlowSettings.from_dict(dict(getattr(system, "settings", {}).get("flow", {})))
+        settings = FlowSettings.for_system(system)
+    settings = settings.resolve(system)
     n = system.n
-    w = float(settings.window if settings.window is not None else system.evaluation.window)
+    w = settings.window
     if step is None:
         step = make_step(system, settings)
     core = targets_of(K, system)
@@ -109,7 +111,8 @@ def certify_flow(system, K, settings: FlowSettings | None = None, *, slices="all
     reach = probe(pending)
     proven: dict[str, list] = {k: [] for k in ("lo", "hi", "t_entry", "width", "target", "family", "depth")}
     stats = {"integrated": 0, "proven": 0, "skipped_by_probe": 0, "rounds": 0,
-             "reasons": {r: 0 for r in REASONS[1:]}, "proven_at_t0_in_chain": 0}
+             "reasons": {r: 0 for r in REASONS[1:]}, "proven_at_t0_in_chain": 0, "box_steps": 0}
+    history = []   # per round: boxes integrated so far, proven boxes kept so far (boxes are stored in round order)
     from tqdm.auto import tqdm
 
     bar = tqdm(total=0, desc="flow", unit="box", disable=not (progress and sys.stderr.isatty()))
@@ -123,14 +126,21 @@ def certify_flow(system, K, settings: FlowSettings | None = None, *, slices="all
             stats["skipped_by_probe"] += int(np.sum(~reach))
             tset = list(core)
             chain_id = -1
-            if settings.chain and proven["lo"]:
+            fat = [f != cl.SLICE for f in proven["family"]] if n > 2 else [np.ones(f.size, bool) for f in
+                                                                         proven["family"]]
+            if settings.chain and proven["lo"] and sum(int(np.sum(f)) for f in fat):
+                # slice boxes of an n > 2 system are thin off the plane: no enclosure fits in one, skip them
                 chain_id = len(tset)
-                tset.append(BoxTarget(np.vstack(proven["lo"]), np.vstack(proven["hi"]), name="chain"))
+                sel = [np.asarray(f, bool) for f in fat]
+                tset.append(BoxTarget(np.vstack([a[k] for a, k in zip(proven["lo"], sel, strict=True)]),
+                                      np.vstack([a[k] for a, k in zip(proven["hi"], sel, strict=True)]),
+                                      name="chain"))
             batch = pending.take(todo)
             bar.total += batch.m
             bar.refresh()
             res = _run_round(step, TargetSet(tset), batch, settings, executor, bar)
             stats["integrated"] += batch.m
+            stats["box_steps"] += int(res["steps"].sum())
             stats["rounds"] += 1
             for k, r in enumerate(REASONS[1:], start=1):
                 stats["reasons"][r] += int(np.sum(res["reason"] == k))
@@ -142,6 +152,8 @@ def certify_flow(system, K, settings: FlowSettings | None = None, *, slices="all
                              ("target", res["target"]), ("family", batch.family), ("depth", batch.depth)):
                 proven[key].append(arr[keep])
             stats["proven"] += int(ok.sum())
+            history.append({"round": stats["rounds"] - 1, "integrated": stats["integrated"],
+                            "boxes": int(sum(a.shape[0] for a in proven["lo"]))})
             if todo.size < int(reach.sum()):
                 break  # budget spent
             failed = np.ones(pending.m, bool)
@@ -165,5 +177,6 @@ def certify_flow(system, K, settings: FlowSettings | None = None, *, slices="all
                 "settings": settings.to_dict(), "window": w,
                 "slices": [list(p) for p in _slices(system, slices)],
                 "points": 0 if points is None else int(np.asarray(points).shape[0]), "box": bool(box),
-                "stats": stats, "families": list(cl.FAMILIES)}
+                "stats": stats, "history": history, "families": list(cl.FAMILIES),
+                "step": type(step).__name__, "tape_backend": getattr(step.tapes, "backend", None)}
     return FlowCertified(K, boxes, name=name, evidence=evidence)

@@ -28,6 +28,7 @@ from certroa.certificates.flow.lohner import LohnerSet
 from certroa.certificates.flow.settings import FlowSettings
 from certroa.certificates.flow.step import TaylorStep
 from certroa.certificates.flow.targets import TargetSet
+from certroa.errors import ConfigError
 from certroa.systems.interval import Interval
 
 REASONS = ("active", "entered", "width", "domain", "stalled", "steps", "time")
@@ -73,6 +74,8 @@ def _width(hull: Interval) -> np.ndarray:
 def integrate(step: TaylorStep, targets: TargetSet, lo: np.ndarray, hi: np.ndarray, settings: FlowSettings,
               trace: bool = False) -> FlowOutcome:
     """Validated integration of the boxes `[lo, hi]` (`(m, n)` each) until each stops (module docstring)."""
+    if None in (settings.t_max, settings.width_limit, settings.domain):
+        raise ConfigError("integrate needs concrete t_max, width_limit and domain: pass settings.resolve(system)")
     lo, hi = np.asarray(lo, float), np.asarray(hi, float)
     m, n = lo.shape
     S = LohnerSet.from_boxes(lo, hi)

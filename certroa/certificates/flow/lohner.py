@@ -9,8 +9,10 @@ second order is `C r0 + Q[r0, r0] / 2` exactly, so the wrapping effect touches o
 (Lohner 1987; the "doubleton" of CAPD, Kapela et al. 2021; the quadratic term as in the C^2 Lohner algorithm of
 Zgliczynski and the second-order Taylor models of Berz & Makino).  For every initial state x0 of the box,
 `phi(t, x0) = xhat + C r0(x0) + Q[r0(x0), r0(x0)] / 2 + B r` for some r in the box `[r_lo, r_hi]`, with
-`r0(x0) = x0 - xhat(0)`.  The matrices are exact float data; every product with an interval vector is outward
-rounded (`rigorous.py`).
+`r0(x0) = x0 - xhat(0)`.  Optionally (`rho`, `Wi`) a second error part, the ball `{W^-1 y : |y|_2 <= rho}` of
+a fixed norm `|W e|_2` (`step2.py`: near a stable equilibrium the flow contracts in that norm, where boxes of
+errors would wrap), is added: `x in ... + B r + W^-1 y`.  The matrices are exact float data; every product with
+an interval vector is outward rounded (`rigorous.py`).
 """
 
 from __future__ import annotations
@@ -20,7 +22,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from certroa.certificates.flow import rigorous as rg
-from certroa.systems.interval import Interval
+from certroa.systems.interval import Interval, _up
 
 
 @dataclass
@@ -33,6 +35,8 @@ class LohnerSet:
     r_lo: np.ndarray
     r_hi: np.ndarray
     Q: np.ndarray | None = None
+    rho: np.ndarray | None = None
+    Wi: np.ndarray | None = None
 
     @classmethod
     def from_boxes(cls, lo: np.ndarray, hi: np.ndarray) -> "LohnerSet":
@@ -54,6 +58,24 @@ class LohnerSet:
 
     def r_midrad(self):
         return rg.midrad(Interval(self.r_lo, self.r_hi))
+
+    def ball_box(self, R: np.ndarray | None = None) -> np.ndarray:
+        """`(m, k)` componentwise bound of `|R e|` over the ball part `e = W^-1 y`, `|y|_2 <= rho` (zero if none):
+        `rho |row_i(R W^-1)|_2`."""
+        k = self.n if R is None else np.shape(R)[-2]
+        if self.rho is None:
+            return np.zeros((self.m, k))
+        if R is None:
+            rows = rg.norm2_up(np.abs(self.Wi))[None, :]
+        else:
+            c, r = rg.matmul(np.broadcast_to(R, (self.m,) + np.shape(R)[-2:]), None,
+                             np.broadcast_to(self.Wi, (self.m,) + self.Wi.shape), None)
+            rows = rg.norm2_up(np.abs(c) + r)
+        return _up(self.rho[:, None] * rows * (1.0 + 2.0 * rg.U)) + rg.TINY
+
+    @property
+    def n(self) -> int:
+        return self.xhat.shape[1]
 
     def q_midrad(self) -> tuple[np.ndarray, np.ndarray]:
         """`(c, r)` `(m, n)` enclosing `Q[r0, r0] / 2` over the box of r0 (zero when Q is None)."""
@@ -80,7 +102,10 @@ class LohnerSet:
         a = rg.matvec(C, Cr, *self.r0_midrad())
         b = rg.matvec(B, Br, *self.r_midrad())
         out = rg.add(*a, *b)
-        return rg.add(*out, *q) if q is not None else out
+        out = rg.add(*out, *q) if q is not None else out
+        if self.rho is not None:
+            out = rg.add(*out, np.zeros_like(out[0]), self.ball_box(R))
+        return out
 
     def hull(self) -> Interval:
         """Outward-rounded box hull `(m, n)` of the set."""
@@ -88,7 +113,8 @@ class LohnerSet:
 
     def take(self, idx) -> "LohnerSet":
         return LohnerSet(self.xhat[idx], self.C[idx], self.r0_lo[idx], self.r0_hi[idx], self.B[idx],
-                         self.r_lo[idx], self.r_hi[idx], None if self.Q is None else self.Q[idx])
+                         self.r_lo[idx], self.r_hi[idx], None if self.Q is None else self.Q[idx],
+                         None if self.rho is None else self.rho[idx], self.Wi)
 
     def put(self, idx, o: "LohnerSet") -> None:
         self._q = None
@@ -98,3 +124,7 @@ class LohnerSet:
             if self.Q is None:
                 self.Q = np.zeros(self.C.shape + (self.C.shape[-1],))
             self.Q[idx] = o.Q
+        if o.rho is not None:
+            if self.rho is None:
+                self.rho, self.Wi = np.zeros(self.m), o.Wi
+            self.rho[idx] = o.rho

@@ -73,6 +73,38 @@ def absmatvec_up(A: np.ndarray, u: np.ndarray) -> np.ndarray:
     return np.matmul(np.abs(A), u[..., None])[..., 0] * (1.0 + 4.0 * gamma(n + 2)) + (n + 1) * TINY
 
 
+def norm2_up(v: np.ndarray) -> np.ndarray:
+    """Upper bound of the 2-norm of each row `(m, n) -> (m,)` (or last axis)."""
+    n = v.shape[-1]
+    return _up(np.sqrt(np.sum(v * v, axis=-1) * (1.0 + gamma(n + 2))), 2) + TINY
+
+
+def spectral_norm_up(Mc: np.ndarray, Mr: np.ndarray | None) -> np.ndarray:
+    """`(m,)` upper bound of `||M||_2` over every `M` with `|M - Mc| <= Mr` (`(m, n, n)`).
+
+    `||M||_2 <= ||Mc||_2 + ||Mr||_F`, and `||Mc||_2^2 = lambda_max(S)`, `S = Mc^T Mc`, enclosed as `Sc +- Sr`.  With
+    the float eigen-decomposition `S V ~ V diag(l)`, residual `R = S V - V diag(l)` and `delta >= ||V^T V - I||_F
+    < 1/2`, V is invertible with `||V^-1||_2 <= (1 - delta)^-1/2`, `kappa(V) <= ((1 + delta) / (1 - delta))^1/2`, and
+    by Bauer-Fike (`S = V diag(l) V^-1 + R V^-1`) every eigenvalue of S lies within
+    `kappa(V) ||R||_F ||V^-1||_2` of some `l_i`."""
+    Sc, Sr = matmul(np.swapaxes(Mc, -1, -2), None, Mc, None)
+    lam, V = np.linalg.eigh(Sc)
+    RV, RVr = matmul(Sc, Sr, V, None)
+    Vl = V * lam[:, None, :]
+    Vlr = np.abs(Vl) * U + TINY                                    # the float products V_ij l_j
+    R = np.abs(RV - Vl) * (1.0 + 2.0 * U) + RVr + Vlr
+    G, Gr = matmul(np.swapaxes(V, -1, -2), None, V, None)
+    delta = norm2_up((np.abs(G - np.eye(V.shape[-1])) * (1.0 + 2.0 * U) + Gr).reshape(G.shape[0], -1))
+    bad = ~(delta < 0.5)                                            # V not near orthogonal (never seen): no bound
+    delta = np.where(bad, 0.0, delta)
+    scale = np.where(bad, np.inf, _up(np.sqrt((1.0 + delta) / (1.0 - delta)) / np.sqrt(1.0 - delta), 4))
+    lam_max = _up(lam[:, -1] + scale * norm2_up(R.reshape(R.shape[0], -1)), 2)
+    out = _up(np.sqrt(np.maximum(lam_max, 0.0)), 2)
+    if Mr is not None:
+        out = _up(out + norm2_up(Mr.reshape(Mr.shape[0], -1)))
+    return out
+
+
 def form_up(A: np.ndarray, u: np.ndarray, v: np.ndarray) -> np.ndarray:
     """Upper bound `(m, k)` of `sum_jl A_ijl u_j v_l` for non-negative `A` `(m, k, n, n)`, `u`, `v` `(m, n)`.
 

@@ -10,6 +10,16 @@ from dataclasses import asdict, dataclass, fields, replace
 
 from certroa.errors import ConfigError
 
+# per state dimension n (the largest key <= n applies): the slice quadtree depth and the total box budget; the
+# cost of a box-step grows with n (about 10 / 30 / 55 us at n = 2 / 4 / 6 here) and so does the flow time
+DEFAULTS_BY_DIMENSION = {
+    1: {"max_depth": 6, "max_boxes": 40_000},
+    3: {"max_depth": 5, "max_boxes": 30_000},
+    5: {"max_depth": 4, "max_boxes": 20_000},
+}
+WIDTH_PER_WINDOW = 0.625    # width_limit = 0.5 on the paper cases' window 0.8
+DOMAIN_PER_WINDOW = 6.25    # domain = 5.0 there (the oracle's divergence radius)
+
 
 @dataclass(frozen=True)
 class FlowSettings:
@@ -28,9 +38,11 @@ class FlowSettings:
             inflation of the first guess of the a-priori box.
         backend: interval evaluation of the Taylor tapes: "auto" (compiled C when a compiler works, else
             numpy), "c" or "numpy" (`ctape.py`; the same rules, enclosures equal up to a few ulps).
-    Stops (per box):
-        t_max: simulated seconds; max_steps: steps per box; width_limit: largest edge of the enclosure's box
-            hull; domain: the enclosure must stay in `[-domain, domain]^n`.
+    Stops (per box; None values are resolved per system by `resolve`, scale-free):
+        t_max: simulated seconds (None: the oracle's horizon, `OracleSettings.for_system`, set by the slowest
+            decay rate); max_steps: steps per box; width_limit: largest edge of the enclosure's box hull (None:
+            `WIDTH_PER_WINDOW * window`); domain: the enclosure must stay in `[-domain, domain]^n` (None:
+            `DOMAIN_PER_WINDOW * window`).
     Subdivision (`certify.py`):
         window: half-width of the slice windows and of the window box (None: the case's evaluation window).
         grid: initial cells per axis of each slice plane (and of the window box); max_depth: bisection levels
@@ -56,10 +68,10 @@ class FlowSettings:
     apriori_iters: int = 3
     apriori_inflate: float = 0.1
     backend: str = "auto"
-    t_max: float = 150.0
+    t_max: float | None = None
     max_steps: int = 4000
-    width_limit: float = 0.5
-    domain: float = 5.0
+    width_limit: float | None = None
+    domain: float | None = None
     window: float | None = None
     grid: int = 8
     max_depth: int = 5
@@ -89,8 +101,8 @@ class FlowSettings:
             raise ConfigError(f"backend must be 'auto', 'c' or 'numpy', got {self.backend!r}")
         if not (self.apriori_iters >= 1 and self.apriori_inflate > 0):
             raise ConfigError("apriori_iters must be >= 1 and apriori_inflate > 0")
-        if not (self.t_max > 0 and self.max_steps >= 1 and self.width_limit > 0 and self.domain > 0):
-            raise ConfigError("t_max, max_steps, width_limit and domain must be positive")
+        if not all(v is None or v > 0 for v in (self.t_max, self.width_limit, self.domain)) or self.max_steps < 1:
+            raise ConfigError("t_max, max_steps, width_limit and domain must be positive (or None: resolved)")
         if self.window is not None and not self.window > 0:
             raise ConfigError(f"window must be positive or None, got {self.window}")
         if not (self.grid >= 1 and self.max_depth >= 0 and self.box_grid >= 1 and self.box_depth >= 0):
@@ -101,6 +113,32 @@ class FlowSettings:
             raise ConfigError("point_width must be > 0 and point_depth >= 0")
         if not (self.max_boxes >= 1 and self.chunk >= 1):
             raise ConfigError("max_boxes and chunk must be >= 1")
+
+    @classmethod
+    def for_system(cls, system) -> "FlowSettings":
+        """Dimension-aware defaults (budgets in boxes and levels, `DEFAULTS_BY_DIMENSION`), then the case file's
+        `[flow]` table on top."""
+        n = int(system.n)
+        dims = sorted(DEFAULTS_BY_DIMENSION)
+        base = DEFAULTS_BY_DIMENSION[max([d for d in dims if d <= n], default=dims[0])]
+        table = dict(getattr(system, "settings", {}).get("flow", {}) or {})
+        return cls.from_dict({**base, **table})
+
+    @property
+    def resolved(self) -> bool:
+        return None not in (self.t_max, self.width_limit, self.domain, self.window)
+
+    def resolve(self, system) -> "FlowSettings":
+        """A copy with every None that depends on the system filled in (module docstring of the fields)."""
+        w = float(self.window if self.window is not None else system.evaluation.window)
+        t_max = self.t_max
+        if t_max is None:
+            from certroa.oracle.settings import OracleSettings
+
+            t_max = float(OracleSettings.for_system(system).t_max)
+        return replace(self, window=w, t_max=t_max,
+                       width_limit=self.width_limit if self.width_limit is not None else WIDTH_PER_WINDOW * w,
+                       domain=self.domain if self.domain is not None else DOMAIN_PER_WINDOW * w)
 
     @classmethod
     def from_dict(cls, table: dict) -> "FlowSettings":

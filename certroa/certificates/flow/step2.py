@@ -35,21 +35,38 @@ from certroa.systems.interval import Interval, _down, _up
 
 
 def make_step(system, settings) -> TaylorStep:
-    """The validated step of `settings` (`FlowSettings`: order, degree, backend, a-priori parameters)."""
+    """The validated step of `settings` (`FlowSettings`: order, degree, backend, a-priori parameters); the
+    second-order step gets the ball norm `lyapunov_metric(system)`."""
     from certroa.certificates.flow.taylor import TaylorTapes
 
     tapes = TaylorTapes(system, settings.order, settings.backend, second=settings.degree == 2)
-    cls = SecondOrderStep if settings.degree == 2 else TaylorStep
-    return cls(tapes, settings.apriori_iters, settings.apriori_inflate)
+    if settings.degree == 2:
+        return SecondOrderStep(tapes, settings.apriori_iters, settings.apriori_inflate, lyapunov_metric(system))
+    return TaylorStep(tapes, settings.apriori_iters, settings.apriori_inflate)
+
+
+def lyapunov_metric(system) -> np.ndarray:
+    """`W` `(n, n)` with `W^T W = P`, `A^T P + P A = -I` (A the linearisation at the SEP): the linearised flow
+    contracts in `|W x|_2`.  None when A is not Hurwitz (no ball part then)."""
+    from scipy.linalg import solve_continuous_lyapunov
+
+    A = np.asarray(system.A, float)
+    if not np.all(np.linalg.eigvals(A).real < 0):
+        return None
+    P = solve_continuous_lyapunov(A.T, -np.eye(A.shape[0]))
+    W = np.linalg.cholesky(0.5 * (P + P.T)).T
+    return W / np.linalg.norm(W, 2)
 
 
 class SecondOrderStep(TaylorStep):
     """The step above; `tapes` must be built with `second=True` (order >= 2)."""
 
-    def __init__(self, tapes, apriori_iters: int = 3, apriori_inflate: float = 0.1):
+    def __init__(self, tapes, apriori_iters: int = 3, apriori_inflate: float = 0.1, metric: np.ndarray | None = None):
         if not getattr(tapes, "second", False):
             raise ValueError("SecondOrderStep needs TaylorTapes(..., second=True)")
         super().__init__(tapes, apriori_iters, apriori_inflate)
+        self.W = None if metric is None else np.asarray(metric, float)
+        self.Wi = None if metric is None else np.linalg.inv(self.W)
 
     def second_order_terms(self, Hc, Hr, Cb, b, dlt) -> np.ndarray:
         """`(m, n)` bound of the parts of `[H][delta, delta] / 2` not carried in Q': the cross terms
@@ -83,7 +100,7 @@ class SecondOrderStep(TaylorStep):
         qb = _up(np.abs(qc) + qr)                                     # |q|
         Cb = rg.absmatvec_up(S.C, a0)                                 # |C r0|
         rc, rr = S.r_midrad()
-        Bb = rg.absmatvec_up(S.B, _up(np.abs(rc) + rr))               # |B r|
+        Bb = _up(rg.absmatvec_up(S.B, _up(np.abs(rc) + rr)) + S.ball_box())  # |B r + W^-1 y|
         b = _up(qb + Bb)                                              # |q + B r|
         dlt = _up(np.maximum(X.hi - S.xhat, S.xhat - X.lo))           # |delta| over the hull
         terms = [rg.matvec(np.zeros_like(Cn), CnR, r0c, r0r)[1],       # ([J] C - C') r0
@@ -103,5 +120,47 @@ class SecondOrderStep(TaylorStep):
         Tc, Tr = rg.matmul(Mc, Mr, JBc, JBr)
         c, r = rg.add(*rg.matvec(Tc, Tr, rc, rr), *rg.matvec(Mc, Mr, *e))
         new = LohnerSet(xnew, Cn, S.r0_lo, S.r0_hi, Bq, _down(c - r), _up(c + r), Qn)
+        if self.W is not None:
+            self._ball(new, S, Jc, Jr, JBc, JBr, rc, rr, e, Tc, Tr)
         zr = 0.5 * (z.hi - z.lo)
         return new, np.max(zr, axis=1)
+
+    def _ball(self, new: LohnerSet, S: LohnerSet, Jc, Jr, JBc, JBr, rc, rr, e, Tc, Tr) -> None:
+        """The ball part: `rho' >= g rho`, `g >= |W [J] W^-1|_2` (a rigorous spectral-norm bound).
+
+        Where the ball grows less than the box part would this step (`g < max(1, g_box)`, `g_box` the growth of
+        the box part's largest edge under `[B'^-1] [J] B`, wrapping included: near an equilibrium whose modes
+        share one decay rate the QR frame keeps wrapping, the ball contracts) the new error e goes into the ball
+        instead of the box part, `rho' = g rho + | |W| |e| |_2`, and the box part `[J] B r` joins it too when that
+        costs no more than the ball already holds (`| |W| |[J] B r| |_2 <= g rho`: moving a box into a ball loses up to
+        `sqrt(n) cond(W)`); elsewhere the ball is only carried and e stays in the box (the QR-Lohner update
+        already in `new`)."""
+        m, n = new.xhat.shape
+        rho = S.rho if S.rho is not None else np.zeros(m)
+        W = np.broadcast_to(self.W, (m, n, n))
+        JW, JWr = rg.matmul(Jc, Jr, np.broadcast_to(self.Wi, (m, n, n)), None)
+        Mg, Mgr = rg.matmul(W, None, JW, JWr)
+        g = rg.spectral_norm_up(Mg, Mgr)
+        rho_new = _up(g * rho, 2)
+        # the box part's growth this step (wrapping included): where the ball grows less, errors go to the ball
+        r_abs = _up(np.abs(rc) + rr)
+        size = np.max(r_abs, axis=1)
+        grown = np.max(rg.absmatvec_up(np.abs(Tc) + Tr, r_abs), axis=1)
+        g_box = np.where(size > 0, grown / np.where(size > 0, size, 1.0), 1.0)
+        into = np.flatnonzero(g < np.maximum(1.0, g_box))
+        if into.size:
+            k = into
+            carried = _up(g[k] * rho[k], 2)
+            new_err = rg.norm2_up(rg.absmatvec_up(W[k], _up(np.abs(e[0][k]) + e[1][k])))
+            box = rg.norm2_up(rg.absmatvec_up(W[k], rg.absmatvec_up(np.abs(JBc[k]) + JBr[k],
+                                                                       _up(np.abs(rc[k]) + rr[k]))))
+            join = box <= carried
+            rho_new[k] = _up(carried + new_err + np.where(join, box, 0.0))
+            # the box part without e: r' = [B'^-1] [J] B r, recomputed only where e went to the ball
+            keep = k[~join]
+            if keep.size:
+                c, r = rg.matvec(Tc[keep], Tr[keep], rc[keep], rr[keep])
+                new.r_lo[keep], new.r_hi[keep] = _down(c - r), _up(c + r)
+            gone = k[join]
+            new.r_lo[gone], new.r_hi[gone] = 0.0, 0.0
+        new.rho, new.Wi = rho_new, self.Wi

@@ -4,8 +4,8 @@
 solve for the points of each box, dense output) and checks, for every step of `integrate(..., trace=True)`:
 
 * at the step end `t0 + h`: each point lies in the box hull of the enclosure, and its doubleton coordinates
-  `B^-1 (x - xhat - C r0(x0) - Q[r0(x0), r0(x0)] / 2)` lie in `[r_lo, r_hi]` (slack `1e-9`, for the float
-  evaluation of that residual);
+  `B^-1 (x - xhat - C r0(x0) - Q[r0(x0), r0(x0)] / 2)` lie in `[r_lo, r_hi]`, or with a ball part the residual
+  lies in `B [r] + {W^-1 y : |y| <= rho}` (bounded least squares; slack `1e-9`, for the float evaluation);
 * at times inside the step: each point lies in the a-priori box Y of the step.
 """
 
@@ -15,6 +15,7 @@ from fractions import Fraction
 
 import numpy as np
 from scipy.integrate import solve_ivp
+from scipy.optimize import lsq_linear
 
 
 def sample_points(lo, hi, k_random: int, rng) -> tuple[np.ndarray, np.ndarray]:
@@ -78,10 +79,18 @@ def check_trace(system, lo, hi, out, points, owner, interior_times: int = 2) -> 
         resid = x - S.xhat[j] - r0[sel] @ S.C[j].T
         if S.Q is not None:
             resid -= 0.5 * np.einsum("ijk,pj,pk->pi", S.Q[j], r0[sel], r0[sel])
-        coords = np.linalg.solve(S.B[j], resid.T).T
         slack = 1e-9 * (1 + np.abs(x).max())
-        assert np.all(coords >= S.r_lo[j] - slack) and np.all(coords <= S.r_hi[j] + slack), (
-            f"box {b}: reference outside the doubleton set at t = {t}")
+        rho = 0.0 if S.rho is None else float(S.rho[j])
+        if rho == 0.0:
+            coords = np.linalg.solve(S.B[j], resid.T).T
+            assert np.all(coords >= S.r_lo[j] - slack) and np.all(coords <= S.r_hi[j] + slack), (
+                f"box {b}: reference outside the doubleton set at t = {t}")
+        else:  # resid in B [r] + W^-1 (ball of radius rho): min over the box of |W (resid - B r)|_2 <= rho
+            W = np.linalg.inv(S.Wi)
+            for d in resid:
+                fit = lsq_linear(W @ S.B[j], W @ d, bounds=(S.r_lo[j] - slack, S.r_hi[j] + slack))
+                assert np.linalg.norm(fit.fun) <= rho * (1 + 1e-9) + slack, (
+                    f"box {b}: reference outside the doubleton set with its ball at t = {t}")
         n_end += x.shape[0]
     for t, b, rec, j in by_box_in:
         x = sols[b](t)

@@ -170,7 +170,7 @@ def test_integration_backends_agree():
     system = certroa.load_case("case1")
     K = certroa.load_region("tests/data/neural_case1_R1.npz")
     c = np.random.default_rng(4).uniform(-0.8, 0.8, (16, 2))
-    s = FlowSettings(t_max=10.0)
+    s = FlowSettings(t_max=10.0).resolve(system)
     outs = [integrate(TaylorStep(TaylorTapes(system, 4, b)), TargetSet(targets_of(K, system)), c - 0.01, c + 0.01,
                       s) for b in ("c", "numpy")]
     assert np.array_equal(outs[0].reason, outs[1].reason) and np.array_equal(outs[0].steps, outs[1].steps)

@@ -38,6 +38,7 @@ def reversed_vdp(mu=1.0):
 
 def run(system, centres, half, settings, seed=0, k_random=20):
     K = sep_neighbourhood(system)
+    settings = settings.resolve(system)
     step = make_step(system, settings)
     lo, hi = centres - half, centres + half
     out = integrate(step, TargetSet(targets_of(K, system)), lo, hi, settings, trace=True)
@@ -102,7 +103,7 @@ def test_order_one_for_lipschitz_field():
     K = Ball(0.2, 2, kind="verified", status="verified", name="ball")
     # order 1 has no linear part (S = I): the enclosure translates but never contracts, so only boxes that the
     # flow carries into K before their enclosure outgrows it are proven
-    settings = FlowSettings(order=1, h0=0.01, h_max=0.02, t_max=2.0)
+    settings = FlowSettings(order=1, h0=0.01, h_max=0.02, t_max=2.0).resolve(system)
     lo, hi = np.array([[0.17, 0.05], [0.5, -0.3]]), np.array([[0.19, 0.07], [0.52, -0.28]])
     out = integrate(TaylorStep(TaylorTapes(system, 1)), TargetSet(targets_of(K, system)), lo, hi, settings,
                     trace=True)
@@ -122,7 +123,7 @@ def test_reference_catches_dropped_second_order_terms():
     system = pendulum()
     centres = np.array([[-2.0, 3.6730], [1.0, 1.0], [2.0, -1.0]])
     lo, hi = centres - 0.1, centres + 0.1
-    s = FlowSettings(t_max=3.0, width_limit=5.0, domain=8.0)
+    s = FlowSettings(t_max=3.0, width_limit=5.0, domain=8.0).resolve(system)
     pts, owner = sample_points(lo, hi, 30, np.random.default_rng(0))
     tapes = TaylorTapes(system, 4, second=True)
     good = integrate(SecondOrderStep(tapes), TargetSet([]), lo, hi, s, trace=True)

@@ -94,7 +94,7 @@ def test_one_time_per_box():
     T = TargetSet(targets_of(K, system))
     lo = np.array([[0.5, -0.62], [0.6, -0.62], [0.5, -0.62]])
     hi = np.array([[0.6, -0.58], [0.7, -0.58], [0.7, -0.58]])
-    out = integrate(step, T, lo, hi, FlowSettings(t_max=30.0))
+    out = integrate(step, T, lo, hi, FlowSettings(t_max=30.0).resolve(system))
     assert out.proven[0] and out.proven[1] and abs(out.t[0] - out.t[1]) > 0.5
     assert not out.proven[2]
     assert out.t.shape == (3,)
@@ -105,7 +105,7 @@ def test_per_box_results_do_not_depend_on_the_batch():
     K = certroa.load_region("tests/data/neural_case1_R1.npz")
     step = TaylorStep(TaylorTapes(system, 4))
     T = TargetSet(targets_of(K, system))
-    s = FlowSettings(t_max=10.0)
+    s = FlowSettings(t_max=10.0).resolve(system)
     rng = np.random.default_rng(5)
     c = rng.uniform(-0.9, 0.9, (12, 2))
     together = integrate(step, T, c - 0.01, c + 0.01, s)

@@ -34,7 +34,7 @@ def test_region_is_verified_and_grows_k(region, neural_k, case1):
     inK, inR = neural_k.contains(X), region.contains(X)
     assert np.all(inR[inK]) and inR.sum() > 1.03 * inK.sum()
     ev = region.evidence
-    assert ev["settings"] == SETTINGS.to_dict() and ev["targets"][-1] == "chain"
+    assert ev["settings"] == SETTINGS.resolve(case1).to_dict() and ev["targets"][-1] == "chain"
     assert set(region.boxes) >= {"lo", "hi", "t_entry", "width", "target", "family", "depth"}
 
 
@@ -105,7 +105,7 @@ def test_chain_target_proves_upstream_box(case1, neural_k):
     from certroa.certificates.flow.targets import BoxTarget
 
     step = TaylorStep(TaylorTapes(case1, 4))
-    s = FlowSettings(t_max=30.0)
+    s = FlowSettings(t_max=30.0).resolve(case1)
     c = np.array([0.9, -0.6])
     lo, hi = (c - 0.02)[None], (c + 0.02)[None]
     first = integrate(step, TargetSet(targets_of(neural_k, case1)), lo, hi, s)
