@@ -106,13 +106,19 @@ class NeuralTarget:
 
 
 def _sup_linear(S: LohnerSet, g: np.ndarray, z: np.ndarray) -> np.ndarray:
-    """`(m,)` upper bound of `g . (x - z)` over the Lohner sets S, g `(m, n)` float, z `(m, n)`."""
+    """`(m,)` upper bound of `g . (x - z)` over the Lohner sets S, g `(m, n)` float, z `(m, n)`: the parts
+    `xhat - z`, `C r0`, `Q[r0, r0] / 2`, `B r` and the ball `W^-1 y` (`|g . W^-1 y| <= rho |W^-T g|_2`)."""
     G = g[:, None, :]
     d = rg.matvec(G, None, *rg.midrad(Interval(S.xhat) - Interval(z)))
     a = rg.matvec(*rg.matmul(G, None, S.C, None), *S.r0_midrad())
     b = rg.matvec(*rg.matmul(G, None, S.B, None), *S.r_midrad())
-    c, r = rg.add(*rg.add(*a, *b), *d)
-    return _up(c[:, 0] + r[:, 0], 2)
+    q = rg.matvec(G, None, *S.q_midrad())
+    c, r = rg.add(*rg.add(*rg.add(*a, *b), *d), *q)
+    out = _up(c[:, 0] + r[:, 0], 2)
+    if S.rho is not None:
+        u, ur = rg.matmul(np.broadcast_to(S.Wi.T, (S.m,) + S.Wi.shape), None, g[:, :, None], None)
+        out = _up(out + _up(S.rho * rg.norm2_up(np.abs(u[..., 0]) + ur[..., 0])), 2)
+    return out
 
 
 class BoxTarget:

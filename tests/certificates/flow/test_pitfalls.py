@@ -121,3 +121,58 @@ def test_resimulate_reports_outcomes():
     res = resimulate(system, np.array([[0.3, 0.2], [0.95, 0.95]]), K, horizon=200.0)
     assert list(res.verdict) == ["stable", "unstable"]
     assert res.entered_K[0] and res.summary()["states"] == 2
+
+
+def _general_sets(n, m, rng, scale):
+    """Lohner sets with every part non-zero: C r0, Q[r0, r0] / 2, B r and a ball W^-1 y."""
+    xhat = rng.uniform(-0.3, 0.3, (m, n))
+    S = LohnerSet.from_boxes(xhat - scale, xhat + scale)
+    S.C = np.linalg.qr(rng.normal(size=(m, n, n)))[0] * 0.3
+    S.Q = rng.normal(size=(m, n, n, n)) * 0.3 / scale           # Q[r0, r0] / 2 of the size of C r0
+    S.B = np.linalg.qr(rng.normal(size=(m, n, n)))[0]
+    S.r_lo, S.r_hi = -0.3 * scale * np.ones((m, n)), 0.3 * scale * np.ones((m, n))
+    W = np.triu(rng.normal(size=(n, n))) + 2 * np.eye(n)
+    S.rho, S.Wi = np.full(m, 2.0 * scale), np.linalg.inv(W)
+    return S, W
+
+
+def _points(S, W, k, rng):
+    """k points of each set: r0, r in their boxes, y on the sphere of radius rho (the extreme ones)."""
+    m, n = S.xhat.shape
+    r0 = rng.uniform(S.r0_lo[:, None], S.r0_hi[:, None], (m, k, n))
+    r = rng.uniform(S.r_lo[:, None], S.r_hi[:, None], (m, k, n))
+    y = rng.normal(size=(m, k, n))
+    y *= S.rho[:, None, None] / np.linalg.norm(y, axis=2, keepdims=True)
+    q = 0.5 * np.einsum("mijl,mkj,mkl->mki", S.Q, r0, r0)
+    return (S.xhat[:, None] + np.einsum("mij,mkj->mki", S.C, r0) + q + np.einsum("mij,mkj->mki", S.B, r)
+            + y @ S.Wi.T)
+
+
+@pytest.mark.parametrize("kind", ["ellipsoid", "linear", "hull"])
+def test_entry_tests_account_for_every_part_of_the_set(kind):
+    """Sets with every part non-zero (C r0, Q[r0, r0]/2, B r, the ball): sampled points lie in the hull; the
+    ellipsoid test says no for c just below the largest sampled `x'Px`; the support `sup g . (x - z)` used by the
+    neural entry test is above every sampled value (and mostly below the support of the hull)."""
+    rng = np.random.default_rng(6)
+    n, m = 4, 30
+    S, W = _general_sets(n, m, rng, 0.01)
+    X = _points(S, W, 400, rng)
+    hull = S.hull()
+    if kind == "hull":
+        assert np.all((X >= hull.lo[:, None]) & (X <= hull.hi[:, None]))
+    elif kind == "ellipsoid":
+        P = np.diag([1.0, 2.0, 3.0, 4.0])
+        top = np.einsum("mki,ij,mkj->mk", X, P, X).max(axis=1)
+        for k in range(m):
+            one, hk = S.take([k]), type(hull)(hull.lo[[k]], hull.hi[[k]])
+            assert not EllipsoidTarget(P, top[k] * (1 - 1e-9)).inside(one, hk)[0]
+    else:
+        from certroa.certificates.flow.targets import _sup_linear
+
+        g, z = rng.normal(size=(m, n)), rng.uniform(-0.3, 0.3, (m, n))
+        sampled = np.einsum("mi,mki->mk", g, X - z[:, None]).max(axis=1)
+        bound = _sup_linear(S, g, z)
+        assert np.all(sampled <= bound)
+        mid, rad = 0.5 * (hull.lo + hull.hi), 0.5 * (hull.hi - hull.lo)
+        over_hull = np.einsum("mi,mi->m", g, mid - z) + np.einsum("mi,mi->m", np.abs(g), rad)
+        assert np.mean(bound <= over_hull * (1 + 1e-9) + 1e-12) > 0.9   # and mostly tighter than the hull's
