@@ -7,7 +7,8 @@ and every box is integrated independently (per-box step control), so the result 
 of a round or on the executor.  A float probe (`probe.py`) skips cells whose centre does not reach K and stops
 splitting cells none of whose children's centres does; it only steers work.
 
-Budgets are counts: `max_boxes` integrated boxes in all, `max_depth` / `point_depth` / `box_depth` levels.
+Budgets are counts: `max_boxes` integrated boxes in all, `max_depth` / `point_depth` / `box_depth` levels.  When
+the budget ends inside a round, the cells whose centres' probe flows reach K soonest are integrated first.
 """
 
 from __future__ import annotations
@@ -106,9 +107,11 @@ def certify_flow(system, K, settings: FlowSettings | None = None, *, slices="all
     prober = Probe(system, K, settings.t_max, settings.domain) if settings.probe else None
 
     def probe(c: cl.Cells) -> np.ndarray:
-        return np.ones(c.m, bool) if prober is None else prober(c.centre)
+        """Probe times of the cells' centres (inf: the centre does not reach K; 0 for all without a probe)."""
+        return np.zeros(c.m) if prober is None else prober.times(c.centre)
 
-    reach = probe(pending)
+    tprobe = probe(pending)
+    reach = np.isfinite(tprobe)
     proven: dict[str, list] = {k: [] for k in ("lo", "hi", "t_entry", "width", "target", "family", "depth")}
     stats = {"integrated": 0, "proven": 0, "skipped_by_probe": 0, "rounds": 0,
              "reasons": {r: 0 for r in REASONS[1:]}, "proven_at_t0_in_chain": 0, "box_steps": 0}
@@ -122,7 +125,8 @@ def certify_flow(system, K, settings: FlowSettings | None = None, *, slices="all
             todo = np.flatnonzero(reach)
             if budget <= 0:
                 break
-            todo = todo[:budget]
+            if todo.size > budget:  # the budget ends in this round: the cells with the shortest probe flows first
+                todo = np.sort(todo[np.argsort(tprobe[todo], kind="stable")[:budget]])
             stats["skipped_by_probe"] += int(np.sum(~reach))
             tset = list(core)
             chain_id = -1
@@ -160,12 +164,13 @@ def certify_flow(system, K, settings: FlowSettings | None = None, *, slices="all
             failed[todo[ok]] = False
             parents = pending.take(np.flatnonzero(failed & (pending.depth < max_depth[pending.family])))
             kids = cl.children(parents)
-            kreach = probe(kids)
+            ktime = probe(kids)
+            kreach = np.isfinite(ktime)
             # a parent none of whose children's centres reaches K is not split (its children are dropped)
             owner = np.repeat(np.arange(parents.m), 2 ** parents.split.sum(axis=1))
             alive = np.bincount(owner, weights=kreach, minlength=parents.m) > 0
             keep_kids = alive[owner]
-            pending, reach = kids.take(np.flatnonzero(keep_kids)), kreach[keep_kids]
+            pending, reach, tprobe = kids.take(np.flatnonzero(keep_kids)), kreach[keep_kids], ktime[keep_kids]
     finally:
         bar.close()
     boxes = {k: (np.concatenate(v) if v else np.zeros((0, n) if k in ("lo", "hi") else 0))

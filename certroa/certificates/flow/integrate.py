@@ -4,7 +4,8 @@
 `t >= 0` such that every solution from B exists on `[0, t]` and `phi(t, B)` lies in K, then B lies in A: for
 `x0 in B`, `y = phi(t, x0)` is in K, hence `phi(s, y) = phi(s + t, x0)` tends to the SEP as `s -> inf`.  K need
 not be forward invariant.  Existence on each step comes from the a-priori enclosure (Picard-Lindelof,
-`step.TaylorStep.apriori`), the enclosure of `phi(t_k, B)` from the validated Taylor step (`step.py`), so a box
+`step.TaylorStep.apriori`), the enclosure of `phi(t_k, B)` from the validated Taylor step (`step.py`, or the
+second-order `step2.py`), so a box
 is reported `entered` only when the enclosure of the WHOLE box at ONE common time `t_k` passed the entry test.
 
 Step control is per box and deterministic: each box carries its own step h; after an accepted step the next is

@@ -29,11 +29,17 @@ class Probe:
         self.oracle = SimulationOracle(system, s)
 
     def __call__(self, X: np.ndarray) -> np.ndarray:
+        return np.isfinite(self.times(X))
+
+    def times(self, X: np.ndarray) -> np.ndarray:
+        """`(m,)` time at which each point's trajectory enters K (inf: not within t_max)."""
         X = np.asarray(X, float)
         if X.shape[0] == 0:
-            return np.zeros(0, bool)
+            return np.zeros(0)
         res = self.oracle.label(X, safe_region=self.K)
-        return (np.asarray(res.reasons) == "entered_certified") & (np.asarray(res.t_decide) <= self.t_max)
+        t = np.asarray(res.t_decide, float)
+        ok = (np.asarray(res.reasons) == "entered_certified") & (t <= self.t_max)
+        return np.where(ok, t, np.inf)
 
 
 def reaches(system, K, X: np.ndarray, t_max: float, domain: float) -> np.ndarray:

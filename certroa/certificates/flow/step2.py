@@ -21,7 +21,14 @@ so with `J` enclosed at the point (`J_c +- J_r`), `[H] = H_c +- H_r`, the step i
 and e (a radius) bounds the rest: the interval width of `T(xhat) + h^p f^[p](Y)` around xhat', the float
 error of C' and Q' (`gamma` bounds times |r0|), `J_r |q|`, `|H_c|[|C r0|, |q + B r|]` (cross terms),
 `|H_c|[|q + B r|, |q + B r|]/2` and `H_r[|delta|, |delta|]/2` (|delta| bounded by the hull around xhat): all
-third order in w or linear in the small error part.  Everything is outward rounded (`rigorous.py`).
+third order in w or linear in the small error part.
+
+**Ball part.**  Near an equilibrium whose modes share one decay rate (every paper case: `D_i = 0.1 M_i`) the QR
+frame of the box part never becomes triangular, so the box keeps wrapping (measured: Case III boxes 0.01 from
+the SEP blow up after 45 s).  The set therefore carries a second error part, the ball `{W^-1 y : |y|_2 <= rho}`
+of the Lyapunov norm `|W x|_2` (`lyapunov_metric`, in which the linearised flow contracts); it is mapped by a
+rigorous bound `g >= |W [J] W^-1|_2` (`rigorous.spectral_norm_up`), and per box and step the new error goes to
+whichever part grows less (`_ball`).  Everything is outward rounded (`rigorous.py`).
 """
 
 from __future__ import annotations

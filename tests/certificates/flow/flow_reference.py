@@ -87,8 +87,11 @@ def check_trace(system, lo, hi, out, points, owner, interior_times: int = 2) -> 
                 f"box {b}: reference outside the doubleton set at t = {t}")
         else:  # resid in B [r] + W^-1 (ball of radius rho): min over the box of |W (resid - B r)|_2 <= rho
             W = np.linalg.inv(S.Wi)
-            for d in resid:
-                fit = lsq_linear(W @ S.B[j], W @ d, bounds=(S.r_lo[j] - slack, S.r_hi[j] + slack))
+            lo_r, hi_r = S.r_lo[j] - slack, S.r_hi[j] + slack
+            coords = np.clip(np.linalg.solve(S.B[j], resid.T).T, lo_r, hi_r)   # a feasible r: enough mostly
+            left = np.linalg.norm((resid - coords @ S.B[j].T) @ W.T, axis=1) > rho * (1 + 1e-9) + slack
+            for d in resid[left]:                                             # else the exact minimum
+                fit = lsq_linear(W @ S.B[j], W @ d, bounds=(lo_r, hi_r))
                 assert np.linalg.norm(fit.fun) <= rho * (1 + 1e-9) + slack, (
                     f"box {b}: reference outside the doubleton set with its ball at t = {t}")
         n_end += x.shape[0]
