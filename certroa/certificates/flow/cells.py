@@ -1,8 +1,10 @@
-"""Cells to prove: slice-plane quadtrees, shrinking boxes around requested points, a 2^n-tree on the window box.
+"""Cells to prove: slice-plane trees, shrinking boxes around requested points, a tree on the window box.
 
-A batch of cells is `Cells(lo, hi, depth, family, split)`: `(m, n)` corners, `(m,)` depth, family (`SLICE`,
-`POINT`, `WINDOW`) and `(m, n)` bool, the axes a split bisects (a slice cell: its two plane axes, 4 children; a
-window cell: every axis, 2^n children; a point cell: none, its one child is the same centre at half the width).
+A batch of cells is `Cells(lo, hi, depth, family, split, level)`: `(m, n)` corners, `(m,)` depth, family
+(`SLICE`, `POINT`, `WINDOW`), `(m, n)` bool, the axes a split may bisect (a slice cell: its two plane axes; a
+window cell: every axis; a point cell: none, its one child is the same centre at half the width), and `(m, n)`
+int, how often each axis was halved.  Two split rules: `children` bisects every splittable axis at once
+(quadtree on a plane, 2^n-tree on the window), `bisect` one chosen axis per cell (a k-d tree: two children).
 Order is deterministic: children follow their parent's order, in the binary order of the split axes.
 """
 
@@ -24,6 +26,11 @@ class Cells:
     depth: np.ndarray
     family: np.ndarray
     split: np.ndarray
+    level: np.ndarray | None = None
+
+    def __post_init__(self):
+        if self.level is None:
+            self.level = np.zeros(self.lo.shape, np.int64)
 
     @property
     def m(self) -> int:
@@ -34,7 +41,7 @@ class Cells:
         return 0.5 * (self.lo + self.hi)
 
     def take(self, idx) -> "Cells":
-        return Cells(self.lo[idx], self.hi[idx], self.depth[idx], self.family[idx], self.split[idx])
+        return Cells(self.lo[idx], self.hi[idx], self.depth[idx], self.family[idx], self.split[idx], self.level[idx])
 
     @staticmethod
     def concat(parts: list["Cells"], n: int) -> "Cells":
@@ -42,7 +49,7 @@ class Cells:
         if not parts:
             return empty(n)
         return Cells(*(np.concatenate([getattr(p, f) for p in parts]) for f in ("lo", "hi", "depth", "family",
-                                                                                 "split")))
+                                                                                 "split", "level")))
 
 
 def empty(n: int) -> Cells:
@@ -102,5 +109,25 @@ def children(cells: Cells) -> Cells:
             chi[:, axes] = np.where(bits, hi[axes], mid[axes])
         q = clo.shape[0]
         out.append(Cells(clo, chi, np.full(q, cells.depth[k] + 1), np.full(q, cells.family[k]),
-                         np.repeat(cells.split[k][None], q, 0)))
+                         np.repeat(cells.split[k][None], q, 0),
+                         np.repeat((cells.level[k] + cells.split[k])[None], q, 0)))
     return Cells.concat(out, n)
+
+
+def bisect(cells: Cells, axis: np.ndarray) -> Cells:
+    """Two children per cell, halves along `axis[k]` `(m,)` (lower half first); cells in order."""
+    m = cells.m
+    if m == 0:
+        return cells
+    rows = np.arange(m)
+    mid = cells.centre[rows, axis]
+    lo, hi = np.repeat(cells.lo, 2, 0), np.repeat(cells.hi, 2, 0)
+    r2, a2 = np.repeat(rows, 2), np.repeat(axis, 2)
+    upper = np.tile([False, True], m)
+    idx = np.arange(2 * m)
+    hi[idx[~upper], a2[~upper]] = mid[r2[~upper]]
+    lo[idx[upper], a2[upper]] = mid[r2[upper]]
+    level = np.repeat(cells.level, 2, 0)
+    level[idx, a2] += 1
+    return Cells(lo, hi, np.repeat(cells.depth + 1, 2), np.repeat(cells.family, 2), np.repeat(cells.split, 2, 0),
+                 level)

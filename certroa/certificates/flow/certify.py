@@ -57,8 +57,28 @@ def _run_round(step, targets, cells, settings, executor, bar):
         for f, (a, b) in zip(futures, chunks, strict=True):
             outs.append(f.result())
             bar.update(b - a)
-    keys = ("reason", "t", "steps", "target", "width")
+    keys = ("reason", "t", "steps", "target", "width", "stretch")
     return {k: np.concatenate([getattr(o, k) for o in outs]) if outs else np.zeros(0) for k in keys}
+
+
+def _split(pending: cl.Cells, failed: np.ndarray, stretch: np.ndarray, max_depth: np.ndarray, rule: str):
+    """`(kids, owner)`: the children of the failed cells that may still be split, and each child's parent index
+    into the split parents (`rule` "all": every splittable axis at once; "stretch": the splittable axis whose
+    image under the flow's linear part was longest, `stretch` `(m, n)`)."""
+    if rule == "all":
+        parents = pending.take(np.flatnonzero(failed & (pending.depth < max_depth[pending.family])))
+        kids = cl.children(parents)
+        per = np.where(parents.split.any(axis=1), 2 ** parents.split.sum(axis=1), 1)
+        return kids, np.repeat(np.arange(parents.m), per)
+    lim = max_depth[pending.family][:, None]
+    can = pending.split & (pending.level < lim)
+    point = (pending.family == cl.POINT) & (pending.depth < max_depth[pending.family])
+    tree = np.flatnonzero(failed & can.any(axis=1) & ~point)
+    pts = np.flatnonzero(failed & point)
+    axis = np.argmax(np.where(can[tree], stretch[tree], -1.0), axis=1)
+    kids = cl.Cells.concat([cl.bisect(pending.take(tree), axis), cl.children(pending.take(pts))], pending.lo.shape[1])
+    owner = np.concatenate([np.repeat(np.arange(tree.size), 2), tree.size + np.arange(pts.size)])
+    return kids, owner.astype(np.int64)
 
 
 def certify_flow(system, K, settings: FlowSettings | None = None, *, slices="all", points=None, box: bool = False,
@@ -162,13 +182,13 @@ def certify_flow(system, K, settings: FlowSettings | None = None, *, slices="all
                 break  # budget spent
             failed = np.ones(pending.m, bool)
             failed[todo[ok]] = False
-            parents = pending.take(np.flatnonzero(failed & (pending.depth < max_depth[pending.family])))
-            kids = cl.children(parents)
+            stretch = pending.hi - pending.lo                      # cells not integrated: their own edges
+            stretch[todo] = res["stretch"]
+            kids, owner = _split(pending, failed, stretch, max_depth, settings.split_rule)
             ktime = probe(kids)
             kreach = np.isfinite(ktime)
             # a parent none of whose children's centres reaches K is not split (its children are dropped)
-            owner = np.repeat(np.arange(parents.m), 2 ** parents.split.sum(axis=1))
-            alive = np.bincount(owner, weights=kreach, minlength=parents.m) > 0
+            alive = np.bincount(owner, weights=kreach, minlength=int(owner.max()) + 1 if owner.size else 0) > 0
             keep_kids = alive[owner]
             pending, reach, tprobe = kids.take(np.flatnonzero(keep_kids)), kreach[keep_kids], ktime[keep_kids]
     finally:

@@ -47,6 +47,8 @@ class FlowOutcome:
         target: index of the target entered (-1 if none).
         width: largest edge of the hull at the stop.
         hull_lo, hull_hi: `(m, n)` hull of the final enclosure.
+        stretch: `(m, n)` length of the image of each edge of the initial box under the set's linear part at
+            the stop, `|C e_j|_2 (hi - lo)_j` (which edge to halve when the box failed).
         trace: per step, if requested: dicts with `idx` (boxes), `t0`, `h`, `Y_lo`, `Y_hi` (a-priori box over
             `[t0, t0 + h]`), `set` (LohnerSet at `t0 + h`), `hull_lo`, `hull_hi`.
     """
@@ -59,6 +61,7 @@ class FlowOutcome:
     hull_lo: np.ndarray
     hull_hi: np.ndarray
     trace: list = field(default_factory=list)
+    stretch: np.ndarray | None = None
 
     @property
     def proven(self) -> np.ndarray:
@@ -142,4 +145,5 @@ def integrate(step: TaylorStep, targets: TargetSet, lo: np.ndarray, hi: np.ndarr
             log.append({"idx": act.copy(), "t0": t0, "h": ha.copy(), "Y_lo": Y.lo.copy(), "Y_hi": Y.hi.copy(),
                         "set": new, "hull_lo": nh.lo.copy(), "hull_hi": nh.hi.copy()})
     width = np.max(out_hi - out_lo, axis=1)
-    return FlowOutcome(reason, t, steps, target, width, out_lo, out_hi, log)
+    stretch = np.linalg.norm(S.C, axis=1) * (S.r0_hi - S.r0_lo)
+    return FlowOutcome(reason, t, steps, target, width, out_lo, out_hi, log, stretch)

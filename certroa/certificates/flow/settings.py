@@ -45,8 +45,13 @@ class FlowSettings:
             `DOMAIN_PER_WINDOW * window`).
     Subdivision (`certify.py`):
         window: half-width of the slice windows and of the window box (None: the case's evaluation window).
-        grid: initial cells per axis of each slice plane (and of the window box); max_depth: bisection levels
-            below that; off_plane: half-width of slice boxes in the other coordinates (> 0: proven sets have
+        grid: initial cells per axis of each slice plane (and of the window box); max_depth: halvings of each
+            axis below that; split_rule: how a failed cell is split: "all" (default: every splittable axis at
+            once, a quadtree on a plane, a 2^n-tree on the window box) or "stretch" (bisect the splittable axis
+            whose image under the flow's linear part was longest: a k-d tree, two children; measured on Case II
+            x1,x3 to depth 4: the same 85.1 % with 4760 boxes against 4542, 20 % more CPU; it pays on window
+            boxes in high n, where "all" makes 2^n children); off_plane:
+            half-width of slice boxes in the other coordinates (> 0: proven sets have
             volume in n-D).
         point_width, point_depth: half-width of the first box around a requested point, and how many halvings
             are tried after it fails.
@@ -75,6 +80,7 @@ class FlowSettings:
     window: float | None = None
     grid: int = 8
     max_depth: int = 5
+    split_rule: str = "all"
     off_plane: float = 1e-3
     point_width: float = 0.02
     point_depth: int = 3
@@ -107,6 +113,8 @@ class FlowSettings:
             raise ConfigError(f"window must be positive or None, got {self.window}")
         if not (self.grid >= 1 and self.max_depth >= 0 and self.box_grid >= 1 and self.box_depth >= 0):
             raise ConfigError("grid, box_grid must be >= 1 and max_depth, box_depth >= 0")
+        if self.split_rule not in ("stretch", "all"):
+            raise ConfigError(f"split_rule must be 'stretch' or 'all', got {self.split_rule!r}")
         if not self.off_plane > 0:
             raise ConfigError(f"off_plane must be > 0 (slice boxes need volume in n-D), got {self.off_plane}")
         if not (self.point_width > 0 and self.point_depth >= 0):
