@@ -10,12 +10,13 @@ from dataclasses import asdict, dataclass, fields, replace
 
 from certroa.errors import ConfigError
 
-# per state dimension n (the largest key <= n applies): the slice quadtree depth and the total box budget; the
-# cost of a box-step grows with n (about 10 / 30 / 55 us at n = 2 / 4 / 6 here) and so does the flow time
+# per state dimension n (the largest key <= n applies): the slice quadtree depth and the total box budget, sized
+# for about 2 / 5 / 10 CPU minutes on the paper cases (benchmarks/results/flow.md); the cost of a box-step grows
+# with n (about 15 / 30 / 55 us at n = 2 / 4 / 6 here) and so does the flow time
 DEFAULTS_BY_DIMENSION = {
-    1: {"max_depth": 6, "max_boxes": 40_000},
-    3: {"max_depth": 5, "max_boxes": 30_000},
-    5: {"max_depth": 4, "max_boxes": 20_000},
+    1: {"max_depth": 7, "max_boxes": 60_000},
+    3: {"max_depth": 6, "max_boxes": 80_000},
+    5: {"max_depth": 5, "max_boxes": 150_000},
 }
 WIDTH_PER_WINDOW = 0.625    # width_limit = 0.5 on the paper cases' window 0.8
 DOMAIN_PER_WINDOW = 6.25    # domain = 5.0 there (the oracle's divergence radius)
