@@ -71,14 +71,18 @@ def build(source: str = SOURCE) -> Path:
     so = folder / f"interval_{key}.so"
     if so.exists():
         return so
-    folder.mkdir(parents=True, exist_ok=True)
-    with tempfile.TemporaryDirectory(dir=folder) as tmp:
-        src, out = Path(tmp) / "kernel.c", Path(tmp) / "kernel.so"
-        src.write_text(source)
-        proc = subprocess.run([cc, *FLAGS, "-o", str(out), str(src), "-lm"], capture_output=True, text=True)
-        if proc.returncode != 0:
-            raise CompileError(f"{cc} failed on the interval interpreter:\n{proc.stderr[-2000:]}")
-        os.replace(out, so)  # atomic; concurrent builders write the same bytes
+    try:
+        folder.mkdir(parents=True, exist_ok=True)
+        with tempfile.TemporaryDirectory(dir=folder) as tmp:
+            src, out = Path(tmp) / "kernel.c", Path(tmp) / "kernel.so"
+            src.write_text(source)
+            proc = subprocess.run([cc, *FLAGS, "-o", str(out), str(src), "-lm"], capture_output=True, text=True)
+            if proc.returncode != 0:
+                raise CompileError(f"{cc} failed on the interval interpreter:\n{proc.stderr[-2000:]}")
+            os.replace(out, so)  # atomic; concurrent builders write the same bytes
+    except OSError as err:
+        raise CompileError(f"cannot build the interval interpreter in {folder} ({err}); set $CERTROA_CACHE to a "
+                           "writable folder") from err
     return so
 
 
@@ -90,7 +94,11 @@ def library() -> ctypes.CDLL:
     folder = str(cache_dir())
     if folder in _LIBS:
         return _LIBS[folder]
-    lib = ctypes.CDLL(str(build()))
+    path = build()
+    try:
+        lib = ctypes.CDLL(str(path))
+    except OSError as err:
+        raise CompileError(f"cannot load the interval interpreter {path} ({err})") from err
     ip, dp, i, lg = (ctypes.POINTER(ctypes.c_int), ctypes.POINTER(ctypes.c_double), ctypes.c_int,
                      ctypes.c_long)
     lib.certroa_tape_run.restype = None

@@ -47,7 +47,7 @@ def run(system, centres, half, settings, seed=0, k_random=20):
     return out, counts
 
 
-@pytest.mark.parametrize("degree", [1, 2])
+@pytest.mark.parametrize("degree", [2, pytest.param(1, marks=pytest.mark.slow)])   # 2: the default step
 @pytest.mark.parametrize("name", ["case1", "case2", "case3"])
 def test_paper_cases(name, degree):
     system = certroa.load_case(name)
