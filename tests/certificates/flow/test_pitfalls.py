@@ -176,3 +176,19 @@ def test_entry_tests_account_for_every_part_of_the_set(kind):
         mid, rad = 0.5 * (hull.lo + hull.hi), 0.5 * (hull.hi - hull.lo)
         over_hull = np.einsum("mi,mi->m", g, mid - z) + np.einsum("mi,mi->m", np.abs(g), rad)
         assert np.mean(bound <= over_hull * (1 + 1e-9) + 1e-12) > 0.9   # and mostly tighter than the hull's
+
+
+def test_spectral_norm_bound_is_rigorous_and_tight():
+    """`|M|_2` of interval matrices (the ball part's gain) against mpmath's singular values at 40 digits."""
+    mpmath = pytest.importorskip("mpmath")
+    mpmath.mp.dps = 40
+    rng = np.random.default_rng(8)
+    M = rng.normal(size=(12, 5, 5))
+    M[:6] = np.linalg.qr(M[:6])[0] * (1 - 1e-3)                  # contractions close to rotations: g < 1 matters
+    R = np.abs(rng.normal(size=M.shape)) * 1e-9
+    bound = rg.spectral_norm_up(M, R)
+    for k in range(M.shape[0]):
+        exact = max(mpmath.svd_r(mpmath.matrix(M[k].tolist()), compute_uv=False))
+        assert mpmath.mpf(float(bound[k])) >= exact + mpmath.mpf(float(np.sqrt(np.sum(R[k] ** 2)))) * 0.999
+        assert bound[k] <= float(exact) * (1 + 1e-12) + 1e-8
+    assert np.all(bound[:6] < 1.0)
