@@ -107,14 +107,14 @@ def main() -> int:
     ap.add_argument("--out", default=None)
     ap.add_argument("--md", action="store_true")
     ap.add_argument("--tag", default="")
-    ap.add_argument("--slices", default="all", help="'all' or names such as x1,x3;x2,x4 (a quick partial run)")
+    ap.add_argument("--slices", default="all", help="'all', 'none' (box metrics only) or names such as x1,x3;x2,x4")
     args = ap.parse_args()
     system = load_system(args.case)
     K = load_K(system, args.K)
     over = {k: json.loads(v) for k, v in (s.split("=", 1) for s in args.set)}
     settings = FlowSettings.for_system(system).replace(**over) if over else FlowSettings.for_system(system)
     oracle = SimulationOracle(system)
-    pairs = list(system.evaluation.slices) if args.slices == "all" else [
+    pairs = list(system.evaluation.slices) if args.slices == "all" else [] if args.slices == "none" else [
         tuple(int(v[1:]) - 1 for v in name.split(",")) for name in args.slices.split(";")]
     region, wall, cpu = timed(lambda: certify_flow(system, K, settings, slices=pairs))
     rows, cache = [], Path(args.truth_dir)
@@ -127,7 +127,8 @@ def main() -> int:
     history = []
     for h in ev["history"]:
         part = FlowCertified(K, {k: v[:h["boxes"]] for k, v in region.boxes.items()})
-        history.append({**h, "coverage_pct": float(np.mean([compare_slice(part, tm).coverage_pct for tm in maps]))})
+        cov = [compare_slice(part, tm).coverage_pct for tm in maps]
+        history.append({**h, "coverage_pct": float(np.mean(cov)) if cov else None})
     Xb = box_samples(system, args.box_samples, seed=123)
     lab = oracle.label(Xb, safe_region=K).labels
     cb, cbk = compare_labels(region.contains(Xb), lab), compare_labels(K.contains(Xb), lab)
@@ -135,9 +136,9 @@ def main() -> int:
            "cpu_s": cpu, "boxes_integrated": st["integrated"], "boxes_proven": region.n_boxes, "stats": st,
            "boxes_per_cpu_s": st["integrated"] / cpu, "box_steps_per_cpu_s": st["box_steps"] / cpu,
            "slices": rows, "history": history,
-           "mean_coverage_pct": float(np.mean([r["coverage_pct"] for r in rows])),
-           "min_coverage_pct": float(np.min([r["coverage_pct"] for r in rows])),
-           "mean_K_coverage_pct": float(np.mean([r["K_coverage_pct"] for r in rows])),
+           "mean_coverage_pct": float(np.mean([r["coverage_pct"] for r in rows])) if rows else None,
+           "min_coverage_pct": float(np.min([r["coverage_pct"] for r in rows])) if rows else None,
+           "mean_K_coverage_pct": float(np.mean([r["K_coverage_pct"] for r in rows])) if rows else None,
            "n_false_total": int(sum(r["n_false"] for r in rows)),
            "box": {"truth_pct": cb.truth_pct, "coverage_pct": cb.coverage_pct, "K_coverage_pct": cbk.coverage_pct,
                    "n_false": cb.n_false, "samples": args.box_samples},
@@ -165,9 +166,10 @@ def main() -> int:
         pbs = f"{pb['share_of_true_pct']:.1f} ({pb['K_share_of_true_pct']:.1f})" if pb else "-"
         snd = doc.get("soundness")
         with open("benchmarks/results/flow.md", "a") as f:
-            f.write(f"| {system.name} | {args.K} | {args.slices} | {' '.join(args.set) or 'defaults'} | "
-                    f"{doc['mean_coverage_pct']:.1f} (min {doc['min_coverage_pct']:.1f}) | "
-                    f"{doc['mean_K_coverage_pct']:.1f} | {doc['n_false_total']} | {cb.coverage_pct:.1f} "
+            sl = (f"{doc['mean_coverage_pct']:.1f} (min {doc['min_coverage_pct']:.1f}) | "
+                  f"{doc['mean_K_coverage_pct']:.1f}" if rows else "- | -")
+            f.write(f"| {system.name} | {args.K} | {args.slices} | {' '.join(args.set) or 'defaults'} | {sl} | "
+                    f"{doc['n_false_total']} | {cb.coverage_pct:.1f} "
                     f"({cbk.coverage_pct:.1f}) | {pbs} | {st['integrated']} | {doc['boxes_per_cpu_s']:.0f} | "
                     f"{cpu:.0f} | {wall:.0f} | {snd['unstable'] if snd else '-'}/{snd['samples'] if snd else '-'} |\n")
     return 0
