@@ -6,13 +6,13 @@ import time
 
 import certroa
 from certroa.evaluation import evaluate_region, slices_of
-from certroa.pipeline_config import PipelineConfig
-from certroa.pipeline_stages import default_oracle
+from certroa.oracle import SimulationOracle
+from certroa.pipeline import PipelineConfig
 
 
 def measure(case: str, method: str, fn, seed: int = 0, smoke: bool = False, context: dict | None = None,
             budget: int | None = None) -> dict:
-    """Run `fn(system, config, context)` (a `certroa.pipeline_methods` adapter) and evaluate its region.
+    """Run `fn(system, config, context)` (a `certroa.pipeline.methods` adapter) and evaluate its region.
 
     Returns `{"method", "case", "status", "slices", "mean_pct", "queries", "seconds", "region", "output"}`.
     """
@@ -22,7 +22,7 @@ def measure(case: str, method: str, fn, seed: int = 0, smoke: bool = False, cont
     system = certroa.load_case(case)
     config = PipelineConfig.build(system, seed=seed, smoke=smoke, budget=budget, progress=False)
     context = context if context is not None else {"regions": {}}
-    context.setdefault("oracle", default_oracle(system))
+    context.setdefault("oracle", SimulationOracle(system))
     t0 = time.perf_counter()
     out = fn(system, config, context)
     seconds = time.perf_counter() - t0

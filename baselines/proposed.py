@@ -8,7 +8,7 @@ from __future__ import annotations
 import sys
 
 from baselines._common import measure
-from certroa.pipeline_methods import CORE_ORDER, run_proposed
+from certroa.pipeline.methods import CORE_ORDER, run_proposed
 
 
 def run(case: str = "case1", seed: int = 0, smoke: bool = False, core=None, budget: int | None = None) -> dict:

@@ -8,7 +8,7 @@ from __future__ import annotations
 import sys
 
 from baselines._common import measure
-from certroa.pipeline_methods import run_quadratic
+from certroa.pipeline.methods import run_quadratic
 
 
 def run(case: str = "case1", seed: int = 0, smoke: bool = False) -> dict:

@@ -52,8 +52,7 @@ def _row(doc: dict) -> list[str]:
 def main(argv=None) -> int:
     import torch
 
-    from certroa.pipeline import run_pipeline
-    from certroa.pipeline_config import PipelineConfig
+    from certroa.pipeline import PipelineConfig, run_pipeline
 
     torch.set_num_threads(1)
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
@@ -69,7 +68,7 @@ def main(argv=None) -> int:
                    help="do not run: write the report from finished run directories (`certroa run ... --out DIR`)")
     args = p.parse_args(argv)
     if args.from_runs:
-        from certroa import results
+        from certroa.pipeline import results
 
         docs = [results.read(d) for d in args.from_runs]
         args.cases = [d["case"] for d in docs]

@@ -12,8 +12,8 @@ def register(sub) -> None:
 
 
 def run(args) -> int:
-    from certroa import results
-    from certroa.pipeline_report import format_tables
+    from certroa.pipeline import results
+    from certroa.pipeline.report import format_tables
 
     docs = [results.read(d) for d in args.dirs]
     for doc in docs:

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import os
 
-from certroa.pipeline_config import METHODS
+from certroa.pipeline.config import METHODS
 
 
 def register(sub) -> None:
@@ -30,9 +30,8 @@ def register(sub) -> None:
 def run(args) -> int:
     import torch
 
-    from certroa.pipeline import run_pipeline
-    from certroa.pipeline_config import PipelineConfig
-    from certroa.pipeline_report import format_tables
+    from certroa.pipeline import PipelineConfig, run_pipeline
+    from certroa.pipeline.report import format_tables
     from certroa.systems import load_case
 
     torch.set_num_threads(1)  # small batches: one thread is fastest and leaves the other core free

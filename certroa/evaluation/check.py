@@ -16,6 +16,7 @@ from pathlib import Path
 import numpy as np
 
 from certroa.errors import ConfigError
+from certroa.oracle import SimulationOracle
 
 
 @dataclass
@@ -84,7 +85,7 @@ def check_region(region, X, system=None, oracle=None) -> CheckResult:
     Args:
         region: a Region (e.g. from `certroa.load_region`).
         X: `(m, n)` SEP-shifted states, or a path accepted by `load_points`.
-        system: if given (and no `oracle`), the case's default oracle simulates the claimed states.
+        system: if given (and no `oracle`), the case's `SimulationOracle` simulates the claimed states.
         oracle: any object with the Oracle contract `label(X) -> result.labels`.
     """
     if isinstance(X, (str, Path)):
@@ -96,9 +97,7 @@ def check_region(region, X, system=None, oracle=None) -> CheckResult:
         raise ConfigError(f"region {region.name!r} lives in R^{region.n}; the states have {X.shape[1]} columns")
     claimed = region.contains(X)
     if oracle is None and system is not None:
-        from certroa.pipeline_stages import default_oracle
-
-        oracle = default_oracle(system)
+        oracle = SimulationOracle(system)
     if oracle is None:
         return CheckResult(X, claimed, None, 0)
     labels = np.full(X.shape[0], -1, dtype=np.int8)

@@ -21,11 +21,15 @@ from pathlib import Path
 import numpy as np
 from tqdm.auto import tqdm
 
-from certroa import results
+from certroa.certificates import sep_neighbourhood
 from certroa.errors import CertroaError
 from certroa.evaluation import TruthMap, compare_box, compare_slice, evaluate_region, mean_pct, slices_of
-from certroa.pipeline_config import PipelineConfig
-from certroa.pipeline_stages import StageUnavailable, default_oracle
+from certroa.oracle import SimulationOracle, truth_box, truth_slice
+from certroa.pipeline import results
+from certroa.pipeline.config import PipelineConfig
+from certroa.pipeline.figures import draw_figures
+from certroa.pipeline.methods import METHOD_IMPLS
+from certroa.pipeline.report import write_tables
 from certroa.systems import load_case
 
 
@@ -45,8 +49,6 @@ def _run_methods(system, config, impls, context, timings, out_dir) -> tuple[dict
             outputs[name] = out
             out.region.save(out_dir / "regions" / f"{name}.npz")  # at once: a long run shows progress on disk
             context["regions"][name] = out.region
-        except StageUnavailable as exc:
-            errors[name] = ("unavailable", str(exc))
         except (CertroaError, ArithmeticError, ValueError, RuntimeError) as exc:
             # keep the run going: the other methods are still worth reporting; the error is recorded
             errors[name] = ("failed", f"{type(exc).__name__}: {exc}")
@@ -62,8 +64,6 @@ def _run_methods(system, config, impls, context, timings, out_dir) -> tuple[dict
 
 def _truth(system, slices, oracle, config, out_dir, safe_region):
     """Ground-truth maps of every slice and of box samples, saved under `truth/`."""
-    from certroa.oracle import truth_box, truth_slice
-
     maps, tdir = {}, out_dir / "truth"
     tdir.mkdir(parents=True, exist_ok=True)
     bar = tqdm(slices, desc=f"{system.name}: ground truth", disable=not config.progress, file=sys.stderr)
@@ -89,7 +89,7 @@ def run_pipeline(case, out, config: PipelineConfig | None = None, impls: dict | 
         case: case name, case-file path, or a `System`.
         out: run directory (created).
         config: `PipelineConfig` (default: `PipelineConfig.build(system)`).
-        impls: `{method: run_fn}` replacing the stage adapters (tests, user methods); see `pipeline_methods`.
+        impls: `{method: run_fn}` replacing the stage adapters (tests, user methods); see `certroa.pipeline.methods`.
         oracle: an Oracle to use instead of the case's `SimulationOracle`.
     """
     t_start, c_start = time.perf_counter(), time.process_time()
@@ -97,10 +97,9 @@ def run_pipeline(case, out, config: PipelineConfig | None = None, impls: dict | 
     config = config or PipelineConfig.build(system)
     out_dir = Path(out)
     (out_dir / "regions").mkdir(parents=True, exist_ok=True)
-    if impls is None:
-        from certroa.pipeline_methods import METHOD_IMPLS as impls
+    impls = METHOD_IMPLS if impls is None else impls
     timings = {"stages": {}, "methods": {}, "methods_cpu": {}}
-    oracle = oracle if oracle is not None else default_oracle(system, n_jobs=config.n_jobs)
+    oracle = oracle if oracle is not None else SimulationOracle(system, n_jobs=config.n_jobs)
     context = {"regions": {}, "oracle": oracle, "outputs": {}}
 
     outputs, errors = _run_methods(system, config, impls, context, timings, out_dir)
@@ -127,8 +126,6 @@ def run_pipeline(case, out, config: PipelineConfig | None = None, impls: dict | 
         t0 = time.perf_counter()
         # early stable exit only into the foundation's SEP ellipsoid: never into a region under test, so a
         # wrong certificate cannot bias the truth it is judged against
-        from certroa.certificates import sep_neighbourhood
-
         maps, box = _truth(system, slices, oracle, config, out_dir, sep_neighbourhood(system))
         truth_doc = {"slices": {s: m.truth_pct for s, m in maps.items()},
                      "mean_pct": mean_pct({s: m.truth_pct for s, m in maps.items()}),
@@ -151,14 +148,10 @@ def run_pipeline(case, out, config: PipelineConfig | None = None, impls: dict | 
 
     if config.figures:
         t0 = time.perf_counter()
-        from certroa.pipeline_figures import draw_figures
-
         draw_figures(system, doc, outputs, maps, oracle, out_dir / "figures", config)
         timings["stages"]["figures"] = time.perf_counter() - t0
     timings["total_s"] = time.perf_counter() - t_start
     timings["total_cpu_s"] = time.process_time() - c_start
-    from certroa.pipeline_report import write_tables
-
     write_tables(doc, out_dir / "tables.md")
     results.write(doc, out_dir / "results.json")
     return doc

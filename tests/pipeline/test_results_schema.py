@@ -7,8 +7,8 @@ import numpy as np
 import pytest
 
 import certroa
-from certroa import results
 from certroa.errors import ConfigError, RegionFileError
+from certroa.pipeline import results
 from certroa.regions import Ball, Box, QuadraticSublevel, Union
 
 
@@ -18,7 +18,7 @@ def doc():
                  slices_stderr={"x1,x2": 0.03}, mean_pct=2.5, box_pct=2.5, queries=None)
     return {"schema": results.SCHEMA, "case": "case1", "n": 2, "state_names": ["x1", "x2"], "seed": 0,
             "smoke": False, "settings": {}, "methods": {"lqr": entry, "neural": results.empty_method(
-                "unavailable", "stage not installed")}, "truth": None, "timings": {"total_s": 1.0}}
+                "failed", "stage not installed")}, "truth": None, "timings": {"total_s": 1.0}}
 
 
 def test_valid_doc_round_trips(tmp_path):

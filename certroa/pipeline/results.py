@@ -10,7 +10,7 @@ Top level:
     timings    wall times in seconds {"stages": {...}, "methods": {...}, "total_s"}; the only block that
                changes between two runs with the same seed (`comparable` drops it)
 
-A method entry: `status` (a Region status, or `unavailable` / `failed` when the stage could not run),
+A method entry: `status` (a Region status, or `failed` when the stage raised an error),
 `kind`, `region` (path relative to the run directory, loadable by `certroa.load_region`), `slices`
 ({"x1,x3": pct}), `slices_stderr`, `mean_pct`, `grid` (exact-grid variant with bracket, or null), `box_pct`,
 `box_stderr`, `queries` (oracle queries, null where they do not apply), `history` (per expansion round, or
@@ -31,12 +31,12 @@ TOP_KEYS = ("schema", "case", "n", "state_names", "seed", "smoke", "settings", "
 METHOD_KEYS = ("status", "kind", "region", "slices", "slices_stderr", "mean_pct", "grid", "box_pct", "box_stderr",
                "queries", "history", "summary", "truth", "error")
 #: statuses a method entry may carry: a Region's, or why there is no region
-METHOD_STATUSES = ("verified", "refuted", "inconclusive", "estimated", "unavailable", "failed")
+METHOD_STATUSES = ("verified", "refuted", "inconclusive", "estimated", "failed")
 COMPARISON_KEYS = ("truth_pct", "claimed_pct", "coverage_pct", "false_inclusion_pct", "n_points", "n_false")
 
 
 def empty_method(status: str, error: str | None = None) -> dict:
-    """A method entry with no region (`unavailable` or `failed`)."""
+    """A method entry with no region (status `failed`)."""
     entry = {k: None for k in METHOD_KEYS}
     entry.update(status=status, error=error, slices={}, slices_stderr={})
     return entry
@@ -72,7 +72,7 @@ def validate(doc: dict) -> dict:
             _fail(f"method {name!r} lacks key(s) {miss}")
         if m["status"] not in METHOD_STATUSES:
             _fail(f"method {name!r} has status {m['status']!r}, expected one of {METHOD_STATUSES}")
-        if m["status"] in ("unavailable", "failed"):
+        if m["status"] == "failed":
             if not m["error"]:
                 _fail(f"method {name!r} is {m['status']} but gives no error message")
             continue

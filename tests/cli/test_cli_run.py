@@ -3,8 +3,8 @@
 import numpy as np
 import pytest
 
-from certroa import results
 from certroa.cli import main
+from certroa.pipeline import results
 
 
 @pytest.fixture(scope="module")
@@ -23,7 +23,7 @@ def test_run_writes_every_file(smoke_run, capsys):
     doc = results.read(smoke_run)
     assert doc["smoke"] is True and doc["seed"] == 3
     m = doc["methods"]["proposed"]
-    assert m["status"] in ("estimated", "failed", "unavailable")
+    assert m["status"] in ("estimated", "failed")
     if m["status"] == "estimated":
         assert (smoke_run / m["region"]).exists()
         assert 0 < m["queries"] <= 30

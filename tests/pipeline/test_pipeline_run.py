@@ -7,11 +7,9 @@ import numpy as np
 import pytest
 
 import certroa
-from certroa import results
+from certroa.errors import VerificationError
 from certroa.oracle import FunctionOracle, OracleSettings
-from certroa.pipeline import run_pipeline
-from certroa.pipeline_config import PipelineConfig
-from certroa.pipeline_stages import MethodOutput, StageUnavailable
+from certroa.pipeline import MethodOutput, PipelineConfig, results, run_pipeline
 from certroa.regions import Ball, QuadraticSublevel, Union
 
 TRUE_R = 0.7  # the stand-in oracle: stable iff ||x|| < 0.7
@@ -34,7 +32,7 @@ def fake_impls(seed_dependent=True):
         return MethodOutput(QuadraticSublevel(np.eye(2), 0.81, name="neural"))
 
     def quadratic(system, config, context):
-        raise StageUnavailable("not built in this test")
+        raise VerificationError("not built in this test")
 
     def proposed(system, config, context):
         rng = np.random.default_rng(config.seed)
@@ -64,7 +62,7 @@ def test_results_follow_the_schema(run_dir):
     doc = results.read(run_dir)
     assert doc["case"] == "case1" and doc["n"] == 2
     assert list(doc["methods"]) == ["lqr", "quadratic", "neural", "proposed"]
-    assert doc["methods"]["quadratic"]["status"] == "unavailable"
+    assert doc["methods"]["quadratic"]["status"] == "failed"
     assert "not built" in doc["methods"]["quadratic"]["error"]
     assert doc["methods"]["proposed"]["queries"] == 20
     assert doc["settings"]["pipeline"]["budget"] == 20 and doc["settings"]["samples"] == 4000
@@ -105,7 +103,7 @@ def test_regions_load_back_and_match(run_dir):
 def test_tables_and_figures(run_dir):
     text = (run_dir / "tables.md").read_text()
     assert "Ground truth" in text and "(2.23)" in text and "(44.63)" in text  # paper values side by side
-    assert "unavailable" in text
+    assert "failed" in text
     for f in ("roa_comparison.png", "coverage_vs_queries.png", "case_bars.png"):
         assert (run_dir / "figures" / f).stat().st_size > 10_000
 

@@ -1,0 +1,11 @@
+"""The end-to-end run of `certroa run`: config, one adapter per method, results schema, report, figures.
+
+    from certroa.pipeline import PipelineConfig, run_pipeline
+    doc = run_pipeline("case1", "runs/case1", PipelineConfig.build(seed=0, truth=True))
+"""
+
+from certroa.pipeline.config import METHODS, PipelineConfig
+from certroa.pipeline.methods import METHOD_IMPLS, MethodOutput
+from certroa.pipeline.run import run_pipeline
+
+__all__ = ["run_pipeline", "PipelineConfig", "METHODS", "METHOD_IMPLS", "MethodOutput"]
