@@ -15,8 +15,8 @@ import time
 import numpy as np
 
 import certroa
+from certroa.certificates import VerifierSettings, verify_level
 from certroa.certificates.neural import NeuralCandidate
-from certroa.certificates.verifier import VerifierSettings, verify_level
 from certroa.regions import QuadraticSublevel
 
 VARIANTS = [  # (label, NeuralCandidate bounds, multipliers)

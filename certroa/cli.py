@@ -1,26 +1,26 @@
 """`certroa` command line: one sub-command per module in `certroa/commands/`.
 
-Each command module defines `register(subparsers)` that adds its parser and sets `func(args) -> int`.
+Each command module defines `register(subparsers)` that adds its parser and sets `func(args) -> int`; a new
+command is one module there and one entry in `COMMANDS`.
 """
 
 from __future__ import annotations
 
 import argparse
-import importlib
-import pkgutil
 import sys
 
-import certroa.commands
+from certroa.commands import check, info, report, run, truth, validate
 from certroa.errors import CertroaError
+
+COMMANDS = (check, info, report, run, truth, validate)
 
 
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="certroa", description=__doc__.splitlines()[0])
     parser.add_argument("--version", action="version", version=f"certroa {certroa_version()}")
     sub = parser.add_subparsers(dest="command", required=True)
-    for mod in sorted(m.name for m in pkgutil.iter_modules(certroa.commands.__path__)):
-        if not mod.startswith("_"):
-            importlib.import_module(f"certroa.commands.{mod}").register(sub)
+    for command in COMMANDS:
+        command.register(sub)
     return parser
 
 

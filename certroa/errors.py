@@ -8,7 +8,18 @@ from __future__ import annotations
 
 
 class CertroaError(Exception):
-    """Base class of every certroa error."""
+    """Base class of every certroa error.
+
+    `problems` lists every mistake when several were found at once (e.g. all bad keys of a case file); raise
+    `SomeError(problems=[...])` to report them together, one per line.
+    """
+
+    def __init__(self, *args, problems: list[str] | None = None):
+        self.problems = list(problems) if problems else [str(a) for a in args[:1]]
+        if problems and not args:
+            args = (self.problems[0] if len(self.problems) == 1 else
+                    f"{len(self.problems)} mistakes:\n  - " + "\n  - ".join(self.problems),)
+        super().__init__(*args)
 
 
 class CaseError(CertroaError, ValueError):

@@ -23,10 +23,10 @@ import torch
 from certroa.active.dataset import CORE, FAR, QUERY, LabelledData
 from certroa.active.initial_data import core_samples, far_field
 from certroa.active.readout import LCBReadout, certify_slice
-from certroa.active.settings import ExpansionSettings
 from certroa.active.surrogate import GPSurrogate
 from certroa.active.ugfs import frontier_search
 from certroa.errors import ConfigError
+from certroa.settings import ExpansionSettings
 
 
 @dataclass

@@ -1,5 +1,7 @@
 """Certificates as Regions: a proven quadratic level set -> `QuadraticSublevel` of kind `verified`.
 
+Only a verdict of the production cell test (`Verdict.proven`) makes a region of kind `verified`; a verdict of
+another strategy (the mutation tests' broken cell tests) makes a region of kind `reference` holding its claim.
 `certify_quadratic` runs `largest_level` (bisection with `verify_level`) for `V = x^T P x` with the verified
 SEP neighbourhood excluded, and returns `{x^T P x <= c}` carrying the evidence: method, level, the final
 verdict (cells examined/proven/dropped, depth, time), the bisection history, the exclusion used and timings.
@@ -15,9 +17,10 @@ import numpy as np
 from certroa.certificates.levels import largest_level
 from certroa.certificates.quadratic_candidate import QuadraticCandidate
 from certroa.certificates.sep_neighbourhood import sep_neighbourhood
-from certroa.certificates.verifier import Verdict, VerifierSettings
+from certroa.certificates.verifier import Verdict
 from certroa.errors import VerificationError
 from certroa.regions import QuadraticSublevel
+from certroa.settings import CertificateSettings, VerifierSettings
 
 BOUNDS_USED = ("Lie derivative: min of the Lipschitz bound g(z) + (sup||Hess V|| sup||f|| + sup||grad V|| sup||Df||) "
                "r_2 and the quadratic candidate's direct interval bounds (quadratic part + mean-value remainder, "
@@ -35,7 +38,9 @@ def level_inside(P: np.ndarray, exclude: QuadraticSublevel) -> float:
 
 def certificate_region(P: np.ndarray, verdict: Verdict, *, method: str, exclude=None, extra: dict | None = None,
                        name: str | None = None) -> QuadraticSublevel:
-    """`{x^T P x <= verdict.c}` of kind verified; raises unless the verdict is `verified`."""
+    """`{x^T P x <= verdict.c}`: of kind verified for a production verdict (`verdict.proven`), of kind reference
+    (status inconclusive: nothing is proven) for a verified verdict of another cell test; raises unless the
+    verdict is `verified`."""
     if verdict is None or not verdict.verified:
         raise VerificationError(f"{method}: no verified level (verdict: "
                                 f"{None if verdict is None else verdict.status}); enlarge the verifier budget "
@@ -43,27 +48,35 @@ def certificate_region(P: np.ndarray, verdict: Verdict, *, method: str, exclude=
     evidence = {"method": method, "level": verdict.c, "verdict": verdict.evidence(), "bounds_used": BOUNDS_USED,
                 "exclusion": None if exclude is None else {"P": exclude.P, "c": exclude.c, **exclude.evidence}}
     evidence.update(extra or {})
+    if not verdict.proven:
+        return QuadraticSublevel(P, verdict.c, name=name or method, kind="reference", status="inconclusive",
+                                 evidence={**evidence, "strategy": verdict.strategy})
     return QuadraticSublevel(P, verdict.c, name=name or method, kind="verified", status="verified", evidence=evidence)
 
 
 def certify_quadratic(system, P, *, method: str = "quadratic", exclude=None, c_init: float | None = None,
-                      rel_tol: float = 0.03, settings: VerifierSettings | None = None,
-                      name: str | None = None, c_upper: float | str | None = "sampled", bracket_samples: int = 20_000,
-                      seed: int = 0, max_calls: int = 40) -> QuadraticSublevel:
+                      c_upper: float | str | None = "sampled", settings: CertificateSettings | None = None,
+                      verifier: VerifierSettings | None = None, cell_test=None, name: str | None = None,
+                      **overrides) -> QuadraticSublevel:
     """Largest verified sublevel set of `x^T P x` as a Region (see module docstring).
 
     Args:
         exclude: verified SEP set; default `sep_neighbourhood(system)`.
         c_init: first level of the bisection; default half the bracket `c_upper`, else 4x the largest level
             inside the exclusion.
-        rel_tol, settings, max_calls: passed to `largest_level` / `verify_level` (`settings.max_cells` is the
-            per-call budget).
         c_upper: upper end of the search: "sampled" (the sampled decrease limit `optimised.sampled_level` on
             `bracket_samples` seeded samples: a level above which some sample has `Vdot >= 0`; it only
             bounds the search, nothing sampled is claimed), a number, or None (bracket by doubling).
+        settings: `CertificateSettings` (rel_tol, max_calls, bracket_samples, seed, max_cells per verifier call);
+            default the system's `[certificate]` settings, so a direct call and `certroa run` use the same numbers.
+        verifier: `VerifierSettings` of every call (default `settings.verifier()`).
+        cell_test: the verifier's cell-test strategy (default: the production one).
+        **overrides: any `CertificateSettings` field, e.g. `rel_tol=0.1`.
     """
     t0 = time.perf_counter()
-    settings = VerifierSettings() if settings is None else settings
+    st = (settings or CertificateSettings.from_system(system)).override(**overrides)
+    settings = st.verifier() if verifier is None else verifier
+    rel_tol, bracket_samples, seed = st.rel_tol, st.bracket_samples, st.seed
     P = np.asarray(P, float)
     exclude = sep_neighbourhood(system) if exclude is None else exclude
     t_sep = time.perf_counter() - t0
@@ -82,7 +95,7 @@ def certify_quadratic(system, P, *, method: str = "quadratic", exclude=None, c_i
     if c_init is None:
         c_init = 0.5 * c_upper if c_upper is not None else 4 * c_in
     res = largest_level(system, cand, c_init=c_init, exclude=exclude, rel_tol=rel_tol, settings=settings,
-                        c_upper=c_upper, max_iter=max_calls)
+                        c_upper=c_upper, max_iter=st.max_calls, cell_test=cell_test)
     timings = {"sep_neighbourhood_s": t_sep, "bisection_s": res.time_s,
                "final_verification_s": None if res.verdict is None else res.verdict.time_s}
     search = {"c_upper": c_upper, "c_init": c_init, "rel_tol": rel_tol, "max_cells": settings.max_cells,
@@ -135,4 +148,4 @@ def pulled_back_region(system_y, P_y: np.ndarray, verdict: Verdict, *, method: s
     Px, cx = pull_back_quadratic(system_y, P_y, verdict.c)
     ev = {**region.evidence, "coordinates": {"T": system_y.meta["linear_change"]["T"], "level_y": verdict.c,
                                              "field_rel_error": system_y.meta.get("field_rel_error", 0.0)}}
-    return QuadraticSublevel(Px, cx, name=region.name, kind="verified", status="verified", evidence=ev)
+    return QuadraticSublevel(Px, cx, name=region.name, kind=region.kind, status=region.status, evidence=ev)

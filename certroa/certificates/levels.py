@@ -15,8 +15,10 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from certroa.certificates.candidate import Candidate
-from certroa.certificates.verifier import Verdict, VerifierSettings, verify_level
+from certroa.certificates.cells import grid, split
+from certroa.certificates.verifier import Verdict, verify_level
 from certroa.errors import ConfigError
+from certroa.settings import VerifierSettings
 
 
 @dataclass
@@ -31,7 +33,7 @@ class LevelResult:
 
 def largest_level(system, candidate: Candidate, *, c_init: float, exclude=None, domain=None, rel_tol: float = 0.02,
                   max_iter: int = 40, settings: VerifierSettings | None = None,
-                  c_upper: float | None = None) -> LevelResult:
+                  c_upper: float | None = None, cell_test=None) -> LevelResult:
     """Largest c in a geometric bisection that `verify_level` proves.
 
     Args:
@@ -41,6 +43,7 @@ def largest_level(system, candidate: Candidate, *, c_init: float, exclude=None, 
         c_upper: optional level treated as not provable without a call (e.g. a sampled decrease limit, above
             which a state with `Vdot >= 0` is known): the search stays below it.  Only the search is bounded;
             every level returned is still proven.
+        cell_test: the verifier's cell-test strategy (default: the production `SoundCellTest`).
     """
     if not c_init > 0 or not rel_tol > 0:
         raise ConfigError("largest_level needs c_init > 0 and rel_tol > 0")
@@ -53,7 +56,7 @@ def largest_level(system, candidate: Candidate, *, c_init: float, exclude=None, 
     c_init = c_init if hi == np.inf else min(float(c_init), hi / (1 + 2 * rel_tol))
     c = float(c_init)
     for _ in range(max_iter):
-        v = verify_level(system, candidate, c, exclude=exclude, domain=domain, settings=settings)
+        v = verify_level(system, candidate, c, exclude=exclude, domain=domain, settings=settings, cell_test=cell_test)
         hist.append((c, v.status, round(v.time_s, 3)))
         if v.verified:
             lo, best = c, (c, v)
@@ -76,10 +79,8 @@ def level_on_sphere_lower_bound(candidate: Candidate, R: float, *, initial_split
     """
     if not R > 0:
         raise ConfigError("the sphere radius R must be positive")
-    from certroa.certificates.verifier import _grid, _split
-
     n = candidate.n
-    lo, hi = _grid(-R * np.ones(n), R * np.ones(n), initial_split)
+    lo, hi = grid(-R * np.ones(n), R * np.ones(n), initial_split)
     ub, lb = np.inf, -np.inf
     for _ in range(max_rounds):
         near = np.linalg.norm(np.clip(0.0, lo, hi), axis=1)
@@ -97,5 +98,5 @@ def level_on_sphere_lower_bound(candidate: Candidate, R: float, *, initial_split
         lo, hi = lo[keep], hi[keep]
         if ub - lb <= rel_tol * abs(ub) or 2 * lo.shape[0] > max_cells:
             break
-        lo, hi = _split(lo, hi)
+        lo, hi = split(lo, hi)
     return lb, ub

@@ -1,1 +1,1 @@
-"""CLI sub-commands, one module each (discovered by `certroa.cli`)."""
+"""CLI sub-commands, one module each (listed in `certroa.cli.COMMANDS`)."""

@@ -1,10 +1,14 @@
-"""`certroa run CASE --out DIR`: every method on a case, the paper's tables and figures (docs/outputs.md)."""
+"""`certroa run CASE --out DIR`: every method on a case, the paper's tables and figures (docs/outputs.md).
+
+The case is loaded (every table built and checked, `certroa validate`) before any stage runs: a case file with
+mistakes is refused with all of them listed (exit code 2).
+"""
 
 from __future__ import annotations
 
 import os
 
-from certroa.pipeline.config import METHODS
+from certroa.settings import METHODS
 
 
 def register(sub) -> None:
@@ -13,7 +17,7 @@ def register(sub) -> None:
     p.add_argument("--out", default=None, help="run directory (default: runs/<case>)")
     p.add_argument("--seed", type=int, default=None, help="seed of every random step (default 0)")
     p.add_argument("--budget", type=int, default=None, help="oracle query budget of the expansion "
-                   "(default: the case's [expansion] budget, 220)")
+                   "(default: the case's [expansion] budget)")
     p.add_argument("--methods", default=None, help=f"comma-separated subset of {','.join(METHODS)} (default: all)")
     p.add_argument("--truth", action="store_true", default=None,
                    help="label every slice grid and box samples with the oracle; report coverage and false inclusion")

@@ -60,7 +60,7 @@ def run(args) -> int:
     from certroa.oracle.executors import dask_executor
 
     system = load_case(args.case)
-    settings = OracleSettings.for_system(system, **({"t_max": args.t_max} if args.t_max else {}))
+    settings = OracleSettings.from_system(system, **({"t_max": args.t_max} if args.t_max else {}))
     client, executor = dask_executor(args.dask) if args.dask else (None, None)
     safe = None if args.no_safe_region else sep_neighbourhood(system)
     out = Path(args.out)

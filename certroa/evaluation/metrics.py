@@ -54,7 +54,7 @@ def evaluate_region(region, slices: list[Slice], samples: int, seed: int, grid: 
     out["mean_pct"] = mean_pct(out["slices"])
     out["grid"] = None
     if grid > 0:
-        out["grid"] = {sl.name: {key: v for key, v in grid_slice(region, sl, grid).as_dict().items()
+        out["grid"] = {sl.name: {key: v for key, v in grid_slice(region, sl, grid).to_dict().items()
                                  if key in ("pct", "lo", "hi")} for sl in slices}
     out["box_pct"] = out["box_stderr"] = None
     if box_samples > 0 and slices:

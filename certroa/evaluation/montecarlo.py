@@ -48,7 +48,7 @@ class AreaEstimate:
     samples: int
     method: str
 
-    def as_dict(self) -> dict:
+    def to_dict(self) -> dict:
         return {"pct": self.pct, "stderr": self.stderr, "lo": self.lo, "hi": self.hi,
                 "samples": self.samples, "method": self.method}
 

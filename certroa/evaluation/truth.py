@@ -93,7 +93,7 @@ class TruthComparison:
     n_points: int
     n_false: int
 
-    def as_dict(self) -> dict:
+    def to_dict(self) -> dict:
         return {"truth_pct": self.truth_pct, "claimed_pct": self.claimed_pct, "coverage_pct": self.coverage_pct,
                 "false_inclusion_pct": self.false_inclusion_pct, "n_points": self.n_points, "n_false": self.n_false}
 

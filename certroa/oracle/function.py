@@ -21,7 +21,7 @@ import numpy as np
 from certroa.errors import ConfigError, OracleError
 from certroa.oracle.base import Oracle
 from certroa.oracle.result import OracleResult
-from certroa.oracle.settings import OracleSettings
+from certroa.settings import OracleSettings
 
 _EVENT_RTOL = 1e-6
 

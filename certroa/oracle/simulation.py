@@ -8,7 +8,7 @@ from certroa.oracle.base import Oracle
 from certroa.oracle.field import BatchField
 from certroa.oracle.integrator import integrate
 from certroa.oracle.result import OracleResult
-from certroa.oracle.settings import OracleSettings
+from certroa.settings import OracleSettings
 
 
 class SimulationOracle(Oracle):
@@ -17,7 +17,7 @@ class SimulationOracle(Oracle):
     Args:
         system: the `System`; its `[oracle]` case-file table, if any, gives default settings.
         settings: `OracleSettings` (None: the case table, else the paper preset); `t_max` None is resolved
-            by the decay-rate rule of `certroa.oracle.settings`.
+            by the decay-rate rule of `certroa.settings.oracle`.
         executor, n_jobs, chunk_size: see `Oracle`.  Each step has a fixed cost (one traced-graph call and
             the numpy bookkeeping), so big chunks pay.  Measured CPU time, Case II slice states: 8192 states
             in chunks of 512 / 2048 / 8192 take 6.7 / 2.5 / 1.5 s; 32768 states in 8192 / 32768 take 6.0 / 6.8 s.
@@ -33,7 +33,7 @@ class SimulationOracle(Oracle):
         super().__init__(system.n, executor=executor, n_jobs=n_jobs, chunk_size=chunk_size)
         self.system_name = system.name
         if settings is None:
-            self.settings = OracleSettings.for_system(system)
+            self.settings = OracleSettings.from_system(system)
         else:
             self.settings = settings.resolved(system)
         self.field = BatchField(system, backend=self.settings.backend)

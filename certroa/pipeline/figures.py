@@ -74,7 +74,7 @@ def draw_figures(system, doc: dict, outputs: dict, maps: dict, oracle, fig_dir, 
     fig_dir.mkdir(parents=True, exist_ok=True)
     slices = slices_of(system)
     regions = {name: o.region for name, o in outputs.items()}
-    names, k, paths = list(system.state_names), config.figure_grid, []
+    names, k, paths = list(system.state_names), config.run.figure_grid, []
     sl = slices[0]
     focus = regions.get("proposed") or next(iter(regions.values()), None)
     direction = None
@@ -105,9 +105,8 @@ def draw_figures(system, doc: dict, outputs: dict, maps: dict, oracle, fig_dir, 
         X = s[:, None] * d[None, :]
         mu, sd = post.mean_std(X)
         lab = oracle.label(X).labels
-        beta = prop.settings.get("beta", 3.0)
-        gamma = prop.settings.get("gamma", 0.9)
-        paths.append(plot_gp_section(s, mu, sd, fig_dir / "gp_section.png", beta=beta, gamma=gamma, labels=lab,
+        st = config.settings.expansion
+        paths.append(plot_gp_section(s, mu, sd, fig_dir / "gp_section.png", beta=st.beta, gamma=st.gamma, labels=lab,
                                      xlabel="s along the line x = s d through the SEP (the trajectory ray)"))
     rows = [h for h in (prop.history or []) if h.get("mean_pct") is not None] if prop is not None else []
     if rows:

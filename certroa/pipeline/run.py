@@ -1,6 +1,6 @@
 """End-to-end run: every method on a case, evaluated on the paper's metric and against the oracle's truth.
 
-    doc = run_pipeline("case1", "runs/case1", PipelineConfig.build(seed=0, truth=True))
+    doc = run_pipeline("case1", "runs/case1", PipelineConfig.build(load_case("case1"), seed=0, truth=True))
 
 Writes into the run directory (docs/outputs.md): `results.json` (schema `certroa.results`), `regions/<method>.npz`
 (loadable by `certroa.load_region`), `truth/*.npz` (with `truth=True`), `tables.md`, `figures/*.png`.
@@ -34,13 +34,13 @@ from certroa.systems import load_case
 
 
 def _log(msg: str, config: PipelineConfig) -> None:
-    if config.progress:
+    if config.run.progress:
         tqdm.write(msg, file=sys.stderr)
 
 
 def _run_methods(system, config, impls, context, timings, out_dir) -> tuple[dict, dict]:
     outputs, errors = {}, {}
-    bar = tqdm(config.methods, desc=f"{system.name}: methods", disable=not config.progress, file=sys.stderr)
+    bar = tqdm(config.run.methods, desc=f"{system.name}: methods", disable=not config.run.progress, file=sys.stderr)
     for name in bar:
         bar.set_postfix_str(name)
         t0, c0 = time.perf_counter(), time.process_time()
@@ -52,7 +52,7 @@ def _run_methods(system, config, impls, context, timings, out_dir) -> tuple[dict
         except (CertroaError, ArithmeticError, ValueError, RuntimeError) as exc:
             # keep the run going: the other methods are still worth reporting; the error is recorded
             errors[name] = ("failed", f"{type(exc).__name__}: {exc}")
-            if config.progress:
+            if config.run.progress:
                 traceback.print_exc(file=sys.stderr)
         timings["methods"][name] = time.perf_counter() - t0
         # CPU time of this process: on a shared machine wall time overstates the cost
@@ -66,16 +66,16 @@ def _truth(system, slices, oracle, config, out_dir, safe_region):
     """Ground-truth maps of every slice and of box samples, saved under `truth/`."""
     maps, tdir = {}, out_dir / "truth"
     tdir.mkdir(parents=True, exist_ok=True)
-    bar = tqdm(slices, desc=f"{system.name}: ground truth", disable=not config.progress, file=sys.stderr)
+    bar = tqdm(slices, desc=f"{system.name}: ground truth", disable=not config.run.progress, file=sys.stderr)
     for sl in bar:
         bar.set_postfix_str(sl.name)
-        tm = truth_slice(oracle, system, sl.pair, grid=config.truth_grid, window=sl.window, safe_region=safe_region)
+        tm = truth_slice(oracle, system, sl.pair, grid=config.run.truth_grid, window=sl.window, safe_region=safe_region)
         maps[sl.name] = TruthMap(sl, tm.axis, tm.labels, tm.result.settings)
         np.savez_compressed(tdir / f"slice_{sl.name.replace(',', '_')}.npz", labels=tm.labels, axis=tm.axis,
                             pair=np.array(sl.pair))
     box = None
-    if config.truth_box > 0:
-        X, res = truth_box(oracle, system, config.truth_box, window=slices[0].window, seed=int(config.seed) + 1,
+    if config.run.truth_box > 0:
+        X, res = truth_box(oracle, system, config.run.truth_box, window=slices[0].window, seed=int(config.run.seed) + 1,
                            safe_region=safe_region)
         box = (X, res.labels)
         np.savez_compressed(tdir / "box.npz", X=X, labels=res.labels)
@@ -88,7 +88,8 @@ def run_pipeline(case, out, config: PipelineConfig | None = None, impls: dict | 
     Args:
         case: case name, case-file path, or a `System`.
         out: run directory (created).
-        config: `PipelineConfig` (default: `PipelineConfig.build(system)`).
+        config: `PipelineConfig` (default: `PipelineConfig.build(system)`); it holds every stage's settings, which
+            the method adapters pass to the stages.
         impls: `{method: run_fn}` replacing the stage adapters (tests, user methods); see `certroa.pipeline.methods`.
         oracle: an Oracle to use instead of the case's `SimulationOracle`.
     """
@@ -99,7 +100,8 @@ def run_pipeline(case, out, config: PipelineConfig | None = None, impls: dict | 
     (out_dir / "regions").mkdir(parents=True, exist_ok=True)
     impls = METHOD_IMPLS if impls is None else impls
     timings = {"stages": {}, "methods": {}, "methods_cpu": {}}
-    oracle = oracle if oracle is not None else SimulationOracle(system, n_jobs=config.n_jobs)
+    if oracle is None:
+        oracle = SimulationOracle(system, config.settings.oracle, n_jobs=config.run.n_jobs)
     context = {"regions": {}, "oracle": oracle, "outputs": {}}
 
     outputs, errors = _run_methods(system, config, impls, context, timings, out_dir)
@@ -107,22 +109,23 @@ def run_pipeline(case, out, config: PipelineConfig | None = None, impls: dict | 
 
     t0 = time.perf_counter()
     slices = slices_of(system)
-    samples = int(config.samples or system.evaluation.samples)
+    samples = int(config.run.samples or system.evaluation.samples)
     methods: dict = {}
-    for name in config.methods:
+    for name in config.run.methods:
         if name in errors:
             methods[name] = results.empty_method(*errors[name])
             continue
         o = outputs[name]
         path = out_dir / "regions" / f"{name}.npz"
-        ev = evaluate_region(o.region, slices, samples, config.seed, grid=config.grid, box_samples=config.box_samples)
+        ev = evaluate_region(o.region, slices, samples, config.run.seed, grid=config.run.grid,
+                             box_samples=config.run.box_samples)
         methods[name] = {"status": o.region.status, "kind": o.region.kind, "region": str(path.relative_to(out_dir)),
                          **ev, "queries": o.queries, "history": o.history, "summary": o.summary, "truth": None,
                          "error": None}
     timings["stages"]["evaluation"] = time.perf_counter() - t0
 
     truth_doc, maps, box = None, {}, None
-    if config.truth:
+    if config.run.truth:
         t0 = time.perf_counter()
         # early stable exit only into the foundation's SEP ellipsoid: never into a region under test, so a
         # wrong certificate cannot bias the truth it is judged against
@@ -130,23 +133,23 @@ def run_pipeline(case, out, config: PipelineConfig | None = None, impls: dict | 
         truth_doc = {"slices": {s: m.truth_pct for s, m in maps.items()},
                      "mean_pct": mean_pct({s: m.truth_pct for s, m in maps.items()}),
                      "box_pct": None if box is None else 100.0 * float(np.mean(box[1] == 1)),
-                     "grid": config.truth_grid, "box_samples": config.truth_box,
+                     "grid": config.run.truth_grid, "box_samples": config.run.truth_box,
                      "files": sorted(str(p.relative_to(out_dir)) for p in (out_dir / "truth").glob("*.npz"))}
         for name, o in outputs.items():
             methods[name]["truth"] = {
-                "slices": {s: compare_slice(o.region, m).as_dict() for s, m in maps.items()},
-                "box": None if box is None else compare_box(o.region, *box).as_dict()}
+                "slices": {s: compare_slice(o.region, m).to_dict() for s, m in maps.items()},
+                "box": None if box is None else compare_box(o.region, *box).to_dict()}
         timings["stages"]["truth"] = time.perf_counter() - t0
 
     doc = {"schema": results.SCHEMA, "case": system.name, "n": system.n, "state_names": list(system.state_names),
-           "seed": int(config.seed), "smoke": bool(config.smoke),
+           "seed": int(config.run.seed), "smoke": bool(config.run.smoke),
            "settings": {"pipeline": config.to_dict(), "samples": samples,
                         "evaluation": {"window": system.evaluation.window, "slices": [s.name for s in slices]},
                         "oracle": getattr(oracle, "settings_dict", dict)(),
                         "methods": {name: o.settings for name, o in outputs.items()}},
            "methods": methods, "truth": truth_doc, "timings": timings}
 
-    if config.figures:
+    if config.run.figures:
         t0 = time.perf_counter()
         draw_figures(system, doc, outputs, maps, oracle, out_dir / "figures", config)
         timings["stages"]["figures"] = time.perf_counter() - t0

@@ -1,4 +1,9 @@
-"""Read a TOML case file into a `System`, validating every key (schema in README.md)."""
+"""Read a TOML case file into a `System`, validating every key (schema in README.md).
+
+Every stage table (`CaseSettings.tables()`) is built into its settings object here, so a mistake in any table
+is reported when the case is loaded; the mistakes of all tables (and the first one of `[system]`) are reported
+together, in one `CaseError`.
+"""
 
 from __future__ import annotations
 
@@ -6,20 +11,21 @@ import sys
 from importlib import resources
 from pathlib import Path
 
-from certroa.errors import CaseError
+from certroa.errors import CaseError, CertroaError
+from certroa.settings import CaseSettings
 from certroa.systems.generic import from_equations
 from certroa.systems.network import Line, Unit, network
 from certroa.systems.smib import smib
-from certroa.systems.system import EvaluationSettings, System
+from certroa.systems.system import System
 
 if sys.version_info >= (3, 11):
     import tomllib
 else:  # pragma: no cover
     import tomli as tomllib
 
-#: Top-level tables a case file may hold besides [system]; each stage validates its own table.
-STAGE_TABLES = ("oracle", "certificate", "neural", "expansion", "pipeline")
-_TOP = {"name", "description", "source", "system", "evaluation", *STAGE_TABLES}
+#: Top-level tables a case file may hold besides [system]: one per stage (`CaseSettings`).
+STAGE_TABLES = CaseSettings.tables()
+_TOP = {"name", "description", "source", "system", *STAGE_TABLES}
 _UNIT_KEYS = {"H", "D", "E", "P", "G_shunt", "B_shunt"}
 _LINE_KEYS = {"from", "to", "R", "X", "B_half"}
 
@@ -69,44 +75,55 @@ def _check_keys(table: dict, allowed: set, where: str) -> None:
         raise CaseError(f"{where}: unknown key(s) {sorted(unknown)}; allowed: {sorted(allowed)}")
 
 
-def _evaluation(doc: dict, n_hint: int | None) -> EvaluationSettings:
-    ev = doc.get("evaluation", {})
-    _check_keys(ev, {"window", "samples", "slices"}, "[evaluation]")
-    window = _number(ev, "window", "[evaluation]", required=False, default=0.8)
-    if not window > 0:
-        raise CaseError(f"[evaluation]: window must be positive, got {window}")
-    samples = int(_number(ev, "samples", "[evaluation]", required=False, default=100_000))
-    slices = ev.get("slices", "all")
-    pairs: list[tuple[int, int]] = []
-    if slices != "all":
-        if not isinstance(slices, list):
-            raise CaseError("[evaluation]: slices must be \"all\" or a list such as [\"x1,x2\", \"x1,x3\"]")
-        for s in slices:
-            try:
-                a, b = (int(t.strip().lstrip("x")) - 1 for t in str(s).split(","))
-            except ValueError:
-                raise CaseError(f"[evaluation]: slice {s!r} is not of the form \"x1,x3\"") from None
-            if n_hint is not None and not (0 <= a < n_hint and 0 <= b < n_hint and a != b):
-                raise CaseError(f"[evaluation]: slice {s!r} needs two different coordinates among x1..x{n_hint}")
-            pairs.append((a, b))
-    return EvaluationSettings(window=window, samples=samples, slices=tuple(pairs))
+def _dimension(s) -> int | None:
+    """The state dimension a `[system]` table will have, if it can be told before the model is built."""
+    if not isinstance(s, dict):
+        return None
+    if s.get("kind") == "smib":
+        return 2
+    if s.get("kind") == "network" and isinstance(s.get("unit"), list):
+        return 2 * (len(s["unit"]) - 1)
+    if s.get("kind") == "generic" and isinstance(s.get("equations"), list):
+        return len(s["equations"])
+    return None
 
 
 def from_dict(doc: dict, default_name: str = "case") -> System:
-    """Build a System from a parsed case document (the TOML schema as a dict)."""
-    _check_keys(doc, _TOP, "case file")
+    """Build a System from a parsed case document (the TOML schema as a dict).
+
+    Raises:
+        CaseError: listing every mistake of the stage tables (and the first of the model), when there are
+            several; a single mistake of the model keeps its own type (`CaseError` or `ModelError`).
+    """
+    problems: list[str] = []
+    try:
+        _check_keys(doc, _TOP, "case file")
+    except CaseError as exc:
+        problems.append(str(exc))
+    settings = CaseSettings.from_doc(doc, problems=problems, n=_dimension(doc.get("system")))
+    try:
+        system = _build(doc, default_name, settings)
+    except CertroaError as exc:
+        if not problems:
+            raise
+        problems.append(str(exc))
+    if problems:
+        raise CaseError(problems=problems)
+    return system
+
+
+def _build(doc: dict, default_name: str, settings: CaseSettings) -> System:
     name = str(doc.get("name", default_name))
     if "system" not in doc:
         raise CaseError(f"{name}: missing [system] table")
     s = doc["system"]
     if not isinstance(s, dict) or "kind" not in s:
         raise CaseError(f"{name}: [system] needs kind = \"smib\", \"network\" or \"generic\"")
-    settings = {k: dict(doc[k]) for k in STAGE_TABLES if k in doc}
     kind = s["kind"]
     if kind == "smib":
         _check_keys(s, {"kind", "M", "D", "Pm", "Pmax"}, f"{name}: [system]")
         args = {k: _number(s, k, f"{name}: [system]") for k in ("M", "D", "Pm", "Pmax")}
-        return smib(**args, name=name, evaluation=_evaluation(doc, 2), settings=settings)
+        return smib(**args, name=name, settings=settings)
     if kind == "network":
         _check_keys(s, {"kind", "unit", "line"}, f"{name}: [system]")
         units_t, lines_t = s.get("unit", []), s.get("line", [])
@@ -127,11 +144,9 @@ def from_dict(doc: dict, default_name: str = "case") -> System:
                 raise CaseError(f"{where}: 'from' and 'to' must be integer unit numbers (from 1)")
             lines.append(Line(ends[0], ends[1], _number(ln, "R", where), _number(ln, "X", where),
                               _number(ln, "B_half", where, False)))
-        n = 2 * (len(units) - 1)
-        return network(units, lines, name=name, evaluation=_evaluation(doc, n), settings=settings)
+        return network(units, lines, name=name, settings=settings)
     if kind == "generic":
         _check_keys(s, {"kind", "equations", "params"}, f"{name}: [system]")
         eqs = s.get("equations")
-        n = len(eqs) if isinstance(eqs, list) else None
-        return from_equations(eqs, s.get("params"), name=name, evaluation=_evaluation(doc, n), settings=settings)
+        return from_equations(eqs, s.get("params"), name=name, settings=settings)
     raise CaseError(f"{name}: unknown system kind {kind!r}; use \"smib\", \"network\" or \"generic\"")

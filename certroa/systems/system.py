@@ -6,7 +6,6 @@ f, its Jacobian Df and its second derivatives D2f are all replays of that one gr
 
 from __future__ import annotations
 
-from dataclasses import dataclass
 from functools import cached_property
 from typing import Any
 
@@ -14,26 +13,8 @@ import casadi as ca
 import numpy as np
 
 from certroa.errors import ModelError
+from certroa.settings import CaseSettings, EvaluationSettings
 from certroa.systems.tape import Tape
-
-
-@dataclass(frozen=True)
-class EvaluationSettings:
-    """Where a case is evaluated (paper Section IV; NOTES.md).
-
-    Attributes:
-        window: half-width w of every 2-D slice window `[-w, w]^2` and of the box `[-w, w]^n`.
-        samples: Monte-Carlo samples per slice window.
-        slices: coordinate pairs `(i, j)` (0-based) that make up the slice tables.
-    """
-
-    window: float = 0.8
-    samples: int = 100_000
-    slices: tuple[tuple[int, int], ...] = ()
-
-    @staticmethod
-    def slice_name(pair: tuple[int, int]) -> str:
-        return f"x{pair[0] + 1},x{pair[1] + 1}"
 
 
 class System:
@@ -44,27 +25,28 @@ class System:
         f: `(n, 1)` SX expression of the vector field.
         name: case name used in results files.
         state_names: one label per coordinate (default `x1..xn`).
-        evaluation: the case's evaluation windows.
+        evaluation: the case's evaluation windows (default: `settings.evaluation`).
         meta: model description (kind, parameters, SEP in original angles...) for `certroa info`.
-        settings: per-stage settings tables from the case file (`oracle`, `neural`, ...), validated
-            by the stage that reads them.
+        settings: every stage's built settings (`CaseSettings`, from the case file's tables; default: the
+            defaults); `settings.evaluation` is the same object as `evaluation`.
     """
 
     def __init__(self, x: ca.SX, f: ca.SX, name: str, state_names: list[str] | None = None,
                  evaluation: EvaluationSettings | None = None, meta: dict[str, Any] | None = None,
-                 settings: dict[str, dict] | None = None, check_equilibrium: bool = True):
+                 settings: CaseSettings | None = None, check_equilibrium: bool = True):
         if f.shape != (x.numel(), 1):
             raise ModelError(f"vector field has shape {f.shape}, expected ({x.numel()}, 1)")
         self.x_sym, self.f_expr = x, f
         self.name = name
         self.n = int(x.numel())
         self.state_names = state_names or [f"x{i + 1}" for i in range(self.n)]
+        settings = settings or CaseSettings()
         n_slices = tuple((i, j) for i in range(self.n) for j in range(i + 1, self.n))
-        self.evaluation = evaluation or EvaluationSettings(slices=n_slices)
+        self.evaluation = evaluation or settings.evaluation
         if not self.evaluation.slices:
             self.evaluation = EvaluationSettings(self.evaluation.window, self.evaluation.samples, n_slices)
         self.meta = dict(meta or {})
-        self.settings = dict(settings or {})
+        self.settings = settings.replace(evaluation=self.evaluation)
         if check_equilibrium:
             self._check_sep()
 

@@ -29,5 +29,5 @@ def test_from_system_and_to_dict():
     d = json.loads(json.dumps(st.to_dict()))
     assert ExpansionSettings(**{**d, "lengthscale_bounds": tuple(d["lengthscale_bounds"]),
                                 "outputscale_bounds": tuple(d["outputscale_bounds"])}) == st
-    with pytest.raises(ConfigError, match="unknown expansion settings"):
+    with pytest.raises(ConfigError, match=r"\[expansion\] unknown key"):
         ExpansionSettings.from_system(system, budgett=3)

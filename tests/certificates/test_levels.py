@@ -65,16 +65,3 @@ def test_sampled_bracket_bounds_the_search_and_keeps_proofs():
     assert bracketed.c > 0.95 * doubling.c
     with pytest.raises(ConfigError):
         largest_level(s, cand, c_init=0.01, exclude=E, c_upper=-1.0)
-
-
-def test_certificate_settings_read_the_case_table():
-    from certroa.certificates import CertificateSettings
-
-    s = certroa.load_case("case3")
-    st = CertificateSettings.for_system(s, seed=3)
-    assert st.rel_tol == s.settings["certificate"]["rel_tol"] and st.seed == 3
-    assert st.verifier().max_cells == st.max_cells and st.verifier().time_limit is None
-    with pytest.raises(ConfigError, match="unknown"):
-        CertificateSettings.for_system(s, max_seconds=3)
-    with pytest.raises(ConfigError):
-        CertificateSettings(rel_tol=0.0)

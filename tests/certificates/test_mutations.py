@@ -1,4 +1,4 @@
-"""Mutation tests: deliberately unsound verifier variants (test-only `VerifierSettings._mutation`) are caught.
+"""Mutation tests: deliberately unsound cell tests (`mutants.py`, passed as `verify_level(cell_test=...)`) are caught.
 
 (c) zero margin at the SEP (`skip_sep_cells`: cells around the SEP accepted without a verified neighbourhood):
     on `ring_system` the mutated verifier accepts {|x|^2 <= 1}; the soundness battery finds unstable states
@@ -22,12 +22,21 @@
 import casadi as ca
 import numpy as np
 import pytest
+from mutants import MUTANTS, DropHessian, LinfRadius, SkipSepCells
 from purpose_built import DentCandidate, kink_system, ring_system
 from soundness import CandidateSublevel, battery, decrease_battery
 
-from certroa.certificates import QuadraticCandidate, VerifierSettings, sep_neighbourhood, verify_level
-from certroa.certificates.verifier import _test_cells
-from certroa.regions import Ball, QuadraticSublevel
+from certroa.certificates import (
+    QuadraticCandidate,
+    SoundCellTest,
+    VerifierSettings,
+    certificate_region,
+    sep_neighbourhood,
+    verify_level,
+)
+from certroa.certificates.verifier import classify_cells
+from certroa.errors import ConfigError
+from certroa.regions import Ball
 from certroa.systems import generic
 
 PROVEN = 3
@@ -40,17 +49,19 @@ def _dense_max_lie(system, cand, lo, hi, k=81):
 
 
 def _cell_code(system, cand, lo, hi, mutation):
-    s = VerifierSettings(use_lie_upper=False, _mutation=mutation)
-    return int(_test_cells(system, cand, 1e9, None, lo[None], hi[None], s)[0][0])
+    cell_test = SoundCellTest() if mutation is None else MUTANTS[mutation]()
+    s = VerifierSettings(use_lie_upper=False)
+    return int(classify_cells(system, cand, 1e9, None, lo[None], hi[None], s, cell_test)[0][0])
 
 
 def test_zero_sep_margin_accepts_a_level_the_battery_refutes():
     system = ring_system()
     cand, c = QuadraticCandidate(np.eye(2)), 1.0
     E = sep_neighbourhood(system)
-    broken = verify_level(system, cand, c, exclude=E, settings=VerifierSettings(_mutation="skip_sep_cells"))
-    assert broken.status == "verified"
-    region = QuadraticSublevel(np.eye(2), c, name="mutated", kind="probabilistic", status="estimated")
+    broken = verify_level(system, cand, c, exclude=E, cell_test=SkipSepCells())
+    assert broken.status == "verified" and broken.strategy == "skip_sep_cells" and not broken.proven
+    region = certificate_region(cand.P, broken, method="mutated")  # the mutant's claim, never kind verified
+    assert region.kind == "reference" and region.evidence["strategy"] == "skip_sep_cells"
     res = battery(system, region, n=2000, seed=0)
     assert res.n_unstable > 100  # states with r > 0.2 go to the cycle r = 0.4
     correct = verify_level(system, cand, c, exclude=E)
@@ -75,7 +86,7 @@ def test_dropped_hessian_term_accepts_a_level_the_decrease_battery_refutes(initi
     x0, w = np.array([4.0, 4.0]), 2.0
     cand, c = DentCandidate(x0, a=20.0, w=w), 100.0
     broken = verify_level(system, cand, c, exclude=E,
-                          settings=VerifierSettings(initial_split=initial_split, _mutation="drop_hessian"))
+                          settings=VerifierSettings(initial_split=initial_split), cell_test=DropHessian())
     assert broken.status == "verified"
     res = decrease_battery(system, cand, CandidateSublevel(cand, c), E, n=4000, seed=0)
     assert res.X.shape[0] > 3900  # E removes only a few samples
@@ -105,14 +116,13 @@ def test_linf_radius_accepts_a_level_both_batteries_refute():
     system = kink_system(p)
     E = Ball(0.3, 2, name="sep ball", kind="verified", status="verified")  # f = -x on |x|_1 < 1.2: invariant
     s = dict(initial_split=k, use_lie_upper=False)  # the Lipschitz path only: the one the mutation changes
-    broken = verify_level(system, cand, c, exclude=E, settings=VerifierSettings(**s, _mutation="linf_radius"))
-    assert broken.status == "verified"
+    broken = verify_level(system, cand, c, exclude=E, settings=VerifierSettings(**s), cell_test=LinfRadius())
+    assert broken.status == "verified" and not broken.proven
     region = CandidateSublevel(cand, c)
     dec = decrease_battery(system, cand, region, E, n=1_000_000, seed=0)
     assert dec.n_violating >= 10  # 27 measured (seed 0)
     assert np.all(np.abs(dec.X[dec.violating] - p).sum(1) < 0.2 * 0.03 / 1.03 * (1 + 1e-6))  # all in the diamond
-    res = battery(system, QuadraticSublevel(np.eye(2), c, kind="probabilistic", status="estimated"),
-                  n=20_000, seed=0, safe_region=E)
+    res = battery(system, certificate_region(cand.P, broken, method="mutated"), n=20_000, seed=0, safe_region=E)
     assert res.n_unstable >= 3  # 9 measured: states that stop on the equilibria around the diamond
     bad = res.X[res.labels != 1]
     r = np.linalg.norm(bad, axis=1)
@@ -162,3 +172,15 @@ def test_dent_candidate_bounds_hold_on_sampled_boxes():
     X = rng.uniform(2.5, 5.5, (50, 2))
     num = np.stack([(cand.value(X + e * u) - cand.value(X - e * u)) / (2 * e) for u in np.eye(2)], 1)
     assert np.allclose(num, cand.grad(X), atol=1e-6)
+
+
+def test_a_mutant_cannot_pass_for_the_production_cell_test(cases):
+    case1 = cases["case1"]
+
+    class Impostor(DropHessian):
+        name = "production"
+
+    with pytest.raises(ConfigError, match="production"):
+        verify_level(case1, QuadraticCandidate(np.eye(2)), 0.01, cell_test=Impostor())
+    honest = verify_level(case1, QuadraticCandidate(np.eye(2)), 1e-4, exclude=sep_neighbourhood(case1))
+    assert honest.strategy == "production" and honest.proven == honest.verified

@@ -5,16 +5,15 @@ import pytest
 from soundness import assert_sound
 
 import certroa
-from certroa.certificates import VerifierSettings, certify_quadratic, lqr_matrix, optimise_quadratic
+from certroa.certificates import certify_quadratic, lqr_matrix, optimise_quadratic
 from certroa.errors import ConfigError, VerificationError
-
-FAST = VerifierSettings(max_cells=100_000)  # a cell budget: the same proof on any machine
 
 
 @pytest.mark.parametrize("case", ["case1", "case2", "case3"])
 def test_lqr_certificate_is_sound(case, tmp_path):
     s = certroa.load_case(case)
-    region = certify_quadratic(s, lqr_matrix(s), method="lqr", rel_tol=1.0, settings=FAST)
+    # a budget of cells, not seconds: the same proof on any machine
+    region = certify_quadratic(s, lqr_matrix(s), method="lqr", rel_tol=1.0, max_cells=100_000)
     assert region.kind == "verified" and region.evidence["verdict"]["status"] == "verified"
     assert region.c == region.evidence["level"] > 0
     back = certroa.load_region(region.save(tmp_path / "lqr"))
@@ -43,4 +42,4 @@ def test_errors_say_the_fix():
     with pytest.raises(ConfigError, match="variant"):
         lqr_matrix(s, variant="care")
     with pytest.raises(VerificationError, match="c_init"):  # a budget too small to prove anything
-        certify_quadratic(s, lqr_matrix(s), rel_tol=1.0, settings=VerifierSettings(max_cells=1))
+        certify_quadratic(s, lqr_matrix(s), rel_tol=1.0, max_cells=1)

@@ -64,10 +64,10 @@ def test_domain_boundary_is_checked(case1):
 
 
 def test_settings_are_validated():
-    with pytest.raises(ConfigError):
-        VerifierSettings(_mutation="nonsense")
-    with pytest.raises(ConfigError):
+    with pytest.raises(ConfigError, match="initial_split"):
         VerifierSettings(initial_split=0)
+    with pytest.raises(ConfigError, match="unknown"):
+        VerifierSettings().override(time_limit=10.0)  # budgets are cells, never seconds
 
 
 def test_contraction_changes_the_work_not_the_verdict():

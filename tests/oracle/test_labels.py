@@ -87,7 +87,7 @@ def test_bad_inputs_are_rejected(systems):
     with pytest.raises(ConfigError, match="eps_s"):
         OracleSettings(eps_s=6.0)
     with pytest.raises(ConfigError, match="unknown"):
-        OracleSettings.from_dict({"rho": 1.0})
+        OracleSettings.from_table({"rho": 1.0})
 
 
 def test_integration_failure_is_a_clear_error(systems):

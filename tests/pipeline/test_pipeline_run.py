@@ -35,11 +35,11 @@ def fake_impls(seed_dependent=True):
         raise VerificationError("not built in this test")
 
     def proposed(system, config, context):
-        rng = np.random.default_rng(config.seed)
+        rng = np.random.default_rng(config.run.seed)
         c = rng.uniform(-0.1, 0.1, 2) if seed_dependent else np.zeros(2)
         region = Union([context["regions"]["lqr"], Ball(0.5, 2, center=c)], name="proposed")
         hist = [{"queries": q, "mean_pct": 10.0 + q / 10} for q in (0, 10, 20)]
-        return MethodOutput(region, queries=20, history=hist, settings={"budget": config.budget})
+        return MethodOutput(region, queries=20, history=hist, settings=config.settings.expansion.to_dict())
 
     return {"lqr": lqr, "quadratic": quadratic, "neural": neural, "proposed": proposed}
 
@@ -48,7 +48,7 @@ def cfg(**kw):
     base = dict(samples=4000, grid=20, box_samples=2000, truth=True, truth_grid=31, truth_box=500, figure_grid=41,
                 progress=False, budget=20)
     base.update(kw)
-    return PipelineConfig.build(**base)
+    return PipelineConfig.build(certroa.load_case("case1"), **base)
 
 
 @pytest.fixture(scope="module")
@@ -65,7 +65,8 @@ def test_results_follow_the_schema(run_dir):
     assert doc["methods"]["quadratic"]["status"] == "failed"
     assert "not built" in doc["methods"]["quadratic"]["error"]
     assert doc["methods"]["proposed"]["queries"] == 20
-    assert doc["settings"]["pipeline"]["budget"] == 20 and doc["settings"]["samples"] == 4000
+    assert doc["settings"]["methods"]["proposed"]["budget"] == 20 and doc["settings"]["samples"] == 4000
+    assert "budget" not in doc["settings"]["pipeline"]  # one home: [expansion] budget
     assert set(doc["methods"]["lqr"]["slices"]) == {"x1,x2"}
     # lqr ellipse x1^2 + 2 x2^2 <= 0.1: area pi * 0.1 / sqrt(2) of the 2 x 2 window
     exact = 100 * np.pi * 0.1 / np.sqrt(2) / 4
@@ -133,11 +134,15 @@ def test_a_failing_method_is_recorded_and_the_run_goes_on(tmp_path):
     assert doc["methods"]["proposed"]["status"] == "estimated" and doc["truth"] is None
 
 
-def test_smoke_preset_and_case_table():
-    c = PipelineConfig.build(smoke=True)
-    assert c.samples == 20_000 and c.budget == 30
-    assert PipelineConfig.build(smoke=True, budget=7).budget == 7  # explicit flags win
-    assert c.stage_overrides("expansion", {"budget", "iterations", "seed"}) == {"budget": 30, "iterations": 5,
-                                                                               "seed": 0}
+def test_smoke_preset_and_flags():
+    system = certroa.load_case("case1")
+    c = PipelineConfig.build(system, smoke=True)
+    assert c.run.samples == 20_000 and c.settings.expansion.budget == 30 and c.settings.expansion.iterations == 5
+    assert PipelineConfig.build(system, smoke=True, budget=7).settings.expansion.budget == 7  # explicit flags win
+    plain = PipelineConfig.build(system, seed=4)
+    assert plain.settings.expansion.budget == system.settings.expansion.budget  # the case's [expansion] budget
+    assert plain.settings.neural.seed == plain.settings.certificate.seed == plain.settings.expansion.seed == 4
     with pytest.raises(certroa.CertroaError, match="methods must be"):
-        PipelineConfig.build(methods="lqr,magic")
+        PipelineConfig.build(system, methods="lqr,magic")
+    with pytest.raises(certroa.CertroaError, match="unknown"):
+        PipelineConfig.build(system, budgett=3)

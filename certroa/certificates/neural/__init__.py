@@ -5,8 +5,8 @@ from certroa.certificates.neural.candidate import NeuralCandidate
 from certroa.certificates.neural.certify import certify_neural
 from certroa.certificates.neural.network import LyapunovNet, NetworkArrays
 from certroa.certificates.neural.region import NeuralSublevel
-from certroa.certificates.neural.settings import NeuralSettings
 from certroa.certificates.neural.train import Trainer
+from certroa.settings import NeuralSettings
 
 __all__ = ["NeuralCandidate", "certify_neural", "LyapunovNet", "NetworkArrays", "NeuralSublevel", "NeuralSettings",
            "Trainer"]

@@ -1,6 +1,6 @@
 """Entry point: train a neural V, verify it (CEGIS), and return the verified base ROA as a Region.
 
-    region = certify_neural(system)                      # settings: defaults < case [neural] table < kwargs
+    region = certify_neural(system)                      # settings: system.settings.neural, then kwargs
     region = certify_neural(system, R=0.5, widths=(16, 16), steps=1500)
 
 Steps.
@@ -16,8 +16,9 @@ Steps.
    states in each), train `steps // 2` more, repeat, up to `cegis_rounds` times.
 4. If `c*` still does not verify, bisect `c` in `(c_E, c*)` (`levels` steps) for the largest verified level,
    `c_E` the sampled min of V on the boundary of E (then `c_E` itself is tried if nothing above verified).
-5. The answer is a `NeuralSublevel` of kind `verified` only when a level verified; otherwise a region of
-   kind `reference`, status `refuted`/`inconclusive`, with the same evidence.
+5. The answer is a `NeuralSublevel` of kind `verified` only when a level verified under the production cell
+   test (`Verdict.proven`); otherwise a region of kind `reference`, status `refuted`/`inconclusive`, with the
+   same evidence.
 
 The verifier proves `V > c` on the faces of the domain box D, so `{V <= c} ∩ D` is sound whatever c.  D is
 first a tight box around the sampled extent of `{V <= c}` (`level_box`, two margins) and `[-R, R]^n` only if
@@ -42,12 +43,12 @@ from certroa.certificates.candidate import CellBounds
 from certroa.certificates.levels import level_on_sphere_lower_bound
 from certroa.certificates.neural.candidate import NeuralCandidate
 from certroa.certificates.neural.region import NeuralSublevel
-from certroa.certificates.neural.settings import NeuralSettings
 from certroa.certificates.neural.train import Trainer, falsify, sphere_samples
 from certroa.certificates.sep_neighbourhood import lyapunov_matrix, sep_neighbourhood
-from certroa.certificates.verifier import VerifierSettings, verify_level
+from certroa.certificates.verifier import verify_level
 from certroa.errors import ConfigError, VerificationError
 from certroa.regions import Ball, QuadraticSublevel
+from certroa.settings import CertificateSettings, NeuralSettings, VerifierSettings
 
 CEX_PER_CELL = 16
 
@@ -90,7 +91,7 @@ class _Clock:
         return _Ctx()
 
 
-def _verify(system, cand, c, exclude, R, vs, progress=False, rng=None, margins=(1.2, 1.6)):
+def _verify(system, cand, c, exclude, R, vs, progress=False, rng=None, margins=(1.2, 1.6), cell_test=None):
     """Verify level c on a domain box D: first tight boxes around the sampled extent of `{V <= c}` (`level_box`,
     enlarged by each of `margins`), then `[-R, R]^n`.  The verifier proves `V > c` on the faces of D (else the
     verdict says `domain_boundary` and the next box is tried), so each D is sound; a tight D only saves the cells
@@ -100,7 +101,7 @@ def _verify(system, cand, c, exclude, R, vs, progress=False, rng=None, margins=(
     boxes = [level_box(cand, c, R, rng, m) for m in margins] if rng is not None else []
     boxes = [b for b in boxes if b is not None] + [full]
     for lo, hi in boxes:
-        v = verify_level(system, cand, c, exclude=exclude, domain=(lo, hi), settings=vs)
+        v = verify_level(system, cand, c, exclude=exclude, domain=(lo, hi), settings=vs, cell_test=cell_test)
         if progress:  # one line per verifier call: a call can take a while in 4-D / 6-D
             tqdm.write(f"  {system.name} neural verifier: c = {c:.4g}, box half-width <= {float(hi.max()):.3g}: "
                        f"{v.status} ({v.n_cells} cells, {v.time_s:.1f} s)", file=sys.stderr)
@@ -147,8 +148,8 @@ def resolve_exclusion(system, exclude, P: np.ndarray, s: NeuralSettings):
 
         try:
             q = certify_quadratic(system, P, method="neural exclusion (quadratic warm start)",
-                                  rel_tol=s.quadratic_rel_tol,
-                                  settings=VerifierSettings(max_cells=s.quadratic_max_cells))
+                                  settings=CertificateSettings(max_cells=s.quadratic_max_cells,
+                                                               rel_tol=s.quadratic_rel_tol))
             return q, _describe(q, "quadratic")
         except VerificationError:
             choice = "sep"
@@ -200,24 +201,28 @@ def certify_neural(system, **kwargs) -> NeuralSublevel:
         return _certify(system, **kwargs)
 
 
-def _certify(system, *, P=None, exclude=None, verifier: VerifierSettings | None = None,
-             progress: bool = True, curve_path=None, **overrides) -> NeuralSublevel:
+def _certify(system, *, settings: NeuralSettings | None = None, P=None, exclude=None,
+             verifier: VerifierSettings | None = None, cell_test=None, progress: bool = True, curve_path=None,
+             **overrides) -> NeuralSublevel:
     """Train, verify and return the neural base ROA.
 
     Args:
         system: the `System`.
+        settings: `NeuralSettings` (default: the system's `[neural]` settings, `system.settings.neural`).
         P: `(n, n)` quadratic warm start (e.g. the optimised quadratic certificate's P); None: Lyapunov of A.
         exclude: the verified set E the verifier excludes (`resolve_exclusion`): a verified
             `QuadraticSublevel`/`Ball`, "quadratic" (largest verified level set of `x^T P x`), "sep" (the SEP
             neighbourhood), or None (the setting `exclusion`, default "quadratic").
         verifier: `VerifierSettings` of every verifier call (None: defaults with the cell budget
             `verify_max_cells` per call).
+        cell_test: the verifier's cell-test strategy (default: the production one; a region of kind verified
+            needs it).
         progress: tqdm bars while training.
         curve_path: where to save the training curve (`.npz`), or None.
         **overrides: any `NeuralSettings` field.
     """
     torch.set_num_threads(1)
-    s = NeuralSettings.for_system(system, **overrides)
+    s = (settings or NeuralSettings.from_system(system)).override(**overrides)
     if P is None:
         P = lyapunov_matrix(system.A, np.eye(system.n))
     t_ex = time.perf_counter()
@@ -251,7 +256,7 @@ def _certify(system, *, P=None, exclude=None, verifier: VerifierSettings | None 
                             "states": int(X.shape[0])})
             clock.stop()
         else:
-            verdict, box = _verify(system, cand, c_try, exclude, s.R, vs, progress, rng)
+            verdict, box = _verify(system, cand, c_try, exclude, s.R, vs, progress, rng, cell_test=cell_test)
             clock.stop()
             history.append({"round": rnd, "c_star": c_lb, "c_star_upper": c_ub, "c_try": c_try,
                             "status": verdict.status,
@@ -260,7 +265,7 @@ def _certify(system, *, P=None, exclude=None, verifier: VerifierSettings | None 
             if verdict.verified or last:
                 break
             X = _cex_states(verdict, rng, CEX_PER_CELL)
-            if X.size == 0:  # nothing to learn from (e.g. the time limit hit before any failing cell)
+            if X.size == 0:  # nothing to learn from (e.g. the budget ran out before any failing cell)
                 break
         trainer.add_counterexamples(X)
         with clock("train"):
@@ -273,7 +278,7 @@ def _certify(system, *, P=None, exclude=None, verifier: VerifierSettings | None 
         lo_c, hi_c = min(_level_inside(cand, exclude, rng), 0.5 * c_try), c_try
         for _ in range(s.levels):
             mid = 0.5 * (lo_c + hi_c)
-            v, vbox = _verify(system, cand, mid, exclude, s.R, vs, progress, rng)
+            v, vbox = _verify(system, cand, mid, exclude, s.R, vs, progress, rng, cell_test=cell_test)
             history.append({"round": "bisection", "c": mid, "status": v.status, "reason": v.reason,
                             "cells": v.n_cells, "time_s": v.time_s, "box": float(vbox[1].max())})
             if v.verified:
@@ -281,7 +286,7 @@ def _certify(system, *, P=None, exclude=None, verifier: VerifierSettings | None 
             else:
                 hi_c = mid
         if best is None and lo_c > 0:  # the start itself (a guess from samples: verified like any level)
-            v, vbox = _verify(system, cand, lo_c, exclude, s.R, vs, progress, rng)
+            v, vbox = _verify(system, cand, lo_c, exclude, s.R, vs, progress, rng, cell_test=cell_test)
             history.append({"round": "bisection start", "c": lo_c, "status": v.status, "reason": v.reason,
                             "cells": v.n_cells, "time_s": v.time_s, "box": float(vbox[1].max())})
             best_c, best = (lo_c, v) if v.verified else (0.0, None)
@@ -303,10 +308,13 @@ def _certify(system, *, P=None, exclude=None, verifier: VerifierSettings | None 
                 "exclude": exclusion_info, "exclusion_time_s": t_ex,
                 "train_time_s": clock.wall["train"], "verify_time_s": clock.wall["verify"],
                 "train_cpu_s": clock.cpu["train"], "verify_cpu_s": clock.cpu["verify"],
-                "history": history, "settings": s.as_dict(), "verdict": final.evidence()}
+                "history": history, "settings": s.to_dict(), "verdict": final.evidence()}
     lo, hi = box if best is not None else (-s.R * np.ones(system.n), s.R * np.ones(system.n))
     evidence["domain_box"] = [np.asarray(lo).tolist(), np.asarray(hi).tolist()]
-    if best is not None:
+    if best is not None and best.proven:
         return NeuralSublevel(net, best_c, lo, hi, name=f"{system.name}_neural", evidence=evidence)
+    if best is not None:  # verified only by a test's cell-test strategy: its claim, proving nothing
+        return NeuralSublevel(net, best_c, lo, hi, name=f"{system.name}_neural", kind="reference",
+                              status="inconclusive", evidence={**evidence, "strategy": best.strategy})
     return NeuralSublevel(net, c_lb, lo, hi, name=f"{system.name}_neural", kind="reference",
                           status=verdict.status, evidence=evidence)

@@ -23,7 +23,7 @@ import torch
 from tqdm.auto import tqdm
 
 from certroa.certificates.neural.network import LyapunovNet
-from certroa.certificates.neural.settings import NeuralSettings
+from certroa.settings import NeuralSettings
 
 
 def ball_samples(rng: np.random.Generator, m: int, n: int, R: float) -> np.ndarray:

@@ -2,16 +2,13 @@
 
 from __future__ import annotations
 
-from dataclasses import fields
-
-from certroa.certificates.neural import NeuralSettings, certify_neural
+from certroa.certificates.neural import certify_neural
 from certroa.pipeline.methods.output import MethodOutput
 
 
 def run_neural(system, config, context) -> MethodOutput:
     """Neural certificate warm-started from (and excluding) a verified quadratic certificate of this run."""
-    overrides = config.stage_overrides("neural", {f.name for f in fields(NeuralSettings)})
-    st = NeuralSettings.for_system(system, **overrides)
+    st = config.settings.neural
     # warm start from a verified quadratic certificate of this run (paper: from the quadratic V); which one
     # is the setting `warm_start` (optimised by default)
     q = context["regions"].get(st.warm_start)
@@ -19,9 +16,9 @@ def run_neural(system, config, context) -> MethodOutput:
     # the quadratic stage already proved the largest level of x^T P x: reuse it as the exclusion set
     # instead of letting certify_neural certify the same set a second time
     exclude = q if P is not None and st.exclusion == "quadratic" else None
-    region = certify_neural(system, P=P, exclude=exclude, progress=config.progress, **overrides)
+    region = certify_neural(system, settings=st, P=P, exclude=exclude, progress=config.run.progress)
     region.name = "neural"
     ev = region.evidence
     summary = {k: ev[k] for k in ("level", "c_star", "R", "cells") if k in ev}
     summary["warm_start"] = st.warm_start if P is not None else "lyapunov(A)"
-    return MethodOutput(region=region, summary=summary, settings=st.as_dict())
+    return MethodOutput(region=region, summary=summary, settings=st.to_dict())

@@ -3,12 +3,11 @@
 from __future__ import annotations
 
 import sys
-from dataclasses import fields
 
 import numpy as np
 from tqdm.auto import tqdm
 
-from certroa.active import ExpansionSettings, expand
+from certroa.active import expand
 from certroa.certificates import sep_neighbourhood
 from certroa.evaluation import evaluate_region, slices_of
 from certroa.pipeline.methods.output import MethodOutput
@@ -45,7 +44,7 @@ def choose_core(system, regions: dict, seed: int = 0, samples: int = 5_000):
 def _query_bar(system, st, config):
     """`(callback, bar)`: a tqdm bar over the query budget, updated after every expansion round."""
     bar = tqdm(total=int(st.budget), desc=f"{system.name}: expansion queries", leave=False, file=sys.stderr,
-               disable=not config.progress)
+               disable=not config.run.progress)
 
     def update(row):
         bar.n = int(row["queries_used"])
@@ -59,9 +58,8 @@ def _query_bar(system, st, config):
 
 def run_proposed(system, config, context) -> MethodOutput:
     """Grow the best verified core of this run (`choose_core`) with oracle queries; the LCB readout."""
-    core_name, core = choose_core(system, context["regions"], seed=int(config.seed))
-    known = {f.name for f in fields(ExpansionSettings)}
-    st = ExpansionSettings.from_system(system, **config.stage_overrides("expansion", known))
+    core_name, core = choose_core(system, context["regions"], seed=int(config.run.seed))
+    st = config.settings.expansion
     update, bar = _query_bar(system, st, config)
     try:
         res = expand(system, core, context["oracle"], st, progress=update)

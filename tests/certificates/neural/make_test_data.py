@@ -18,10 +18,10 @@ from pathlib import Path
 import numpy as np
 
 import certroa
+from certroa.certificates import VerifierSettings, verify_level
 from certroa.certificates.neural import NeuralCandidate, NeuralSettings, NeuralSublevel, Trainer, certify_neural
 from certroa.certificates.neural.train import sphere_samples
 from certroa.certificates.sep_neighbourhood import lyapunov_matrix, sep_neighbourhood
-from certroa.certificates.verifier import VerifierSettings, verify_level
 
 OUT = Path(__file__).resolve().parents[2] / "data"
 RADIUS = {"case1": 0.5, "case2": 0.3, "case3": 0.2}
@@ -29,7 +29,7 @@ RADIUS = {"case1": 0.5, "case2": 0.3, "case3": 0.2}
 
 def warm_only(name: str) -> NeuralSublevel | None:
     system, R = certroa.load_case(name), RADIUS[name]
-    s = NeuralSettings.for_system(system, R=R, widths=(8, 8), warm_steps=400, samples=4096, seed=0)
+    s = NeuralSettings.from_system(system, R=R, widths=(8, 8), warm_steps=400, samples=4096, seed=0)
     net = Trainer(system, s, lyapunov_matrix(system.A, np.eye(system.n)), progress=False).net.arrays()
     cand = NeuralCandidate(net)
     c = 0.9 * float(cand.value(sphere_samples(np.random.default_rng(0), 20000, system.n, R)).min())
@@ -42,7 +42,7 @@ def warm_only(name: str) -> NeuralSublevel | None:
     return NeuralSublevel(net, c, lo, hi, name=f"{name}_neural_test", evidence={"level": c, "R": R, "widths": [8, 8]})
 
 
-TEST_TIME = 25.0
+TEST_CELLS = 2_000_000  # the budget tests/certificates/neural/test_neural_soundness.py re-verifies with
 
 
 def from_run(name: str, path: str) -> NeuralSublevel | None:
@@ -56,7 +56,7 @@ def from_run(name: str, path: str) -> NeuralSublevel | None:
     for f in (1.0, 0.8, 0.6, 0.4):
         c = f * run.c
         v = verify_level(system, cand, c, exclude=E, domain=(run.lo, run.hi),
-                         settings=VerifierSettings(roundoff=1e-9, time_limit=TEST_TIME))
+                         settings=VerifierSettings(roundoff=1e-9, max_cells=TEST_CELLS))
         print(name, f, c, v.status, v.reason, v.n_cells, v.time_s)
         if v.verified:
             _, desc = resolve_exclusion(system, E, None, NeuralSettings())

@@ -20,7 +20,7 @@ DATA = Path(__file__).resolve().parents[2] / "data"
 def test_quadratic_exclusion_is_a_verified_set_larger_than_the_sep_neighbourhood(cases, rng):
     system = cases["case1"]
     P = lyapunov_matrix(system.A, np.eye(system.n))
-    s = NeuralSettings.for_system(system, quadratic_max_cells=500_000)
+    s = NeuralSettings.from_system(system, quadratic_max_cells=500_000)
     E, info = resolve_exclusion(system, None, P, s)  # default setting: "quadratic"
     assert isinstance(E, QuadraticSublevel) and E.kind == "verified" and info["how"] == "quadratic"
     assert np.allclose(np.asarray(info["P"]), E.P) and info["c"] == E.c
@@ -32,7 +32,7 @@ def test_quadratic_exclusion_is_a_verified_set_larger_than_the_sep_neighbourhood
 
 def test_sep_and_given_exclusions_and_bad_choices(cases):
     system = cases["case1"]
-    s = NeuralSettings.for_system(system)
+    s = NeuralSettings.from_system(system)
     E, info = resolve_exclusion(system, "sep", None, s)
     assert info["how"] == "sep" and E.kind == "verified"
     E2, info2 = resolve_exclusion(system, E, None, s)
@@ -40,11 +40,11 @@ def test_sep_and_given_exclusions_and_bad_choices(cases):
     with pytest.raises(ConfigError):
         resolve_exclusion(system, "nearby", None, s)
     with pytest.raises(ConfigError):
-        NeuralSettings.for_system(system, exclusion="nearby")
+        NeuralSettings.from_system(system, exclusion="nearby")
     with pytest.raises(ConfigError, match="warm_start"):
-        NeuralSettings.for_system(system, warm_start="optimised")
+        NeuralSettings.from_system(system, warm_start="optimised")
     with pytest.raises(ConfigError, match="verify_max_cells"):  # budgets are cells, never seconds
-        NeuralSettings.for_system(system, verify_max_cells=0)
+        NeuralSettings.from_system(system, verify_max_cells=0)
 
 
 def test_load_region_finds_neural_sublevel_without_prior_import():
@@ -55,8 +55,8 @@ def test_load_region_finds_neural_sublevel_without_prior_import():
 
 
 def test_certify_neural_default_path_excludes_the_quadratic_certificate_and_reverifies(cases):
+    from certroa.certificates import VerifierSettings, verify_level
     from certroa.certificates.neural import NeuralCandidate, certify_neural
-    from certroa.certificates.verifier import VerifierSettings, verify_level
 
     system = cases["case1"]
     region = certify_neural(system, R=0.5, widths=(8, 8), steps=200, warm_steps=150, samples=1024,
@@ -77,9 +77,9 @@ def test_tight_domain_box_is_proven_or_replaced(cases):
     # level_box's box contains the set and is proven; at the full level (the set touches the sphere) level_box
     # gives none and _verify uses [-R, R]^n
     import certroa
+    from certroa.certificates import VerifierSettings, verify_level
     from certroa.certificates.neural import NeuralCandidate
     from certroa.certificates.neural.certify import _verify, level_box
-    from certroa.certificates.verifier import VerifierSettings, verify_level
 
     system = cases["case1"]
     region = certroa.load_region(DATA / "neural_case1_R1.npz")

@@ -36,9 +36,9 @@ def test_verified_kind_needs_verified_status():
 
 def test_settings_from_case_table_and_errors(cases):
     system = cases["case1"]
-    s = NeuralSettings.for_system(system, R=0.7, widths=[4, 4])
+    s = NeuralSettings.from_system(system, R=0.7, widths=[4, 4])
     assert s.R == 0.7 and s.widths == (4, 4)
     with pytest.raises(ConfigError, match="unknown"):
-        NeuralSettings.for_system(system, radius=0.5)
+        NeuralSettings.from_system(system, radius=0.5)
     with pytest.raises(ConfigError):
         NeuralSettings(R=-1.0)

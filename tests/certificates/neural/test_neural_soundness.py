@@ -11,10 +11,9 @@ import numpy as np
 import pytest
 
 import certroa
-from certroa.certificates import QuadraticCandidate, sep_neighbourhood
+from certroa.certificates import QuadraticCandidate, VerifierSettings, sep_neighbourhood, verify_level
 from certroa.certificates.neural import NeuralCandidate, NeuralSublevel
 from certroa.certificates.neural.network import NetworkArrays
-from certroa.certificates.verifier import VerifierSettings, verify_level
 from certroa.oracle import SimulationOracle
 from certroa.regions import QuadraticSublevel
 

@@ -8,21 +8,21 @@ are multiples of the case's evaluation window half-width `w` (`System.evaluation
 
 from __future__ import annotations
 
-from dataclasses import asdict, dataclass
+from dataclasses import dataclass
+from typing import ClassVar
 
-from certroa.errors import ConfigError
-from certroa.stage_table import stage_table
+from certroa.settings.base import Settings, ranged
 
 
 @dataclass(frozen=True)
-class ExpansionSettings:
+class ExpansionSettings(Settings):
     """Settings of the GP expansion loop, the UGFS explorer and the LCB readout.
 
     Attributes:
         beta, gamma: LCB readout `mu - beta sigma >= gamma` (paper presets 3, 0.9).
         n_archive (N_a), n_probes (N_m), q, xi, eps_sigma, d_div: UGFS presets of Section III-D.
         alpha: fixed GP observation noise = soft-label margin of eq. (gpmean).  It decides most of the
-            outcome (issue 6, pitfall 5): small alpha lets oracle labels dominate the pseudo-labels and
+            outcome: small alpha lets oracle labels dominate the pseudo-labels and
             lets sigma collapse near data.  1e-4 is the default (best in Case I of the sensitivity study in
             `benchmarks/results/expansion.md`); the 4-D and 6-D cases did better with 1e-5.
         batch (N_b): oracle queries per round.
@@ -61,74 +61,48 @@ class ExpansionSettings:
         seed: seeds every random step of the loop.
     """
 
-    beta: float = 3.0
-    gamma: float = 0.9
-    n_archive: int = 50
-    n_probes: int = 40
-    q: float = 0.1
-    xi: float = 0.85
-    eps_sigma: float = 0.05
-    d_div: float = 0.15
-    alpha: float = 1e-4
-    batch: int = 5
-    n_traj: int = 150
-    q_s: int = 2
-    min_rounds: int = 1
-    iterations: int = 25
-    n_init_probes: int = 2000
-    slice_probes: float = 0.5
-    budget: int = 220
-    domain_scale: float = 1.0
-    n_core: int = 30
-    n_far: int = 40
-    far_scale: float = 1.5
-    thin_radius: float = 0.03
-    max_points: int = 1500
-    lengthscale_bounds: tuple[float, float] = (0.02, 1.0)
-    outputscale_bounds: tuple[float, float] = (0.05, 4.0)
-    fit_iters: int = 60
-    fit_lr: float = 0.05
-    readout_base: int = 32
-    readout_depth: int = 3
-    history_every: int = 1
-    readout_max_depth: int = 14
+    table: ClassVar[str] = "expansion"
+
+    beta: float = ranged(3.0, gt=0)
+    gamma: float = ranged(0.9, gt=0, lt=1)
+    n_archive: int = ranged(50, ge=2)
+    n_probes: int = ranged(40, gt=0)
+    q: float = ranged(0.1, gt=0)
+    xi: float = ranged(0.85, gt=0, lt=1)
+    eps_sigma: float = ranged(0.05, gt=0)
+    d_div: float = ranged(0.15, ge=0)
+    alpha: float = ranged(1e-4, gt=0)
+    batch: int = ranged(5, gt=0)
+    n_traj: int = ranged(150, ge=0)
+    q_s: int = ranged(2, gt=0)
+    min_rounds: int = ranged(1, ge=0)
+    iterations: int = ranged(25, gt=0)
+    n_init_probes: int = ranged(2000, ge=0)
+    slice_probes: float = ranged(0.5, ge=0, le=1)
+    budget: int = ranged(220, gt=0)
+    domain_scale: float = ranged(1.0, gt=0)
+    n_core: int = ranged(30, ge=0)
+    n_far: int = ranged(40, ge=0)
+    far_scale: float = ranged(1.5, gt=0)
+    thin_radius: float = ranged(0.03, ge=0)
+    max_points: int = ranged(1500, gt=0)
+    lengthscale_bounds: tuple[float, float] = ranged((0.02, 1.0), gt=0)
+    outputscale_bounds: tuple[float, float] = ranged((0.05, 4.0), gt=0)
+    fit_iters: int = ranged(60, gt=0)
+    fit_lr: float = ranged(0.05, gt=0)
+    readout_base: int = ranged(32, gt=0)
+    readout_depth: int = ranged(3, ge=0)
+    history_every: int = ranged(1, gt=0)
+    readout_max_depth: int = ranged(14, ge=0)
     seed: int = 0
 
-    def __post_init__(self):
-        pos = ("beta", "alpha", "n_archive", "n_probes", "q", "xi", "eps_sigma", "batch", "q_s", "iterations",
-               "budget", "domain_scale", "far_scale", "fit_iters", "fit_lr", "max_points", "readout_base",
-               "history_every")
-        for name in pos:
-            if not getattr(self, name) > 0:
-                raise ConfigError(f"ExpansionSettings.{name} must be > 0, got {getattr(self, name)!r}")
-        for name in ("d_div", "thin_radius", "n_traj", "n_core", "n_far", "min_rounds", "n_init_probes",
-                     "readout_depth", "readout_max_depth"):
-            if getattr(self, name) < 0:
-                raise ConfigError(f"ExpansionSettings.{name} must be >= 0, got {getattr(self, name)!r}")
-        if not 0 <= self.slice_probes <= 1:
-            raise ConfigError(f"ExpansionSettings.slice_probes is a fraction in [0, 1], got {self.slice_probes}")
-        if not 0 < self.gamma < 1:
-            raise ConfigError(f"gamma is a membership level of a 0/1 label; need 0 < gamma < 1, got {self.gamma}")
-        if not 0 < self.xi < 1:
-            raise ConfigError(f"xi is a contraction coefficient; need 0 < xi < 1, got {self.xi}")
-        if self.n_archive < 2:
-            raise ConfigError("n_archive must be >= 2 (the bandwidth divides by N_a - 1)")
+    def _relations(self) -> list[str]:
+        out = []
         if self.far_scale <= self.domain_scale:
-            raise ConfigError(f"far_scale ({self.far_scale}) must exceed domain_scale ({self.domain_scale}) so the "
-                              "pseudo-negatives lie outside the search domain")
+            out.append(f"far_scale ({self.far_scale}) must exceed domain_scale ({self.domain_scale}) so the "
+                       "pseudo-negatives lie outside the search domain")
         for name in ("lengthscale_bounds", "outputscale_bounds"):
             lo, hi = getattr(self, name)
-            if not 0 < lo < hi:
-                raise ConfigError(f"{name} must be (lo, hi) with 0 < lo < hi, got {(lo, hi)}")
-
-    @classmethod
-    def from_system(cls, system, **overrides) -> "ExpansionSettings":
-        """Defaults, then the case file's `[expansion]` table, then `overrides`."""
-        table = stage_table(system, "expansion", cls, overrides)
-        for name in ("lengthscale_bounds", "outputscale_bounds"):
-            if name in table:
-                table[name] = tuple(table[name])
-        return cls(**table)
-
-    def to_dict(self) -> dict:
-        return {k: (list(v) if isinstance(v, tuple) else v) for k, v in asdict(self).items()}
+            if not lo < hi:
+                out.append(f"{name} must be (lo, hi) with lo < hi, got {(lo, hi)}")
+        return out

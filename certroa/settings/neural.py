@@ -1,19 +1,20 @@
 """Settings of the neural certificate (training, verification ball, CEGIS), with the paper presets.
 
-A case file may override any field in its `[neural]` table (`System.settings["neural"]`); explicit keyword
-arguments to `NeuralSettings.for_system` win over the case file.
+A case file may set any field in its `[neural]` table (`System.settings.neural`); explicit keyword arguments
+to `certify_neural` or `NeuralSettings.from_system` win over the case file.
 """
 
 from __future__ import annotations
 
-from dataclasses import asdict, dataclass, replace
+from dataclasses import dataclass
+from typing import ClassVar, Literal
 
-from certroa.errors import ConfigError
-from certroa.stage_table import stage_table
+from certroa.settings.base import Settings, ranged
+from certroa.settings.certificate import MAX_CELLS
 
 
 @dataclass(frozen=True)
-class NeuralSettings:
+class NeuralSettings(Settings):
     """Every number that changes the neural certificate.
 
     Attributes:
@@ -54,62 +55,34 @@ class NeuralSettings:
             `exclude=`.
     """
 
-    widths: tuple[int, ...] = (16, 16)
-    out: int | None = None
-    eps: float = 1e-3
-    R: float = 0.5
+    table: ClassVar[str] = "neural"
+
+    widths: tuple[int, ...] = ranged((16, 16), ge=1)
+    out: int | None = ranged(None, ge=1)
+    eps: float = ranged(1e-3, gt=0)
+    R: float = ranged(0.5, gt=0)
     seed: int = 0
-    samples: int = 8192
-    sphere_samples: int = 1024
-    resample: int = 100
-    warm_steps: int = 300
-    steps: int = 1500
-    lr: float = 3e-3
-    rate: float = 0.02
-    fill: float = 0.02
-    temperature: float = 0.05
-    collar: float = 0.1
-    cegis_rounds: int = 6
-    cex_weight: float = 4.0
-    falsify_samples: int = 200_000
-    levels: int = 12
-    sphere_cells: int = 40_000
-    sphere_bound_max_n: int = 3
-    verify_max_cells: int = 300_000
-    exclusion: str = "quadratic"
-    quadratic_max_cells: int = 1_000_000
-    quadratic_rel_tol: float = 0.1
-    warm_start: str = "quadratic"
+    samples: int = ranged(8192, ge=1)
+    sphere_samples: int = ranged(1024, ge=1)
+    resample: int = ranged(100, ge=1)
+    warm_steps: int = ranged(300, ge=0)
+    steps: int = ranged(1500, ge=0)
+    lr: float = ranged(3e-3, gt=0)
+    rate: float = ranged(0.02, ge=0)
+    fill: float = ranged(0.02, ge=0)
+    temperature: float = ranged(0.05, gt=0)
+    collar: float = ranged(0.1, ge=0)
+    cegis_rounds: int = ranged(6, ge=0)
+    cex_weight: float = ranged(4.0, ge=0)
+    falsify_samples: int = ranged(200_000, ge=0)
+    levels: int = ranged(12, ge=0)
+    sphere_cells: int = ranged(40_000, ge=1)
+    sphere_bound_max_n: int = ranged(3, ge=0)
+    verify_max_cells: int = ranged(300_000, ge=1)
+    exclusion: Literal["quadratic", "sep"] = "quadratic"
+    quadratic_max_cells: int = ranged(MAX_CELLS, ge=1)
+    quadratic_rel_tol: float = ranged(0.1, gt=0)
+    warm_start: Literal["quadratic", "lqr"] = "quadratic"
 
-    def __post_init__(self):
-        if not self.widths or min(self.widths) < 1:
-            raise ConfigError(f"neural.widths must be positive integers, got {self.widths}")
-        for name in ("eps", "R", "lr", "temperature"):
-            if not getattr(self, name) > 0:
-                raise ConfigError(f"neural.{name} must be > 0, got {getattr(self, name)}")
-        if self.warm_start not in ("quadratic", "lqr"):
-            raise ConfigError(f"neural.warm_start must be 'quadratic' or 'lqr', got {self.warm_start!r}")
-        if self.exclusion not in ("quadratic", "sep"):
-            raise ConfigError(f"neural.exclusion must be 'quadratic' or 'sep', got {self.exclusion!r}")
-        if not (self.verify_max_cells >= 1 and self.quadratic_max_cells >= 1 and self.quadratic_rel_tol > 0):
-            raise ConfigError("neural.verify_max_cells, neural.quadratic_max_cells must be >= 1 and "
-                              "neural.quadratic_rel_tol > 0")
-        for name in ("samples", "sphere_samples", "resample"):
-            if getattr(self, name) < 1:
-                raise ConfigError(f"neural.{name} must be >= 1, got {getattr(self, name)}")
-        for name in ("warm_steps", "steps", "cegis_rounds", "levels"):
-            if getattr(self, name) < 0:
-                raise ConfigError(f"neural.{name} must be >= 0, got {getattr(self, name)}")
-        if self.rate < 0 or self.fill < 0 or self.cex_weight < 0 or self.collar < 0:
-            raise ConfigError("neural.rate, neural.fill, neural.cex_weight and neural.collar must be >= 0")
-
-    @classmethod
-    def for_system(cls, system, **overrides) -> "NeuralSettings":
-        """Defaults, then the case file's `[neural]` table, then `overrides`."""
-        table = stage_table(system, "neural", cls, overrides)
-        if "widths" in table:
-            table["widths"] = tuple(int(w) for w in table["widths"])
-        return replace(cls(), **table)
-
-    def as_dict(self) -> dict:
-        return asdict(self)
+    def _relations(self) -> list[str]:
+        return [] if self.widths else ["widths must name at least one hidden layer, e.g. [16, 16]"]

@@ -18,17 +18,20 @@ so T_max is 140-190 s (case1 142 s, case2 164 s, case3 182 s with the default sa
 from __future__ import annotations
 
 import math
-from dataclasses import asdict, dataclass, fields, replace
+from dataclasses import dataclass, replace
+from typing import ClassVar, Literal, get_args
 
 import numpy as np
 
 from certroa.errors import ConfigError
+from certroa.settings.base import Settings, ranged
 
-BACKENDS = ("torch", "numpy")
+Backend = Literal["torch", "numpy"]
+BACKENDS = get_args(Backend)
 
 
 @dataclass(frozen=True)
-class OracleSettings:
+class OracleSettings(Settings):
     """Settings of the simulation oracle (all written into every result as `settings`).
 
     Attributes:
@@ -42,28 +45,21 @@ class OracleSettings:
         backend: vector-field evaluator of the batch: `torch` (CPU, one thread; fastest measured) or `numpy`.
     """
 
-    rho_max: float = 5.0
-    eps_s: float = 0.05
-    t_max: float | None = None
-    t_max_safety: float = 10.0
-    rtol: float = 1e-7
-    atol: float = 1e-9
-    max_steps: int = 200_000
-    backend: str = "torch"
+    table: ClassVar[str] = "oracle"
 
-    def __post_init__(self):
-        if not (self.rho_max > 0 and self.eps_s > 0 and self.eps_s < self.rho_max):
-            raise ConfigError(f"need 0 < eps_s < rho_max, got eps_s={self.eps_s}, rho_max={self.rho_max}")
-        if self.t_max is not None and not self.t_max > 0:
-            raise ConfigError(f"t_max must be positive (or None for the decay-rate rule), got {self.t_max}")
-        if not self.t_max_safety >= 1:
-            raise ConfigError(f"t_max_safety must be >= 1, got {self.t_max_safety}")
-        if not (0 < self.rtol < 1 and self.atol > 0):
-            raise ConfigError(f"need 0 < rtol < 1 and atol > 0, got rtol={self.rtol}, atol={self.atol}")
-        if int(self.max_steps) < 1:
-            raise ConfigError(f"max_steps must be >= 1, got {self.max_steps}")
-        if self.backend not in BACKENDS:
-            raise ConfigError(f"backend must be one of {BACKENDS}, got {self.backend!r}")
+    rho_max: float = ranged(5.0, gt=0)
+    eps_s: float = ranged(0.05, gt=0)
+    t_max: float | None = ranged(None, gt=0)
+    t_max_safety: float = ranged(10.0, ge=1)
+    rtol: float = ranged(1e-7, gt=0, lt=1)
+    atol: float = ranged(1e-9, gt=0)
+    max_steps: int = ranged(200_000, ge=1)
+    backend: Backend = "torch"
+
+    def _relations(self) -> list[str]:
+        if not self.eps_s < self.rho_max:
+            return [f"need eps_s < rho_max, got eps_s={self.eps_s}, rho_max={self.rho_max}"]
+        return []
 
     @classmethod
     def paper(cls) -> "OracleSettings":
@@ -71,19 +67,9 @@ class OracleSettings:
         return cls(rho_max=5.0, eps_s=0.05)
 
     @classmethod
-    def from_dict(cls, table: dict) -> "OracleSettings":
-        """From a case file's `[oracle]` table (or a results file); unknown keys are an error."""
-        names = {f.name for f in fields(cls)}
-        unknown = set(table) - names
-        if unknown:
-            raise ConfigError(f"[oracle]: unknown key(s) {sorted(unknown)}; allowed: {sorted(names)}")
-        return cls(**table)
-
-    @classmethod
-    def for_system(cls, system, **overrides) -> "OracleSettings":
-        """The case file's `[oracle]` table (if any) with `overrides` on top, resolved for `system`."""
-        base = cls.from_dict(dict(getattr(system, "settings", {}).get("oracle", {})))
-        return replace(base, **overrides).resolved(system)
+    def from_system(cls, system, **overrides) -> "OracleSettings":
+        """The system's `[oracle]` settings with `overrides` on top, resolved for `system` (concrete `t_max`)."""
+        return super().from_system(system, **overrides).resolved(system)
 
     def t_max_rule(self, system) -> float:
         """T_max from the module docstring's rule for `system` (seconds)."""
@@ -102,6 +88,3 @@ class OracleSettings:
         if self.t_max is not None:
             return self
         return replace(self, t_max=float(self.t_max_rule(system)))
-
-    def to_dict(self) -> dict:
-        return asdict(self)
