@@ -17,18 +17,21 @@ _TWO_PI = 2.0 * np.pi
 _HALF_PI = 0.5 * np.pi
 
 
-def _down(v: np.ndarray, ulps: int = 1) -> np.ndarray:
+def round_down(v: np.ndarray, ulps: int = 1) -> np.ndarray:
     """v moved `ulps` units in the last place toward -inf (infinities unchanged)."""
     with np.errstate(invalid="ignore"):
         out = v - ulps * np.spacing(np.abs(v))
     return np.where(np.isfinite(v), out, v)
 
 
-def _up(v: np.ndarray, ulps: int = 1) -> np.ndarray:
+def round_up(v: np.ndarray, ulps: int = 1) -> np.ndarray:
     """v moved `ulps` units in the last place toward +inf (infinities unchanged)."""
     with np.errstate(invalid="ignore"):
         out = v + ulps * np.spacing(np.abs(v))
     return np.where(np.isfinite(v), out, v)
+
+
+_down, _up = round_down, round_up  # short names for the formulas below
 
 
 class Interval:

@@ -6,7 +6,7 @@ from soundness import assert_sound
 
 import certroa
 from certroa.certificates import QuadraticCandidate, lqr_matrix, sep_neighbourhood, verify_level
-from certroa.certificates.certificate import pull_back_quadratic, pulled_back_region, push_exclusion
+from certroa.certificates.quadratic import pull_back_quadratic, pulled_back_region, push_exclusion
 from certroa.errors import ModelError
 from certroa.systems.transform import inverse_error, linear_change, to_x, to_y
 

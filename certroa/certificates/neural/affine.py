@@ -36,7 +36,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from certroa.certificates.neural.bounds import _tanh_dd, forward, multiplier_candidates
+from certroa.certificates.neural.bounds import forward, multiplier_candidates, tanh_dd
 from certroa.certificates.neural.network import NetworkArrays
 from certroa.systems.interval import Interval
 
@@ -161,9 +161,9 @@ def _range(u: Aff, w: np.ndarray) -> Interval:
 
 
 def tanh(u: Aff, w: np.ndarray) -> Aff:
-    """tanh(u): phi' = 1 - t^2, |phi''| = |tanh''| bounded on the range (`bounds._tanh_dd`)."""
+    """tanh(u): phi' = 1 - t^2, |phi''| = |tanh''| bounded on the range (`bounds.tanh_dd`)."""
     t = np.tanh(u.c)
-    curv = _tanh_dd(_range(u, w).tanh()).mag
+    curv = tanh_dd(_range(u, w).tanh()).mag
     return _apply(u, w, t, 1.0 - t * t, curv)
 
 

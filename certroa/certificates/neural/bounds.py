@@ -29,7 +29,9 @@ from dataclasses import dataclass
 import numpy as np
 
 from certroa.certificates.neural.network import NetworkArrays
-from certroa.systems.interval import Interval, _down, _up
+from certroa.systems.interval import Interval
+from certroa.systems.interval import round_down as _down
+from certroa.systems.interval import round_up as _up
 
 _EPS = np.finfo(np.float64).eps
 _TINY = 1e-300
@@ -62,7 +64,7 @@ def _isum(X: Interval, axis: int) -> Interval:
     return Interval(_down(np.sum(X.lo, axis=axis) - err_lo), _up(np.sum(X.hi, axis=axis) + err_hi))
 
 
-def _tanh_dd(t: Interval) -> Interval:
+def tanh_dd(t: Interval) -> Interval:
     """Enclosure of `q(t) = -2 t (1 - t^2)` (= tanh''(z) with t = tanh(z)) over `t`."""
     def q(v):
         p = Interval(v, v)
@@ -109,7 +111,7 @@ def forward(net: NetworkArrays, lo: np.ndarray, hi: np.ndarray, second: bool = T
         s1 = Interval(np.maximum(s1.lo, 0.0), np.minimum(s1.hi, 1.0))
         J = Interval(s1.lo[:, :, None], s1.hi[:, :, None]) * Jz
         if second:
-            s2 = _tanh_dd(a)
+            s2 = tanh_dd(a)
             outer = Interval(Jz.lo[:, :, :, None], Jz.hi[:, :, :, None]) * Interval(Jz.lo[:, :, None, :],
                                                                                    Jz.hi[:, :, None, :])
             H = Interval(s2.lo[:, :, None, None], s2.hi[:, :, None, None]) * outer

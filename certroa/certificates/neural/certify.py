@@ -44,6 +44,7 @@ from certroa.certificates.levels import level_on_sphere_lower_bound
 from certroa.certificates.neural.candidate import NeuralCandidate
 from certroa.certificates.neural.region import NeuralSublevel
 from certroa.certificates.neural.train import Trainer, falsify, sphere_samples
+from certroa.certificates.quadratic import certify_quadratic
 from certroa.certificates.sep_neighbourhood import lyapunov_matrix, sep_neighbourhood
 from certroa.certificates.verifier import verify_level
 from certroa.errors import ConfigError, VerificationError
@@ -144,8 +145,6 @@ def resolve_exclusion(system, exclude, P: np.ndarray, s: NeuralSettings):
     if isinstance(choice, (QuadraticSublevel, Ball)):
         return choice, _describe(choice, "given")
     if choice == "quadratic":
-        from certroa.certificates.certificate import certify_quadratic
-
         try:
             q = certify_quadratic(system, P, method="neural exclusion (quadratic warm start)",
                                   settings=CertificateSettings(max_cells=s.quadratic_max_cells,

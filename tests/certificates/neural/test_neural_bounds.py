@@ -83,7 +83,7 @@ def test_tanh_second_derivative_enclosure():
     t = np.tanh(z)
     q = -2 * t * (1 - t * t)
     for a, b in [(-4, 4), (0.5, 0.8), (-0.9, -0.3), (1.0, 3.0), (-0.1, 0.2)]:
-        iv = nb._tanh_dd(nb.Interval(np.tanh(np.array([a])), np.tanh(np.array([b]))))
+        iv = nb.tanh_dd(nb.Interval(np.tanh(np.array([a])), np.tanh(np.array([b]))))
         sel = (z >= a) & (z <= b)
         assert iv.lo[0] <= q[sel].min() and q[sel].max() <= iv.hi[0]
         assert iv.hi[0] - iv.lo[0] <= (q[sel].max() - q[sel].min()) + 1e-3

@@ -1,7 +1,7 @@
 """Optimised quadratic baseline (cvxpy + clarabel): choose P to enlarge `{x^T P x <= 1}`, then verify.
 
 Proposing is not proving: the SDP below only *proposes* P from samples; the level is then proven by the
-verifier (`certificate.certify_quadratic`).  Round k, from a P_k normalised so that its sampled decrease
+verifier (`certify.certify_quadratic`).  Round k, from a P_k normalised so that its sampled decrease
 level is 1 (`sampled_level`):
 
     minimise   trace(P)                                       (enlarges every axis of the ellipsoid)

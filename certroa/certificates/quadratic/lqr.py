@@ -4,7 +4,7 @@ Variant used (named in results): `lyap`, `A^T P + P A = -Q` (`control.lyap(A.T, 
 The Riccati solution of `control.lqr` / `control.care` is *not* offered: it satisfies
 `A^T P + P A = P B R^-1 B^T P - Q`, which is indefinite for the uncontrolled A (checked on Case II: two
 negative eigenvalues), so its V does not decrease along the open-loop system the ROA is about.
-The level is then the largest one the verifier proves (`certificate.certify_quadratic`).
+The level is then the largest one the verifier proves (`certify.certify_quadratic`).
 """
 
 from __future__ import annotations

@@ -15,7 +15,8 @@ import time
 import numpy as np
 
 from certroa.certificates.levels import largest_level
-from certroa.certificates.quadratic_candidate import QuadraticCandidate
+from certroa.certificates.quadratic.candidate import QuadraticCandidate
+from certroa.certificates.quadratic.optimised import sampled_level
 from certroa.certificates.sep_neighbourhood import sep_neighbourhood
 from certroa.certificates.verifier import Verdict
 from certroa.errors import VerificationError
@@ -85,8 +86,6 @@ def certify_quadratic(system, P, *, method: str = "quadratic", exclude=None, c_i
     if c_upper == "sampled":
         c_upper = None
         if bracket_samples > 0:
-            from certroa.certificates.optimised import sampled_level
-
             w, lam_max = system.evaluation.window, float(np.linalg.eigvalsh(cand.P)[-1])
             c_max = lam_max * system.n * w * w  # {V <= c_max} covers the window cube
             r_ex = float(np.sqrt(c_in / lam_max))  # a ball inside the exclusion
@@ -102,50 +101,3 @@ def certify_quadratic(system, P, *, method: str = "quadratic", exclude=None, c_i
               "bracket_samples": bracket_samples, "seed": seed}
     return certificate_region(cand.P, res.verdict, method=method, exclude=exclude, name=name,
                               extra={"history": res.history, "timings": timings, "search": search})
-
-
-# -- proofs in linearly changed coordinates (certroa.systems.transform, x = T y) ----------------------------
-def _gamma(n: int) -> float:
-    u = np.finfo(float).eps / 2
-    return 2 * (n + 2) * u / (1 - 2 * (n + 2) * u)
-
-
-def push_exclusion(system_y, exclude: QuadraticSublevel) -> QuadraticSublevel:
-    """The x-exclusion `{x^T P_E x <= c_E}` as a verified set in y: `{y^T fl(T^T P_E T) y <= c'}`, with c'
-    shrunk so that the set lies inside the exact image `T^-1 E` (float error of the product bounded by
-    `gamma_n ||T||^2 ||P_E||`)."""
-    T = np.asarray(system_y.meta["linear_change"]["T"])
-    Py = T.T @ exclude.P @ T
-    Py = 0.5 * (Py + Py.T)
-    err = _gamma(T.shape[0]) * np.linalg.norm(np.abs(T), 2) ** 2 * np.linalg.norm(np.abs(exclude.P), 2) * 4
-    lam = np.linalg.eigvalsh(Py)[0] * (1 - 1e-9)
-    c = exclude.c / (1 + err / lam) * (1 - 1e-12)
-    return QuadraticSublevel(Py, c, name=f"{exclude.name}_y", kind="verified", status="verified",
-                             evidence={**exclude.evidence, "pushed_to": system_y.name})
-
-
-def pull_back_quadratic(system_y, P_y: np.ndarray, c: float) -> tuple[np.ndarray, float]:
-    """`(P_x, c_x)` with `{x^T P_x x <= c_x}` inside `T {y^T P_y y <= c}` (same set up to a ~1e-12 shrink).
-
-    `P_x = fl(M^T P_y M)`, `M = fl(T^-1)`; the exact map is `T^-1 = (I + G) M`, `||G|| <= field_rel_error`, so
-    `|x^T (P_x - T^-T P_y T^-1) x| <= eps |x|^2`, eps = product round-off + `(2 delta + delta^2) ||M||^2 ||P_y||`."""
-    M = np.asarray(system_y.meta["linear_change"]["T_inv"])
-    delta = float(system_y.meta.get("field_rel_error", 0.0))
-    Px = M.T @ P_y @ M
-    Px = 0.5 * (Px + Px.T)
-    m2, p = np.linalg.norm(np.abs(M), 2) ** 2, np.linalg.norm(np.abs(P_y), 2)
-    eps = (4 * _gamma(M.shape[0]) + 2 * delta + delta * delta) * m2 * p * (1 + 1e-9)
-    lam = np.linalg.eigvalsh(Px)[0] * (1 - 1e-9)
-    if lam <= eps:
-        raise VerificationError("pull_back_quadratic: P_x is not safely positive definite; T is too ill-conditioned")
-    return Px, float(c) / (1 + eps / (lam - eps)) * (1 - 1e-12)
-
-
-def pulled_back_region(system_y, P_y: np.ndarray, verdict: Verdict, *, method: str, exclude=None,
-                       name: str | None = None) -> QuadraticSublevel:
-    """A verdict proven for `y^T P_y y` on `system_y` as a verified x-region `{x^T P_x x <= c_x}` (same set)."""
-    region = certificate_region(P_y, verdict, method=method, exclude=exclude, name=name)
-    Px, cx = pull_back_quadratic(system_y, P_y, verdict.c)
-    ev = {**region.evidence, "coordinates": {"T": system_y.meta["linear_change"]["T"], "level_y": verdict.c,
-                                             "field_rel_error": system_y.meta.get("field_rel_error", 0.0)}}
-    return QuadraticSublevel(Px, cx, name=region.name, kind=region.kind, status=region.status, evidence=ev)
