@@ -21,19 +21,14 @@ from certroa.regions import Region
 def core_bounding_box(core: Region, rng: np.random.Generator, n_rays: int = 256) -> tuple[np.ndarray, np.ndarray]:
     """`(lo, hi)` `(n,)` of a box containing the core.
 
-    Exact for a quadratic sublevel set `x^T P x <= c` (`|x_i| <= sqrt(c (P^-1)_ii)`); else the ball of the
-    `evidence` radius (`radius` or `R`: certificates record the verified ball they live in); else an estimate
-    by stepping out along `n_rays` random rays until they leave the core, enlarged by 1.5 (rejection
+    The core's own `bounding_box()` (exact for ellipsoids, the domain box of a neural sublevel set, ...); else an
+    estimate by stepping out along `n_rays` random rays until they leave the core, enlarged by 1.5 (rejection
     sampling then only loses the part of the core outside this estimate, which costs positives, not soundness).
     """
+    box = core.bounding_box()
+    if box is not None:
+        return box
     n = core.n
-    if hasattr(core, "P") and hasattr(core, "c"):
-        half = np.sqrt(core.c * np.diag(np.linalg.inv(core.P)))
-        return -half, half
-    for key in ("radius", "R"):
-        r = core.evidence.get(key)
-        if isinstance(r, (int, float)) and r > 0:
-            return -np.full(n, float(r)), np.full(n, float(r))
     U = rng.standard_normal((n_rays, n))
     U /= np.linalg.norm(U, axis=1, keepdims=True)
     t = np.geomspace(1e-6, 10.0, 400)
@@ -68,13 +63,3 @@ def far_field(n: int, m: int, half_width: float, rng: np.random.Generator) -> np
         return np.zeros((0, n))
     U = rng.standard_normal((m, n))
     return half_width * U / np.max(np.abs(U), axis=1, keepdims=True)
-
-
-def initial_data(core: Region, window: float, n_core: int, n_far: int, far_scale: float,
-                 rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
-    """D_0: `(X (M, n), y (M,))` with positives from the core and far-field pseudo-negatives."""
-    pos = core_samples(core, n_core, rng)
-    neg = far_field(core.n, n_far, far_scale * window, rng)
-    X = np.concatenate([pos, neg])
-    y = np.concatenate([np.ones(len(pos)), np.zeros(len(neg))])
-    return X, y

@@ -151,6 +151,14 @@ class LCBReadout(Region):
                                               self.max_depth)
         return out
 
+    def bounding_box(self):
+        """The hull of `[-s, s]^n` (every readout point outside the core lies there) and the core's box."""
+        core = self.core.bounding_box()
+        if core is None:
+            return None
+        s = np.full(self.n, self.half_width)
+        return np.minimum(-s, core[0]), np.maximum(s, core[1])
+
     def slice_fraction(self, k: int, window: float) -> float:
         """Fraction of the window `[-w, w]^2` of slice k in R, on the raster's pixel centres inside it."""
         i0, i1 = self.pairs[k]

@@ -2,8 +2,11 @@
 
 A Region answers `contains(X)` for an `(m, n)` array of SEP-shifted states with an `(m,)` bool
 array, and carries `name`, `kind` (`verified` | `probabilistic` | `reference`), a `status` from
-`STATUSES` and an `evidence` dict (levels, timings, bounds used...).  Regions are saved as one `.npz`
-file: the arrays of the region plus a JSON `__meta__` entry naming the registered type.
+`STATUSES` and an `evidence` dict (levels, timings, bounds used...); `bounding_box()` is optional.  Regions are
+saved as one `.npz` file: the arrays of the region plus a JSON `__meta__` entry naming the registered type.
+
+A type registers itself with `@register` where it is defined; `certroa/__init__.py` imports every module that
+defines one, so `certroa.load_region` reads them all (this layer imports nothing above it).
 """
 
 from __future__ import annotations
@@ -74,6 +77,10 @@ class Region(ABC):
     @abstractmethod
     def _contains(self, X: np.ndarray) -> np.ndarray: ...
 
+    def bounding_box(self) -> tuple[np.ndarray, np.ndarray] | None:
+        """`(lo, hi)` `(n,)` each, an axis box containing the region (for sampling it), or None if unknown."""
+        return None
+
     @abstractmethod
     def _arrays(self) -> tuple[dict, dict[str, np.ndarray]]:
         """`(params, arrays)`: JSON-able parameters and numpy arrays that rebuild the region."""
@@ -103,11 +110,8 @@ class Region(ABC):
     def from_state(meta: dict, arrays: dict[str, np.ndarray]) -> "Region":
         cls = _REGISTRY.get(meta.get("type"))
         if cls is None:
-            _import_providers()
-            cls = _REGISTRY.get(meta.get("type"))
-        if cls is None:
             raise RegionFileError(f"unknown region type {meta.get('type')!r}; known: {sorted(_REGISTRY)} "
-                                  "(import the module that defines it first)")
+                                  "(import certroa, or the module that defines the type, first)")
         common = {k: meta[k] for k in ("n", "name", "kind", "status", "evidence")}
         return cls._from_arrays(meta["params"], arrays, common)
 
@@ -115,26 +119,8 @@ class Region(ABC):
         return f"{type(self).__name__}(name={self.name!r}, n={self.n}, kind={self.kind!r}, status={self.status!r})"
 
 
-#: modules of the higher layers that register Region types (certificates, readouts); imported lazily,
-#: only when a file names a type not yet registered, so layer 0 never imports them eagerly
-_PROVIDERS = ("certroa.certificates", "certroa.certificates.neural", "certroa.certificates.neural.region",
-              "certroa.active")
-
-
-def _import_providers() -> None:
-    import importlib
-
-    for mod in _PROVIDERS:
-        try:
-            importlib.import_module(mod)
-        except ImportError:
-            pass
-
-
 def load_region(path: str | Path) -> Region:
-    """Read a region written by `Region.save`."""
-    import certroa.regions  # noqa: F401  (registers the built-in types)
-
+    """Read a region written by `Region.save` (any type registered so far; `certroa.load_region`: all of them)."""
     path = Path(path)
     if not path.exists() and path.with_name(path.name + ".npz").exists():
         path = path.with_name(path.name + ".npz")

@@ -22,6 +22,9 @@ class Ball(Region):
     def _contains(self, X):
         return np.sum((X - self.center) ** 2, axis=1) <= self.radius**2
 
+    def bounding_box(self):
+        return self.center - self.radius, self.center + self.radius
+
     def _arrays(self):
         return {"radius": self.radius}, {"center": self.center}
 
@@ -44,6 +47,9 @@ class Box(Region):
 
     def _contains(self, X):
         return np.all((X >= self.lo) & (X <= self.hi), axis=1)
+
+    def bounding_box(self):
+        return self.lo.copy(), self.hi.copy()
 
     def _arrays(self):
         return {}, {"lo": self.lo, "hi": self.hi}
@@ -70,6 +76,11 @@ class QuadraticSublevel(Region):
     def _contains(self, X):
         return self.value(X) <= self.c
 
+    def bounding_box(self):
+        """`|x_i| <= sqrt(c (P^-1)_ii)` (the ellipsoid's extent along each axis, up to round-off)."""
+        half = np.sqrt(self.c * np.diag(np.linalg.inv(self.P)))
+        return -half, half
+
     def _arrays(self):
         return {"c": self.c}, {"P": self.P}
 
@@ -93,6 +104,13 @@ class Union(Region):
         for r in self.members:
             out |= r.contains(X)
         return out
+
+    def bounding_box(self):
+        """The hull of the members' boxes (None if a member has none)."""
+        boxes = [r.bounding_box() for r in self.members]
+        if any(b is None for b in boxes):
+            return None
+        return np.min([b[0] for b in boxes], 0), np.max([b[1] for b in boxes], 0)
 
     def _arrays(self):
         metas, arrays = [], {}

@@ -8,6 +8,7 @@
   sets are squircles whose corners poke out of a disk first, inside one corner cell of the verifier grid.
 * `DentCandidate`: `V = |x|^2` with a narrow C^2 dent where grad V turns sharply (mutation (a), region level).
 * `kink_system`: `f = -(1 - w(x)) x`, w a tent peaked at a grid vertex p (mutation (b), region level).
+* `CandidateSublevel`: the set `{V <= c}` of a candidate, sampled like a region (`certroa.testing.region_samples`).
 """
 
 from __future__ import annotations
@@ -122,3 +123,21 @@ class DentCandidate(Candidate):
     def sublevel_box(self, c):
         half = np.sqrt(max(c + self.a, 0.0)) * (1 + 1e-9) * np.ones(self.n)
         return -half, half
+
+
+class CandidateSublevel:
+    """Duck-typed region `{x : V(x) <= c}` of a candidate (`contains`, `bounding_box`): the set a verifier verdict
+    for the level c speaks about.  The bounding box is the candidate's rigorous `sublevel_box(c)`."""
+
+    def __init__(self, candidate, c: float):
+        self.candidate, self.c, self.n = candidate, float(c), candidate.n
+        box = candidate.sublevel_box(self.c)
+        if box is None:
+            raise TypeError("CandidateSublevel needs a candidate with sublevel_box")
+        self._box = (np.asarray(box[0], float), np.asarray(box[1], float))
+
+    def bounding_box(self):
+        return self._box
+
+    def contains(self, X):
+        return self.candidate.value(np.atleast_2d(np.asarray(X, float))) <= self.c

@@ -1,11 +1,11 @@
 """Mutation tests: deliberately unsound cell tests (`mutants.py`, passed as `verify_level(cell_test=...)`) are caught.
 
 (c) zero margin at the SEP (`skip_sep_cells`: cells around the SEP accepted without a verified neighbourhood):
-    on `ring_system` the mutated verifier accepts {|x|^2 <= 1}; the soundness battery finds unstable states
+    on `ring_system` the mutated verifier accepts {|x|^2 <= 1}; the oracle finds unstable states
     in it; the correct verifier refutes the same level.
 (a) Hessian term dropped (`drop_hessian`), region level: on the saturated flow `f = -tanh(x)` with the
     dented candidate `DentCandidate(x0=(4, 4), a=20, w=2)` (purpose_built.py) the mutated verifier *verifies*
-    `{V <= 100}` minus the SEP neighbourhood; the decrease battery (tests/soundness.py) finds samples of that
+    `{V <= 100}` minus the SEP neighbourhood; the decrease check (`certroa.testing.sampled_lie`) finds samples of that
     set with `Vdot >= 0` (all inside the dent); the correct verifier with the same settings refutes the level,
     with a counterexample inside the dent.  The refuted claim is the decrease condition, not "in the ROA": the
     flow is globally stable, so no oracle label can refute it (see benchmarks/results/quadratic.md).
@@ -14,8 +14,8 @@
     Lipschitz field whose Vdot, for `V = |x|^2`, is a sharp l1 pyramid peaked at a vertex (p, p) of the
     verifier's initial grid, positive only on a small diamond there) the mutated verifier *verifies* `{V <= 1.5}`
     minus a ball around the SEP: each of the four cells around the peak has `g(z) + L_g h < 0` while the true
-    rise to the corner is about `sqrt 2 L_g h`.  The decrease battery finds samples with `Vdot >= 0`, the
-    oracle battery finds unstable states (they stop on the curve of equilibria around the diamond), and the
+    rise to the corner is about `sqrt 2 L_g h`.  The decrease check finds samples with `Vdot >= 0`, the
+    oracle finds unstable states (they stop on the curve of equilibria around the diamond), and the
     correct verifier with the same settings refutes the level.  Also shown at cell level (diagonal saddle).
 """
 
@@ -23,8 +23,7 @@ import casadi as ca
 import numpy as np
 import pytest
 from mutants import MUTANTS, DropHessian, LinfRadius, SkipSepCells
-from purpose_built import DentCandidate, kink_system, ring_system
-from soundness import CandidateSublevel, battery, decrease_battery
+from purpose_built import CandidateSublevel, DentCandidate, kink_system, ring_system
 
 from certroa.certificates import (
     QuadraticCandidate,
@@ -38,6 +37,7 @@ from certroa.certificates.verifier import classify_cells
 from certroa.errors import ConfigError
 from certroa.regions import Ball
 from certroa.systems import generic
+from certroa.testing import oracle_labels, region_samples, sampled_lie
 
 PROVEN = 3
 
@@ -54,7 +54,7 @@ def _cell_code(system, cand, lo, hi, mutation):
     return int(classify_cells(system, cand, 1e9, None, lo[None], hi[None], s, cell_test)[0][0])
 
 
-def test_zero_sep_margin_accepts_a_level_the_battery_refutes():
+def test_zero_sep_margin_accepts_a_level_the_oracle_refutes():
     system = ring_system()
     cand, c = QuadraticCandidate(np.eye(2)), 1.0
     E = sep_neighbourhood(system)
@@ -62,8 +62,8 @@ def test_zero_sep_margin_accepts_a_level_the_battery_refutes():
     assert broken.status == "verified" and broken.strategy == "skip_sep_cells" and not broken.proven
     region = certificate_region(cand.P, broken, method="mutated")  # the mutant's claim, never kind verified
     assert region.kind == "reference" and region.evidence["strategy"] == "skip_sep_cells"
-    res = battery(system, region, n=2000, seed=0)
-    assert res.n_unstable > 100  # states with r > 0.2 go to the cycle r = 0.4
+    labels = oracle_labels(system, region_samples(region, 2000, seed=0)).labels
+    assert np.sum(labels != 1) > 100  # states with r > 0.2 go to the cycle r = 0.4
     correct = verify_level(system, cand, c, exclude=E)
     assert correct.status == "refuted"
     r = np.linalg.norm(correct.counterexamples, axis=1)
@@ -77,7 +77,7 @@ def _saturated():
 # initial_split 7 is left out on purpose: there one examined centre lands in the dent and even the mutated
 # verifier refutes (measured); the leak needs every centre to miss the violating set, as any mutation test must
 @pytest.mark.parametrize("initial_split", [2, 4, 8])
-def test_dropped_hessian_term_accepts_a_level_the_decrease_battery_refutes(initial_split):
+def test_dropped_hessian_term_accepts_a_level_the_decrease_check_refutes(initial_split):
     # V = |x|^2 - a phi((x - x0)/w): grad V turns over the dent (|Hess V| up to 2 + 6 a / w^2 = 32) where the
     # flow is saturated (|f| ~ sqrt 2, Df ~ sech^2(4) ~ 1e-3), so only the dropped term sup|Hess V| sup|f| sees
     # that grad V . f changes sign inside a cell
@@ -88,10 +88,10 @@ def test_dropped_hessian_term_accepts_a_level_the_decrease_battery_refutes(initi
     broken = verify_level(system, cand, c, exclude=E,
                           settings=VerifierSettings(initial_split=initial_split), cell_test=DropHessian())
     assert broken.status == "verified"
-    res = decrease_battery(system, cand, CandidateSublevel(cand, c), E, n=4000, seed=0)
-    assert res.X.shape[0] > 3900  # E removes only a few samples
-    assert res.n_violating >= 10  # 28 measured (seed 0): about 0.5 % of {V <= c} has Vdot >= 0
-    assert np.all(np.linalg.norm(res.X[res.violating] - x0, axis=1) < w)  # all of them in the dent
+    Z, lie = sampled_lie(system, cand, region_samples(CandidateSublevel(cand, c), 4000, seed=0), E)
+    assert Z.shape[0] > 3900  # E removes only a few samples
+    assert np.sum(lie >= 0) >= 10  # 28 measured (seed 0): about 0.5 % of {V <= c} has Vdot >= 0
+    assert np.all(np.linalg.norm(Z[lie >= 0] - x0, axis=1) < w)  # all of them in the dent
     correct = verify_level(system, cand, c, exclude=E, settings=VerifierSettings(initial_split=initial_split))
     assert correct.status == "refuted"
     assert np.all(np.linalg.norm(correct.counterexamples - x0, axis=1) < w)
@@ -108,7 +108,7 @@ def test_dropped_hessian_term_proves_a_violated_cell():
     assert _cell_code(system, cand, lo, hi, None) != PROVEN
 
 
-def test_linf_radius_accepts_a_level_both_batteries_refute():
+def test_linf_radius_accepts_a_level_both_checks_refute():
     cand, c, k = QuadraticCandidate(np.eye(2)), 1.5, 61
     lo0, hi0 = cand.sublevel_box(c)
     edges = np.linspace(lo0[0], hi0[0], k + 1)  # the verifier's initial grid (initial_split = k)
@@ -119,12 +119,13 @@ def test_linf_radius_accepts_a_level_both_batteries_refute():
     broken = verify_level(system, cand, c, exclude=E, settings=VerifierSettings(**s), cell_test=LinfRadius())
     assert broken.status == "verified" and not broken.proven
     region = CandidateSublevel(cand, c)
-    dec = decrease_battery(system, cand, region, E, n=1_000_000, seed=0)
-    assert dec.n_violating >= 10  # 27 measured (seed 0)
-    assert np.all(np.abs(dec.X[dec.violating] - p).sum(1) < 0.2 * 0.03 / 1.03 * (1 + 1e-6))  # all in the diamond
-    res = battery(system, certificate_region(cand.P, broken, method="mutated"), n=20_000, seed=0, safe_region=E)
-    assert res.n_unstable >= 3  # 9 measured: states that stop on the equilibria around the diamond
-    bad = res.X[res.labels != 1]
+    Z, lie = sampled_lie(system, cand, region_samples(region, 1_000_000, seed=0), E)
+    assert np.sum(lie >= 0) >= 10  # 27 measured (seed 0)
+    assert np.all(np.abs(Z[lie >= 0] - p).sum(1) < 0.2 * 0.03 / 1.03 * (1 + 1e-6))  # all in the diamond
+    X = region_samples(certificate_region(cand.P, broken, method="mutated"), 20_000, seed=0)
+    labels = oracle_labels(system, X, safe_region=E).labels
+    assert np.sum(labels != 1) >= 3  # 9 measured: states that stop on the equilibria around the diamond
+    bad = X[labels != 1]
     r = np.linalg.norm(bad, axis=1)
     assert np.all(np.abs(bad[:, 0] - bad[:, 1]) / np.sqrt(2) < 0.005 * r)  # all in the diamond's radial shadow
     assert np.all(r > np.sqrt(2) * p - 0.01)

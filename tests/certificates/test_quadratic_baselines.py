@@ -1,25 +1,13 @@
-"""LQR and optimised quadratic certificates: verified Regions that pass the soundness battery on every case."""
+"""LQR and optimised quadratic certificates (the LQR one passes the certifier contract on every case in
+tests/test_testing.py): the optimised one is larger and passes it too; errors say the fix."""
 
 import numpy as np
 import pytest
-from soundness import assert_sound
 
 import certroa
 from certroa.certificates import certify_quadratic, lqr_matrix, optimise_quadratic
 from certroa.errors import ConfigError, VerificationError
-
-
-@pytest.mark.parametrize("case", ["case1", "case2", "case3"])
-def test_lqr_certificate_is_sound(case, tmp_path):
-    s = certroa.load_case(case)
-    # a budget of cells, not seconds: the same proof on any machine
-    region = certify_quadratic(s, lqr_matrix(s), method="lqr", rel_tol=1.0, max_cells=100_000)
-    assert region.kind == "verified" and region.evidence["verdict"]["status"] == "verified"
-    assert region.c == region.evidence["level"] > 0
-    back = certroa.load_region(region.save(tmp_path / "lqr"))
-    assert back.status == "verified" and np.allclose(back.P, region.P) and back.c == region.c
-    assert back.evidence["verdict"]["n_proven"] == region.evidence["verdict"]["n_proven"]
-    assert_sound(s, back, n=10_000, seed=1)
+from certroa.testing import check_certifier
 
 
 def _slice_area(region, system):
@@ -34,7 +22,7 @@ def test_optimised_beats_lqr_on_case1():
     opt = certify_quadratic(s, P, method="optimised", rel_tol=0.03, c_init=0.25)
     assert any(h.get("accepted") for h in hist)
     assert _slice_area(opt, s) > 1.2 * _slice_area(lqr, s)
-    assert_sound(s, opt, n=10_000, seed=2)
+    check_certifier(s, opt, n=10_000, seed=2)
 
 
 def test_errors_say_the_fix():

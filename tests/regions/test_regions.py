@@ -43,3 +43,26 @@ def test_loading_garbage_is_a_region_file_error(tmp_path):
     p.write_bytes(b"not a zip")
     with pytest.raises(RegionFileError):
         certroa.load_region(p)
+
+
+@pytest.mark.parametrize("region", [
+    Ball(0.3, 2, center=[0.1, -0.2]),
+    Box([-0.1, -0.2], [0.3, 0.4]),
+    QuadraticSublevel(np.array([[2.0, 0.9], [0.9, 1.0]]), 0.4),
+    Union([Ball(0.2, 2, center=[0.5, 0.0]), QuadraticSublevel(np.eye(2), 0.01)]),
+], ids=["ball", "box", "ellipse", "union"])
+def test_bounding_box_contains_the_region_and_touches_it(region, rng):
+    lo, hi = region.bounding_box()
+    X = rng.uniform(-2, 2, (400_000, 2))
+    inside = X[region.contains(X)]
+    assert np.all(inside >= lo) and np.all(inside <= hi)
+    # tight: the sampled extent reaches the box on every side (within the sampling resolution)
+    assert np.all(inside.min(0) - lo < 0.02) and np.all(hi - inside.max(0) < 0.02)
+
+
+def test_bounding_box_is_optional():
+    class Halfplane(Ball):  # a region type that does not know its box
+        def bounding_box(self):
+            return None
+
+    assert Union([Ball(0.1, 2), Halfplane(1.0, 2)]).bounding_box() is None

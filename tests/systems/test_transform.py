@@ -2,13 +2,13 @@
 
 import numpy as np
 import pytest
-from soundness import assert_sound
 
 import certroa
 from certroa.certificates import QuadraticCandidate, lqr_matrix, sep_neighbourhood, verify_level
 from certroa.certificates.quadratic import pull_back_quadratic, pulled_back_region, push_exclusion
 from certroa.errors import ModelError
 from certroa.systems.transform import inverse_error, linear_change, to_x, to_y
+from certroa.testing import check_certifier
 
 
 @pytest.fixture(scope="module")
@@ -55,7 +55,8 @@ def test_certificate_proven_in_whitened_coordinates_is_sound_in_x():
     assert np.allclose(Px, P, rtol=1e-10) and 0 < v.c - cx < 1e-9 * v.c
     region = pulled_back_region(sy, Py, v, method="lqr_whitened", exclude=Ey)
     assert np.allclose(region.P, Px) and region.c == cx and region.kind == "verified"
-    assert_sound(s, region, n=10_000, seed=4)
+    # the recorded exclusion is the y-set; the decrease check runs in x, outside the x-exclusion it came from
+    check_certifier(s, region, n=10_000, seed=4, exclude=sep_neighbourhood(s))
     # the pulled-back set is the pushed-forward one: states of the x-region land in the y-ball
     X = np.random.default_rng(1).uniform(-1, 1, (20_000, 2))
     inside = region.contains(X)

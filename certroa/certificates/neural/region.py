@@ -31,7 +31,7 @@ class NeuralSublevel(Region):
         self.net, self.c = net, float(c)
         self.lo, self.hi = np.asarray(lo, float), np.asarray(hi, float)
 
-    def bounding_box(self) -> tuple[np.ndarray, np.ndarray]:
+    def bounding_box(self):
         """`(lo, hi)`: the domain box, which contains the region."""
         return self.lo.copy(), self.hi.copy()
 

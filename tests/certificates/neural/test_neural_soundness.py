@@ -1,8 +1,9 @@
-"""The neural certificate against the oracle (soundness battery) and against a deliberately broken network.
+"""The neural certificate against the certifier contract and against a deliberately broken network.
 
 The stored certificates under tests/data/ (made by make_test_data.py, small networks) are re-verified here
-by the shared verifier (nothing stored is trusted), then 10^4 uniform states of each region must all be
-labelled stable by the simulation oracle, whose early exit uses only the independent SEP neighbourhood.
+by the shared verifier (nothing stored is trusted), then pass `certroa.testing.check_certifier`: 10^4 uniform
+states of each region and 2000 next to its boundary all labelled stable by the simulation oracle (whose early
+exit uses only the independent SEP neighbourhood), `Vdot < 0` at those outside the exclusion, round trip.
 """
 
 from pathlib import Path
@@ -14,8 +15,8 @@ import certroa
 from certroa.certificates import QuadraticCandidate, VerifierSettings, sep_neighbourhood, verify_level
 from certroa.certificates.neural import NeuralCandidate, NeuralSublevel
 from certroa.certificates.neural.network import NetworkArrays
-from certroa.oracle import SimulationOracle
 from certroa.regions import QuadraticSublevel
+from certroa.testing import check_certifier
 
 DATA = Path(__file__).resolve().parents[2] / "data"
 
@@ -39,16 +40,6 @@ def _exclusion(system, region):
     return E
 
 
-def _uniform_in(region, m, rng):
-    out, got = [], 0
-    while got < m:
-        X = rng.uniform(region.lo, region.hi, (200_000, region.n))
-        X = X[region.contains(X)]
-        out.append(X)
-        got += X.shape[0]
-    return np.vstack(out)[:m]
-
-
 # Every case with a stored verified neural certificate (make_test_data.py); case2 was verified with the quadratic
 # exclusion (re-verified here too).  case1_R1: the Case I default of `certroa run` (R = 1.0, 16-16 network, made by
 # `python benchmarks/neural.py --configs case1:wide`).  case2_R08: Case II, R = 0.8, 8-8 network, optimised-quadratic
@@ -60,17 +51,14 @@ STORED = [("case1", "case1"), ("case2", "case2"), ("case1", "case1_R1"), ("case2
 
 
 @pytest.mark.parametrize(("case", "name"), STORED)
-def test_stored_certificate_reverifies_and_passes_battery(cases, case, name, rng):
+def test_stored_certificate_reverifies_and_passes_the_contract(cases, case, name):
     system, region = cases[case], _load(name)
     E = _exclusion(system, region)
     verdict = verify_level(system, NeuralCandidate(region.net), region.c, exclude=E, domain=(region.lo, region.hi),
                            settings=VerifierSettings(max_cells=2_000_000, roundoff=1e-9))
-    assert verdict.verified, verdict.reason
-    X = _uniform_in(region, 10_000, rng)
-    # the oracle's early exit uses only the independent SEP neighbourhood, not the certificate's exclusion
-    res = SimulationOracle(system).label(X, safe_region=sep_neighbourhood(system))
-    assert res.labels.shape == (10_000,)
-    assert np.all(res.labels == 1), f"{int(np.sum(res.labels != 1))} unstable states inside the certificate"
+    assert verdict.proven, verdict.reason
+    report = check_certifier(system, region, n=10_000, seed=0, exclude=E)
+    assert report.labels.shape == (12_000,) and report.lie is not None  # some lie inside E entirely
 
 
 def _with_slab(net: NetworkArrays, u, s1, s2, k, A) -> NetworkArrays:

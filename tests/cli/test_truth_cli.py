@@ -11,7 +11,7 @@ from certroa.oracle import OracleSettings, SimulationOracle
 from certroa.systems import load_case
 
 
-def test_slice_npz_schema_and_orientation(tmp_path, systems):
+def test_slice_npz_schema_and_orientation(tmp_path, cases):
     out = tmp_path / "map.npz"
     assert main(["truth", "case2", "--slice", "x1,x3", "--grid", "9", "--out", str(out), "--png"]) == 0
     d = np.load(out)
@@ -23,7 +23,7 @@ def test_slice_npz_schema_and_orientation(tmp_path, systems):
     assert meta["safe_region"] == "sep_neighbourhood" and meta["queries"] == 81
     # [i, j] = (x1 = axis[i], x3 = axis[j]): the map is not symmetric, so a transposed map would fail
     assert not np.array_equal(labels, labels.T)
-    s = systems["case2"]
+    s = cases["case2"]
     ij = np.argwhere(labels != labels.T)[:6]
     X = np.zeros((len(ij), 4))
     X[:, 0], X[:, 2] = axis[ij[:, 0]], axis[ij[:, 1]]
