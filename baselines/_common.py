@@ -26,7 +26,7 @@ def measure(case: str, method: str, fn, seed: int = 0, smoke: bool = False, cont
     t0 = time.perf_counter()
     out = fn(system, config, context)
     seconds = time.perf_counter() - t0
-    ev = evaluate_region(out.region, slices_of(system), int(config.samples or system.evaluation.samples), seed)
+    ev = evaluate_region(out.region, slices_of(system), int(config.run.samples or system.evaluation.samples), seed)
     return {"method": method, "case": case, "status": out.region.status, "slices": ev["slices"],
             "mean_pct": ev["mean_pct"], "queries": out.queries, "seconds": seconds, "region": out.region,
             "output": out}

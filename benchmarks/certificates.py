@@ -20,7 +20,13 @@ from pathlib import Path
 import numpy as np
 
 import certroa
-from certroa.certificates import VerifierSettings, certify_quadratic, lqr_matrix, optimise_quadratic, sep_neighbourhood
+from certroa.certificates import (
+    CertificateSettings,
+    certify_quadratic,
+    lqr_matrix,
+    optimise_quadratic,
+    sep_neighbourhood,
+)
 
 
 def slice_percent(region, system, pair, samples: int, seed: int) -> tuple[float, float | None]:
@@ -39,7 +45,7 @@ def slice_percent(region, system, pair, samples: int, seed: int) -> tuple[float,
 def run_case(name: str, out: Path, max_cells: int, seed: int) -> dict:
     system = certroa.load_case(name)
     E = sep_neighbourhood(system)
-    settings = VerifierSettings(max_cells=max_cells)
+    settings = CertificateSettings(max_cells=max_cells)
     res = {}
     t0 = time.perf_counter()
     P_lqr = lqr_matrix(system)

@@ -1,4 +1,4 @@
-"""Benchmark of the probabilistic expansion (issue 6): ROA size, queries, wall time, truth comparison.
+"""Benchmark of the probabilistic expansion: ROA size, queries, wall time, truth comparison.
 
     python benchmarks/expansion.py --case case1 --budget 50 --batch 5
     python benchmarks/expansion.py --case case2 --budget 220 --batch 10 --truth-grid 101

@@ -53,6 +53,7 @@ def main(argv=None) -> int:
     import torch
 
     from certroa.pipeline import PipelineConfig, run_pipeline
+    from certroa.systems import load_case
 
     torch.set_num_threads(1)
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
@@ -86,8 +87,9 @@ def main(argv=None) -> int:
             lines += _row(docs[k])
             continue
         t0 = time.perf_counter()
-        doc = run_pipeline(case, Path(args.out) / case, PipelineConfig.build(seed=args.seed, truth=args.truth,
-                                                                             smoke=args.smoke, progress=False))
+        system = load_case(case)
+        config = PipelineConfig.build(system, seed=args.seed, truth=args.truth, smoke=args.smoke, progress=False)
+        doc = run_pipeline(system, Path(args.out) / case, config)
         lines += _row(doc)
         print(f"{case}: {time.perf_counter() - t0:.1f} s")
     Path(args.md).parent.mkdir(parents=True, exist_ok=True)

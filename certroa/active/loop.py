@@ -4,9 +4,9 @@
         UGFS search -> N_b queries (budget permitting) -> oracle labels + inherited points -> refit
     until `max J < eps_sigma` for Q_s consecutive rounds (eq. stop) or the query budget is spent.
 
-First-fit guard (issue 6, pitfall 5): the stop rule only counts after `min_rounds` rounds with queries;
-while fewer have run, a round whose candidate set H is empty queries the best probes with `J > 0`
-(`mu > 1/2`) instead.  The length-scale upper bound of the refit is the other half of the guard.
+First-fit guard (a first fit with a huge length scale makes every J tiny): the stop rule only counts after
+`min_rounds` rounds with queries; while fewer have run, a round whose candidate set H is empty queries the best
+probes with `J > 0` (`mu > 1/2`) instead.  The length-scale upper bound of the refit is the other half of the guard.
 
 `oracle` is anything with `.label(X, safe_region=..., n_traj=...)` returning `labels (m,)`,
 `inherited (k, n)` and `queries` (certroa's `SimulationOracle` or `FunctionOracle`).

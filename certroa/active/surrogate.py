@@ -4,7 +4,7 @@ Kernel `ScaleKernel(RBFKernel)`: `k(x, x') = s2 exp(-||x - x'||^2 / (2 l^2))`, o
 in the paper; zero prior mean (far from data mu -> 0, i.e. "unstable", the conservative side); fixed noise
 `alpha` (the soft-label margin, never learned).  `(s2, l)` are refitted each round by maximising the exact
 log marginal likelihood with Adam, warm-started, inside box constraints (the upper length-scale bound is
-one half of the first-fit guard of issue 6, pitfall 5).
+one half of the first-fit guard, `loop.py`: a first fit with a huge length scale makes every J tiny).
 
 Exactness: gpytorch switches silently to CG/Lanczos above `max_cholesky_size` (800 by default).  Every fit
 runs under `max_cholesky_size(EXACT_LIMIT)` with `EXACT_LIMIT` far above any data size the loop allows

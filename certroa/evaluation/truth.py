@@ -121,8 +121,3 @@ def compare_slice(region, truth: TruthMap) -> TruthComparison:
 def compare_box(region, X: np.ndarray, labels: np.ndarray) -> TruthComparison:
     """Region against oracle labels of `(m, n)` box samples `X`."""
     return compare_labels(contains_batched(region, X), labels)
-
-
-def label_points(oracle, X: np.ndarray, **kwargs) -> np.ndarray:
-    """`(m,)` int8 oracle labels of `(m, n)` states, through the Oracle contract `label(X).labels`."""
-    return np.asarray(oracle.label(np.asarray(X, dtype=np.float64), **kwargs).labels, dtype=np.int8)

@@ -12,6 +12,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, fields
 
+from certroa.errors import ConfigError
 from certroa.settings import METHODS, CaseSettings, PipelineSettings
 
 #: smoke mode: budgets that make a whole run take about a minute on 2 cores (not for numbers you report)
@@ -32,17 +33,19 @@ __all__ = ["PipelineConfig", "METHODS", "SMOKE", "SMOKE_STAGES"]
 @dataclass(frozen=True)
 class PipelineConfig:
     """Everything `run_pipeline` needs: `settings`, every table's built settings after the flags; `run` is
-    `settings.pipeline` (seed, methods, truth, samples, grids, figures, workers, progress)."""
+    `settings.pipeline` (seed, methods, truth, samples, grids, figures, workers, progress); `case` the name of
+    the system it was built for (`run_pipeline` refuses another)."""
 
     settings: CaseSettings
+    case: str
 
     @property
     def run(self) -> PipelineSettings:
         return self.settings.pipeline
 
     @classmethod
-    def build(cls, system=None, *, budget: int | None = None, **flags) -> "PipelineConfig":
-        """The config of a run of `system` (None: default settings) with `certroa run`'s flags.
+    def build(cls, system, *, budget: int | None = None, **flags) -> "PipelineConfig":
+        """The config of a run of `system` (its `settings`, built from the case file) with `certroa run`'s flags.
 
         Args:
             budget: oracle query budget of the expansion (None: `[expansion] budget`).
@@ -51,7 +54,10 @@ class PipelineConfig:
         Raises:
             ConfigError: naming an unknown flag or a value out of range.
         """
-        case = system.settings if system is not None else CaseSettings()
+        if not isinstance(getattr(system, "settings", None), CaseSettings):
+            raise ConfigError("PipelineConfig.build needs the System (certroa.load_case(...)): the stages' settings "
+                              "come from its case file")
+        case = system.settings
         given = {k: v for k, v in flags.items() if v is not None}
         smoke = bool(given.get("smoke", case.pipeline.smoke))
         run = case.pipeline.override(**{**(SMOKE if smoke else {}), **given})
@@ -64,7 +70,7 @@ class PipelineConfig:
             if name == "expansion" and budget is not None:
                 over["budget"] = budget
             stages[name] = st.override(**over)
-        return cls(case.replace(**stages))
+        return cls(case.replace(**stages), system.name)
 
     def to_dict(self) -> dict:
         """The run's settings that change an answer (JSON-able; `results.json` `settings.pipeline`)."""

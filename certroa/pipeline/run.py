@@ -22,7 +22,7 @@ import numpy as np
 from tqdm.auto import tqdm
 
 from certroa.certificates import sep_neighbourhood
-from certroa.errors import CertroaError
+from certroa.errors import CertroaError, ConfigError
 from certroa.evaluation import TruthMap, compare_box, compare_slice, evaluate_region, mean_pct, slices_of
 from certroa.oracle import SimulationOracle, truth_box, truth_slice
 from certroa.pipeline import results
@@ -96,6 +96,9 @@ def run_pipeline(case, out, config: PipelineConfig | None = None, impls: dict | 
     t_start, c_start = time.perf_counter(), time.process_time()
     system = load_case(case) if isinstance(case, (str, Path)) else case
     config = config or PipelineConfig.build(system)
+    if config.case != system.name:
+        raise ConfigError(f"the config was built for case {config.case!r}, not {system.name!r}: "
+                          "PipelineConfig.build(system, ...) with the system you run")
     out_dir = Path(out)
     (out_dir / "regions").mkdir(parents=True, exist_ok=True)
     impls = METHOD_IMPLS if impls is None else impls

@@ -134,7 +134,7 @@ def test_a_failing_method_is_recorded_and_the_run_goes_on(tmp_path):
     assert doc["methods"]["proposed"]["status"] == "estimated" and doc["truth"] is None
 
 
-def test_smoke_preset_and_flags():
+def test_smoke_preset_and_flags(tmp_path):
     system = certroa.load_case("case1")
     c = PipelineConfig.build(system, smoke=True)
     assert c.run.samples == 20_000 and c.settings.expansion.budget == 30 and c.settings.expansion.iterations == 5
@@ -146,3 +146,6 @@ def test_smoke_preset_and_flags():
         PipelineConfig.build(system, methods="lqr,magic")
     with pytest.raises(certroa.CertroaError, match="unknown"):
         PipelineConfig.build(system, budgett=3)
+    with pytest.raises(certroa.CertroaError, match="built for case 'case1'"):  # its stage settings are case1's
+        run_pipeline("case2", tmp_path / "other", plain)
+    assert not (tmp_path / "other").exists()

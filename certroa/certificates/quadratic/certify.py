@@ -19,7 +19,7 @@ from certroa.certificates.quadratic.candidate import QuadraticCandidate
 from certroa.certificates.quadratic.optimised import sampled_level
 from certroa.certificates.sep_neighbourhood import sep_neighbourhood
 from certroa.certificates.verifier import Verdict
-from certroa.errors import VerificationError
+from certroa.errors import ConfigError, VerificationError
 from certroa.regions import QuadraticSublevel
 from certroa.settings import CertificateSettings, VerifierSettings
 
@@ -75,6 +75,9 @@ def certify_quadratic(system, P, *, method: str = "quadratic", exclude=None, c_i
         **overrides: any `CertificateSettings` field, e.g. `rel_tol=0.1`.
     """
     t0 = time.perf_counter()
+    if settings is not None and not isinstance(settings, CertificateSettings):
+        raise ConfigError(f"settings must be CertificateSettings, got {type(settings).__name__} (the settings of "
+                          "each verifier call go to verifier=)")
     st = (settings or CertificateSettings.from_system(system)).override(**overrides)
     settings = st.verifier() if verifier is None else verifier
     rel_tol, bracket_samples, seed = st.rel_tol, st.bracket_samples, st.seed
