@@ -31,7 +31,7 @@ class PipelineSettings(Settings):
         truth_box: oracle-labelled uniform samples of the window hypercube.
         figures: draw the figures.
         figure_grid: points per axis of the boundary rasters in figures.
-        n_jobs: oracle worker processes (1: serial).
+        n_jobs: oracle worker processes (1: serial, -1: all cores).
         progress: progress bars on stderr.
     """
 
@@ -52,10 +52,13 @@ class PipelineSettings(Settings):
     progress: bool = True
 
     def _relations(self) -> list[str]:
+        out = []
         unknown = [m for m in self.methods if m not in METHODS]
         if unknown or not self.methods:
-            return [f"methods must be a non-empty subset of {list(METHODS)}, got {list(self.methods)}"]
-        return []
+            out.append(f"methods must be a non-empty subset of {list(METHODS)}, got {list(self.methods)}")
+        if self.n_jobs == 0:
+            out.append("n_jobs must be >= 1 (worker processes) or -1 (all cores), got 0")
+        return out
 
     @classmethod
     def _read(cls, table: dict, problems: list[str], **context) -> dict:
