@@ -1,7 +1,8 @@
 """The end-to-end run of `certroa run`: config, one adapter per method, results schema, report, figures.
 
     from certroa.pipeline import PipelineConfig, run_pipeline
-    doc = run_pipeline("case1", "runs/case1", PipelineConfig.build(seed=0, truth=True))
+    system = certroa.load_case("case1")
+    doc = run_pipeline(system, "runs/case1", PipelineConfig.build(system, seed=0, truth=True))
 """
 
 from certroa.pipeline.config import METHODS, PipelineConfig
