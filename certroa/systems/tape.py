@@ -26,6 +26,7 @@ def numpy_ops() -> dict[int, Callable]:
         ca.OP_LOG: np.log, ca.OP_SQRT: np.sqrt, ca.OP_TANH: np.tanh, ca.OP_ATAN: np.arctan,
         ca.OP_FABS: np.abs, ca.OP_POW: np.power, ca.OP_CONSTPOW: np.power,
         ca.OP_SIGN: np.sign,  # the derivative of fabs
+        ca.OP_INV: np.reciprocal,  # CasADi's 1/x
     }
 
 
@@ -36,16 +37,17 @@ def torch_ops() -> dict[int, Callable]:
         ca.OP_SIN: torch.sin, ca.OP_COS: torch.cos, ca.OP_TAN: torch.tan, ca.OP_EXP: torch.exp,
         ca.OP_LOG: torch.log, ca.OP_SQRT: torch.sqrt, ca.OP_TANH: torch.tanh, ca.OP_ATAN: torch.atan,
         ca.OP_FABS: torch.abs, ca.OP_POW: torch.pow, ca.OP_CONSTPOW: torch.pow,
-        ca.OP_SIGN: torch.sign,
+        ca.OP_SIGN: torch.sign, ca.OP_INV: torch.reciprocal,
     }
 
 
 def interval_ops() -> dict[int, Callable]:
     return {
-        ca.OP_SIN: Interval.sin, ca.OP_COS: Interval.cos, ca.OP_EXP: Interval.exp, ca.OP_LOG: Interval.log,
+        ca.OP_SIN: Interval.sin, ca.OP_COS: Interval.cos, ca.OP_TAN: Interval.tan, ca.OP_EXP: Interval.exp,
+        ca.OP_LOG: Interval.log,
         ca.OP_SQRT: Interval.sqrt, ca.OP_TANH: Interval.tanh, ca.OP_ATAN: Interval.atan,
         ca.OP_FABS: Interval.fabs, ca.OP_POW: Interval.pow, ca.OP_CONSTPOW: Interval.pow,
-        ca.OP_SIGN: Interval.sign,
+        ca.OP_SIGN: Interval.sign, ca.OP_INV: Interval.reciprocal,
     }
 
 
