@@ -92,8 +92,9 @@ def level_on_sphere_lower_bound(candidate: Candidate, R: float, *, initial_split
         if pts.size:
             ub = min(ub, float(candidate.value(pts).min()))
         v_lo = candidate.cell_bounds(lo, hi).v_lo
-        lb = float(v_lo.min())
-        keep = v_lo <= ub
+        lb = float(v_lo.min())  # NaN when any v_lo is NaN (no bound there): then no lower bound at all
+        lb = -np.inf if lb != lb else lb
+        keep = ~(v_lo > ub)  # a cell with a NaN bound may hold the minimum: keep it
         lo, hi = lo[keep], hi[keep]
         if ub - lb <= rel_tol * abs(ub) or 2 * lo.shape[0] > max_cells:
             break

@@ -5,11 +5,16 @@ Over a box with centre z and half-widths h (`x = z + d`, `|d_i| <= h_i`):
     V(x) = z^T P z + 2 (P z) . d + d^T P d,
     v_hi = z^T P z + 2 |P z| . h + h^T |P| h,
     v_lo = max( z^T P z - 2 |P z| . h,  lambda_min(P) dist(0, box)^2 ),     (d^T P d >= 0)
+    (round-off of the float sums: a relative 1e-12 of `|z|^T |P| |z|`, which also covers cancellation in z^T P z)
     ||grad V|| = ||2 P x|| <= 2 min( ||P z|| + ||P||_2 ||h||,  || |P z| + |P| h || ),   ||Hess V|| = 2 ||P||_2.
 
-`lie_upper` splits `g(x) = 2 x^T P f(x) = -x^T Q x + 2 (P x) . r(x)`, `Q = -(A^T P + P A)`, `r = f - A x`:
-the quadratic part is bounded exactly-ish per box, r by the interval mean value `r(z) + [Df - A](x - z)` or the
-Taylor bound `||r|| <= B2 ||x||^2 / 2`; min-combined with the natural interval extension of the CasADi graph of g.
+`lie_upper` splits `g(x) = 2 x^T P f(x) = -x^T Q x + 2 (P x) . r(x)`, `Q = -(A^T P + P A)`, `r = f - A x` (an
+identity for any matrix A; here the float Jacobian `System.A`): the quadratic part is bounded per box for any
+symmetric Q (`_quad_lower`; Q is indefinite for a user P with `A^T P + P A` not negative definite), r by the
+interval mean value `r(z) + [Df - A](x - z)` or the Taylor bound around 0,
+`||r(x)|| <= ||f(0)|| + ||Df(0) - A|| ||x|| + B2 ||x||^2 / 2` (f(0) and Df(0) - A enclosed by intervals: neither is
+exactly 0 in float, and no equilibrium is assumed); min-combined with the natural interval extension of the CasADi
+graph of g.  None of these bounds uses f(0) = 0.
 A third bound (`second_order=True`) is the Taylor form with Lagrange remainder of the CasADi graph of g:
 `sup g <= g_hi(z) + |grad g(z)| . h + h^T |Hess g|_box h / 2` (interval replay of g, grad g, Hess g); its
 error is O(h^2) instead of O(h), which cuts the Case III cell count about 5x.
@@ -17,7 +22,8 @@ error is O(h^2) instead of O(h), which cuts the Case III cell count about 5x.
 `v_lo` is also bounded through the eigen factor `P = R^T R`: `V >= sum_k dist(0, (R x)_k range)^2`, tight
 for thin ellipsoids; `contract` uses the same rows as slabs `|R_k x| <= b_k` to shrink a cell to a box around
 `cell ∩ {V <= c}` (interval propagation, one slab and one axis at a time).
-Round-off: eigenvalues and norms of P get a relative slack of `1e-9`, float sums `1e-12`.
+Round-off: eigenvalues and norms of P get a relative slack of `1e-9` plus `8 n eps ||P||` (LAPACK's backward error,
+which dominates for an ill-conditioned P), float sums `1e-12`.
 """
 
 from __future__ import annotations
@@ -47,8 +53,9 @@ class QuadraticCandidate(Candidate):
             raise ConfigError(f"P must be positive definite (smallest eigenvalue {eig[0]:.3g})")
         self.n = P.shape[0]
         self.second_order = bool(second_order)
-        self.lam_min = eig[0] * (1 - _EIG)
-        self.lam_max = eig[-1] * (1 + _EIG)
+        eig_err = 8 * self.n * np.finfo(float).eps * eig[-1]
+        self.lam_min = eig[0] * (1 - _EIG) - eig_err  # may be <= 0 for a very ill-conditioned P: then unused
+        self.lam_max = eig[-1] * (1 + _EIG) + eig_err
         self.absP = np.abs(self.P)
         # eigen factor P ~ R^T R (rows: principal axes scaled by sqrt(lambda)) for the tight v_lo and `contract`;
         # |x^T P x - |R x|^2| <= r_err |x|^2 covers the factorisation's round-off
@@ -70,12 +77,13 @@ class QuadraticCandidate(Candidate):
         z, h = 0.5 * (lo + hi), 0.5 * (hi - lo)
         Pz = z @ self.P
         vz = np.einsum("mi,mi->m", z, Pz)
+        vabs = np.einsum("mi,ij,mj->m", np.abs(z), self.absP, np.abs(z))  # scale of the round-off of vz
         lin = 2.0 * np.sum(np.abs(Pz) * h, 1)
         quad = np.einsum("mi,ij,mj->m", h, self.absP, h)
         dist = np.linalg.norm(np.clip(0.0, lo, hi), axis=1)
-        v_lo = np.maximum(vz - lin - _SUM * (vz + lin) - 1e-300, self.lam_min * dist**2 * (1 - _SUM))
+        v_lo = np.maximum(vz - lin - _SUM * (vabs + lin) - 1e-300, max(self.lam_min, 0.0) * dist**2 * (1 - _SUM))
         v_lo = np.maximum(np.maximum(v_lo, 0.0), self._factor_lower(lo, hi))
-        v_hi = (vz + lin + quad) * (1 + _SUM) + 1e-300
+        v_hi = (vz + lin + quad) * (1 + _SUM) + _SUM * vabs + 1e-300
         g1 = np.linalg.norm(Pz, axis=1) + self.lam_max * np.linalg.norm(h, axis=1)
         g2 = np.linalg.norm(np.abs(Pz) + h @ self.absP, axis=1)
         grad_sup = 2.0 * np.minimum(g1, g2) * (1 + _SUM)
@@ -136,8 +144,25 @@ class QuadraticCandidate(Candidate):
         return lo, hi
 
     def sublevel_box(self, c):
-        """`|x_i| <= sqrt(c (P^-1)_ii)` is the exact bounding box of the ellipsoid; inflated by 1e-9."""
-        half = np.sqrt(max(float(c), 0.0) * np.diag(np.linalg.inv(self.P))) * (1 + _EIG)
+        """`|x_i| <= sqrt(c (P^-1)_ii)` is the exact bounding box of the ellipsoid.  The float inverse M of P is
+        off by `||P^-1 - M||_2 <= ||M|| d / (1 - d)`, `d >= ||I - M P||_2` (residual plus its own round-off,
+        about cond(P) eps), and `(P^-1)_ii <= M_ii + ||P^-1 - M||_2`; when P is too ill-conditioned for that
+        (d >= 1/2) the box `|x_i| <= sqrt(c / lambda_min(P))` is used (None if lambda_min is not safely > 0)."""
+        c = float(c)
+        if not c >= 0:  # NaN or negative: no set to bound
+            return None if c != c else (np.zeros(self.n), np.zeros(self.n))
+        n, eps = self.n, np.finfo(float).eps
+        M = np.linalg.inv(self.P)
+        resid = np.eye(n) - M @ self.P
+        d = (np.linalg.norm(resid, 2) + (n + 2) * eps * np.linalg.norm(np.abs(M) @ self.absP, 2) + n * eps) * (1 + 1e-9)
+        if np.all(np.isfinite(M)) and d < 0.5:
+            err = np.linalg.norm(M, 2) * (1 + 1e-9) * d / (1 - d)
+            diag = np.diag(M) + err
+        elif self.lam_min > 0:
+            diag = np.full(n, 1.0 / self.lam_min)
+        else:
+            return None
+        half = np.sqrt(c * diag) * (1 + _EIG)
         return -half, half
 
     # -- direct bound of the Lie derivative ---------------------------------------------------
@@ -235,13 +260,33 @@ class QuadraticCandidate(Candidate):
 
     @staticmethod
     def _quad_lower(Q, lam, lo, hi):
-        """Lower bound of `x^T Q x` over each box: `max(z^T Q z - 2 |Q z| . h, lam dist(0, box)^2)`."""
+        """Lower bound of `x^T Q x` over each box, for any symmetric Q with `lambda_min(Q) >= lam`.
+
+        With `x = z + d`, `|d_i| <= h_i`: `x^T Q x = z^T Q z + 2 (Q z) . d + d^T Q d`, and
+
+            d^T Q d >= max( min(lam, 0) ||h||^2,  sum_i min(Q_ii, 0) h_i^2 - sum_{i != j} |Q_ij| h_i h_j ),
+
+        (both 0 when Q >= 0, so the bound is `z^T Q z - 2 |Q z| . h` then); the eigenvalue bound gives
+        `x^T Q x >= lam dist(0, box)^2` for `lam >= 0` and `>= lam max_{x in box} ||x||^2` for `lam < 0`.
+        Round-off: a relative 1e-12 of `|z|^T |Q| |z|`, `|Q z| . h` and of the d-terms."""
         z, h = 0.5 * (lo + hi), 0.5 * (hi - lo)
+        aQ = np.abs(Q)
         Qz = z @ Q
         qz = np.einsum("mi,mi->m", z, Qz)
+        qabs = np.einsum("mi,ij,mj->m", np.abs(z), aQ, np.abs(z))
         lin = 2.0 * np.sum(np.abs(Qz) * h, 1)
-        dist2 = np.sum(np.clip(0.0, lo, hi) ** 2, 1)
-        return np.maximum(qz - lin - _SUM * (abs(qz) + lin), lam * dist2 * (1 - np.sign(lam) * _SUM))
+        diag = np.diag(Q)
+        off = aQ - np.diag(np.diag(aQ))
+        dd_elem = np.sum(np.minimum(diag, 0.0) * h * h, 1) - np.einsum("mi,ij,mj->m", h, off, h)
+        dd_eig = min(float(lam), 0.0) * np.sum(h * h, 1)
+        dd = np.maximum(dd_elem, dd_eig)
+        dd_abs = np.einsum("mi,ij,mj->m", h, aQ, h) + abs(min(float(lam), 0.0)) * np.sum(h * h, 1)
+        centred = qz - lin + dd - _SUM * (qabs + lin + dd_abs) - 1e-300
+        if lam >= 0:
+            eig = lam * np.sum(np.clip(0.0, lo, hi) ** 2, 1) * (1 - _SUM)
+        else:
+            eig = lam * np.sum(np.maximum(np.abs(lo), np.abs(hi)) ** 2, 1) * (1 + _SUM)
+        return np.maximum(centred, eig)
 
     def _q_matrix(self, system):
         """`Q = -(A^T P + P A)` and a rigorous lower bound of its smallest eigenvalue (may be <= 0)."""
@@ -254,15 +299,22 @@ class QuadraticCandidate(Candidate):
             # eigenvalue error of the computed Q (and of Q itself from round-off of A, P): Weyl + slack
             lam -= _EIG * np.linalg.norm(Q, 2) + 4 * self.n * np.finfo(float).eps * (
                 np.linalg.norm(A, 2) * self.lam_max)
-            # |x^T (Q_exact - Q_float) x| <= q_err ||x||^2: round-off of the products A^T P, P A and their sum
-            q_err = 8 * self.n * np.finfo(float).eps * np.linalg.norm(A, 2) * self.lam_max
+            # |x^T (Q_exact - Q_float) x| <= q_err ||x||^2: round-off of the products A^T P, P A (n-term sums,
+            # gamma_n), their sum and the symmetrisation, elementwise <= (n + 2) u (|A|^T |P| + |P| |A|)
+            aA = np.abs(A)
+            q_err = 2 * (self.n + 2) * np.finfo(float).eps * np.linalg.norm(aA.T @ self.absP + self.absP @ aA, 2)
+            q_err *= 1 + 1e-9
             self._tapes[key] = (Q, lam, q_err)
         return self._tapes[key]
 
     def _taylor_upper(self, system, lo, hi):
-        """`g(x) = -x^T Q x + 2 (P x) . r(x)`, `r = f - A x`, `||r(x)|| <= (B2 / 2) ||x||^2` with B2 the
+        """`g(x) = -x^T Q x + 2 (P x) . r(x)`, `r = f - A x`, with the Taylor expansion of r around 0
+
+            ||r(x)|| <= e0 + e1 ||x|| + (B2 / 2) ||x||^2,   e0 >= ||f(0)||,  e1 >= ||Df(0) - A||,
+
+        (f(0) and Df(0) enclosed by intervals: neither f(0) = 0 nor A = Df(0) holds exactly in float), B2 the
         rigorous sup of ||D2f|| over the box hull of all cells and the SEP (it contains every segment [0, x])."""
-        from certroa.systems.bounds import hess_norm
+        from certroa.systems.bounds import f_norm, hess_norm, offset_norm
 
         Q, lam, q_err = self._q_matrix(system)
         z, h = 0.5 * (lo + hi), 0.5 * (hi - lo)
@@ -273,4 +325,7 @@ class QuadraticCandidate(Candidate):
         px_sup = np.minimum(np.linalg.norm(Pz, axis=1) + self.lam_max * np.linalg.norm(h, axis=1),
                             np.linalg.norm(np.abs(Pz) + h @ self.absP, axis=1))
         x_sup2 = np.sum(np.maximum(np.abs(lo), np.abs(hi)) ** 2, 1)
-        return (-q_lo + px_sup * b2 * x_sup2) * (1 + _SUM) + 1e-300
+        zero = np.zeros((1, self.n))
+        e0, e1 = float(f_norm(system, zero, zero)[0]), float(offset_norm(system, system.A, zero, zero)[0])
+        r_sup = 2.0 * e0 + 2.0 * e1 * np.sqrt(x_sup2) * (1 + _SUM) + b2 * x_sup2
+        return (-q_lo + px_sup * r_sup) * (1 + _SUM) + 1e-300

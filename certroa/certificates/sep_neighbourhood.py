@@ -1,16 +1,28 @@
-"""A verified ellipsoid around the SEP from the linearisation and a Taylor-remainder bound.
+"""A verified ellipsoid around the SEP: a linearisation Lyapunov function and a Taylor bound around the equilibrium.
 
-With `A = Df(0)`, `A^T P + P A = -Q` and `V(x) = x^T P x`:
+f(0) is not exactly 0 in float, so the proof is built around the true equilibrium x* (`System.equilibrium_box`,
+an interval Krawczyk proof; `|x*| <= r_eq`, typically 1e-15).  With `A` the float Jacobian `System.A`,
+`A^T P + P A = -Q` solved for a float P, `u = x - x*` and `W(x) = u^T P u`:
 
-    Vdot(x) = 2 x^T P f(x) = -x^T Q x + 2 x^T P r(x),   r(x) = f(x) - A x,
-    ||r(x)||_2 <= (B2 / 2) ||x||_2^2   with  B2 >= sup_{||y|| <= rho} ||D2f(y)||  (integral Taylor remainder),
+    f(x) = f(x) - f(x*) = A u + (Df(x*) - A) u + int_0^1 (1 - t) D2f(x* + t u)[u, u] dt,
+    ||f(x) - A u|| <= e1 ||u|| + (B2 / 2) ||u||^2,
+        e1 >= sup_{y in eq. box} ||Df(y) - A||,   B2 >= sup_{||y|| <= r + r_eq} ||D2f(y)||   (rigorous intervals),
+    Wdot(x) = 2 u^T P f(x) = -u^T Qc u + 2 u^T P (f(x) - A u) <= -||u||^2 (lam_q - 2 ||P|| e1 - ||P|| B2 ||u||),
 
-so `Vdot(x) <= -||x||^2 (lambda_min(Q) - ||P|| B2 ||x||) < 0` for `0 < ||x|| < r* = lambda_min(Q) / (||P|| B2)`.
-The sublevel set `E = {V <= lambda_min(P) r^2}` with `r = min(rho, r*)` lies in the ball `||x|| <= r`, is
-positively invariant and every trajectory in it converges to the SEP: E is in the region of attraction.
+with `Qc = -(A^T P + P A)` in exact arithmetic and `lam_q` a rigorous lower bound of its smallest eigenvalue.  So
+`Wdot < 0` for `0 < ||u|| < r* = (lam_q - 2 ||P|| e1) / (||P|| B2)`, and `E* = {W <= lambda_min(P) r^2}`,
+`r = min(rho, shrink r*)`, lies in the ball `||u|| <= r`: it is positively invariant and every trajectory in it
+converges to x*.  The region returned is the origin-centred `E = {x^T P x <= c0}` inscribed in E* for every x* of
+the box:
 
-B2 is the rigorous interval bound of `systems.bounds` (never sampled).  The eigenvalues of the computed
-P and Q are taken with a relative slack of `1e-9` to cover LAPACK round-off.
+    sqrt(c0) = sqrt(lambda_min(P)) r - sqrt(||P||) r_eq   (so ||P^1/2 (x - x*)|| <= sqrt(c0) + sqrt(||P||) r_eq),
+
+so E lies in the ROA of x* and contains x* in its interior (`c0 > ||P|| r_eq^2` is checked); E itself need not be
+positively invariant (the verifier does not need it).  A non-finite B2 (the interval replay overflowed) is no
+bound: the radius is halved and B2 taken again, and without a finite B2 no neighbourhood is claimed.
+
+Round-off: eigenvalues get a relative slack of `1e-9` plus `8 n eps ||M||` (LAPACK's backward error), and the
+float products `A^T P`, `P A` an elementwise `2 (n + 2) eps (|A|^T |P| + |P| |A|)`.
 """
 
 from __future__ import annotations
@@ -18,12 +30,13 @@ from __future__ import annotations
 import numpy as np
 import scipy.linalg
 
-from certroa.errors import ModelError
+from certroa.errors import ModelError, VerificationError
 from certroa.regions import QuadraticSublevel
-from certroa.systems.bounds import bounds_ball
+from certroa.systems.bounds import bounds_ball, offset_norm
 from certroa.systems.system import System
 
 _EIG_SLACK = 1e-9
+_EPS = np.finfo(np.float64).eps
 
 
 def lyapunov_matrix(A: np.ndarray, Q: np.ndarray) -> np.ndarray:
@@ -35,38 +48,77 @@ def lyapunov_matrix(A: np.ndarray, Q: np.ndarray) -> np.ndarray:
     return P
 
 
+def _eig_bounds(M: np.ndarray, err: float = 0.0) -> tuple[float, float]:
+    """Rigorous `(lower bound of lambda_min, upper bound of lambda_max)` of the symmetric M + E, `||E||_2 <= err`."""
+    ev = np.linalg.eigvalsh(M)
+    slack = 8 * M.shape[0] * _EPS * float(np.max(np.abs(ev))) + err
+    return (float(ev[0] - _EIG_SLACK * abs(ev[0]) - slack), float(ev[-1] + _EIG_SLACK * abs(ev[-1]) + slack))
+
+
+def _product_error(A: np.ndarray, P: np.ndarray) -> float:
+    """`||Qc_exact - fl(Qc)||_2` bound for `Qc = -(A^T P + P A)` and its symmetrisation (module docstring)."""
+    n = A.shape[0]
+    aA, aP = np.abs(A), np.abs(P)
+    return float(2 * (n + 2) * _EPS * np.linalg.norm(aA.T @ aP + aP @ aA, 2) * (1 + 1e-9))
+
+
+def _up(v: float) -> float:
+    return float(np.nextafter(np.nextafter(v, np.inf), np.inf))
+
+
 def sep_neighbourhood(system: System, Q: np.ndarray | None = None, rho: float = 1.0, shrink: float = 0.98,
                       iterations: int = 6) -> QuadraticSublevel:
-    """Verified ellipsoid `{x^T P x <= c0}` around the SEP (a Region of kind `verified`).
+    """Verified ellipsoid `{x^T P x <= c0}` around the SEP (a Region of kind `verified`; module docstring).
 
     Args:
-        system: the system; its `A` must be Hurwitz.
+        system: the system; its `A` must be Hurwitz and it must have a proven equilibrium near the origin.
         Q: positive-definite weight of the Lyapunov equation (default identity).
         rho: initial radius of the ball on which the second-derivative bound is taken.
         shrink: the radius used is `shrink * r*`, keeping a strict decrease margin.
         iterations: fixed-point rounds of `rho <- min(rho, shrink r*)` (B2 shrinks with rho).
+
+    Raises:
+        ModelError: no equilibrium is proven near the origin, or the linear decrease is not strict.
+        VerificationError: the Taylor bound gives no radius (non-finite B2 on every ball tried, or no fixed point).
     """
     n = system.n
     Q = np.eye(n) if Q is None else np.asarray(Q, float)
-    P = lyapunov_matrix(system.A, Q)
-    Qc = -(system.A.T @ P + P @ system.A)  # the Q this P really certifies, after round-off
-    lam_q = np.min(np.linalg.eigvalsh(0.5 * (Qc + Qc.T))) * (1 - _EIG_SLACK)
-    p_norm = np.max(np.linalg.eigvalsh(P)) * (1 + _EIG_SLACK)
-    lam_p = np.min(np.linalg.eigvalsh(P)) * (1 - _EIG_SLACK)
-    if lam_q <= 0:
+    A = system.A
+    P = lyapunov_matrix(A, Q)
+    eq_lo, eq_hi = system.equilibrium_box  # ModelError when no equilibrium is proven
+    r_eq = system.equilibrium_radius
+    Qc = -(A.T @ P + P @ A)  # the Q this P really certifies, after round-off
+    lam_q, _ = _eig_bounds(0.5 * (Qc + Qc.T), _product_error(A, P))
+    lam_p, p_norm = _eig_bounds(P)
+    e1 = float(offset_norm(system, A, eq_lo[None], eq_hi[None])[0])
+    margin = (lam_q - 2.0 * p_norm * e1) * (1 - 4 * _EPS)
+    if not (lam_p > 0 and margin > 0):
         raise ModelError("the linearisation's Lyapunov decrease is not strict; cannot certify a SEP neighbourhood")
-    r = rho
+
+    def radius_bound(r):
+        """`(B2, r*)` on the ball of radius r around x*; r* = 0 when B2 is not finite (no bound)."""
+        b2 = bounds_ball(system, _up(r + r_eq)).d2f
+        if not np.isfinite(b2):
+            return b2, 0.0
+        return b2, (margin / (p_norm * b2) * (1 - 4 * _EPS) if b2 > 0 else np.inf)
+
+    r = float(rho)
     for _ in range(iterations):
-        b2 = bounds_ball(system, r).d2f
-        r_star = lam_q / (p_norm * b2) if b2 > 0 else np.inf
+        b2, r_star = radius_bound(r)
         if r_star >= r:
             break
-        r = shrink * r_star
+        r = 0.5 * r if not np.isfinite(b2) else shrink * r_star
     else:
-        b2 = bounds_ball(system, r).d2f
-        if lam_q / (p_norm * b2) < r:
-            raise ModelError("Taylor bound did not settle; the SEP neighbourhood could not be certified")
-    c0 = lam_p * r * r
-    evidence = {"method": "linearisation Lyapunov + Taylor remainder", "radius": r, "B2": b2,
-                "lambda_min_Q": lam_q, "norm_P": p_norm, "Q": Q}
+        b2, r_star = radius_bound(r)
+        if not r_star >= r:
+            raise VerificationError(f"{system.name}: the Taylor bound did not settle (B2 = {b2:.3g} on the ball of "
+                                    f"radius {r:.3g}); the SEP neighbourhood could not be certified")
+    s = np.sqrt(lam_p) * r * (1 - 4 * _EPS) - np.sqrt(p_norm) * r_eq * (1 + 4 * _EPS)
+    c0 = float(s * s * (1 - 4 * _EPS)) if s > 0 else 0.0
+    if not c0 > _up(p_norm * r_eq * r_eq):
+        raise VerificationError(f"{system.name}: the SEP neighbourhood (radius {r:.3g}) does not contain the "
+                                f"equilibrium box (radius {r_eq:.3g}) in its interior")
+    evidence = {"method": "linearisation Lyapunov + Taylor remainder around the proven equilibrium", "radius": r,
+                "B2": b2, "lambda_min_Q": lam_q, "norm_P": p_norm, "Q": Q, "jacobian_offset": e1,
+                "equilibrium_box": [eq_lo.tolist(), eq_hi.tolist()], "equilibrium_radius": r_eq}
     return QuadraticSublevel(P, c0, name="sep_neighbourhood", kind="verified", status="verified", evidence=evidence)

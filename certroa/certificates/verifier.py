@@ -2,14 +2,16 @@
 
 Claim proven by a `verified` verdict.  Let `S = {x in D : V(x) <= c}` with `D` a box that either contains
 all of `{V <= c}` (the candidate's `sublevel_box`) or on whose boundary `V > c` is proven, and let `E` be
-the excluded set: a closed region of kind `verified`, positively invariant and inside the region of
-attraction (e.g. `sep_neighbourhood`).  If `Vdot(x) < 0` for every `x in S \\ E`, then `S` is in the ROA:
+the excluded set: a closed region of kind `verified` inside the region of attraction of the equilibrium x*,
+with x* in its interior (e.g. `sep_neighbourhood`, built around the proven `System.equilibrium_box`; f(0) = 0
+is not assumed anywhere, and E need not be positively invariant).  If `Vdot(x) < 0` for every `x in S \\ E`,
+then `S` is in the ROA of x*:
 
 * a trajectory from `x0 in S` that never enters `E` stays in `S` (V is strictly decreasing while it is in
   `S \\ E`, so it cannot reach `V > c`, nor the boundary of `D` where `V > c`);
 * its omega-limit set `W` is non-empty, compact, invariant, in `cl(S \\ E)`, and V is constant on `W`
   (V decreases and is bounded below on the compact `S`), so `Vdot = 0` on `W`, hence `W` lies in `E`;
-  a point of `W` in `E` has its trajectory (inside the invariant `W`) converging to the SEP, so the SEP is
+  a point of `W` in `E` has its trajectory (inside the invariant `W`) converging to x*, so x* is
   in `W`, an interior point of `E` - and then the trajectory does enter `E`.  Contradiction.  Trajectories
   that enter `E` converge because `E` is in the ROA.
 
@@ -148,7 +150,8 @@ def _inside_exclusion(exclude: Region | None, lo: np.ndarray, hi: np.ndarray) ->
     # x = z + d, |d| <= h:  x^T P x <= z^T P z + 2 |P z| . h + h^T |P| h
     vmax = (np.einsum("mi,ij,mj->m", z, P, z) + 2 * np.sum(np.abs(z @ P) * h, 1)
             + np.einsum("mi,ij,mj->m", h, np.abs(P), h))
-    return vmax * (1 + 1e-12) + 1e-300 <= exclude.c
+    vabs = np.einsum("mi,ij,mj->m", np.abs(z), np.abs(P), np.abs(z))  # round-off scale, with cancellation in z^T P z
+    return vmax * (1 + 1e-12) + 1e-12 * vabs + 1e-300 <= exclude.c
 
 
 # -- the cell test ----------------------------------------------------------------------------------

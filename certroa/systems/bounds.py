@@ -10,6 +10,9 @@ All bounds come from the interval enclosures of the CasADi graph (`System.*_inte
 Spectral norms of the (exact, non-negative) bound matrices are computed by LAPACK and inflated by a
 relative `1e-12` plus `n * eps` to cover its backward error.  A ball is enclosed by boxes: its
 bounding box, or a `split`-per-axis grid of sub-boxes that meet the ball (tighter, still rigorous).
+
+A non-finite enclosure (an interval replay that overflowed, or NaN: "no bound", see `systems.interval`) gives the
+bound `inf`, never a number: every consumer then fails to prove anything with it.
 """
 
 from __future__ import annotations
@@ -18,25 +21,51 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from certroa.systems.interval import Interval
 from certroa.systems.system import System
 
 _SVD_SLACK = 1e-12
 
 
+def _sum_slack(k: int) -> float:
+    """Factor covering the round-off of `sqrt(sum of k squares)`: at most `(k/2 + 1)` units of 2^-53 (squares,
+    recursive sum, sqrt), taken as `(k + 4) eps`."""
+    return 1.0 + (k + 4) * np.finfo(float).eps
+
+
+def _underflow(k: int) -> float:
+    """Absolute slack for squares that underflow: terms below 2^-511 lose their square, together at most
+    `sqrt(k) 2^-511` of the norm."""
+    return float(np.sqrt(k)) * 2.0**-510
+
+
+def _finite_or_inf(b: np.ndarray) -> np.ndarray:
+    """NaN and inf bounds become inf (no bound); finite ones are kept."""
+    return np.where(np.isfinite(b), b, np.inf)
+
+
 def _spectral_upper(A: np.ndarray) -> np.ndarray:
-    """Upper bound on `||A_k||_2` for a stack `(m, p, q)` of non-negative matrices."""
-    if A.shape[0] == 0:
-        return np.zeros(0)
-    s = np.linalg.norm(A, ord=2, axis=(1, 2))
-    fro = np.sqrt(np.sum(A * A, axis=(1, 2)))
-    return np.minimum(s * (1 + _SVD_SLACK) + A.shape[1] * np.finfo(float).eps * fro, fro * (1 + 1e-15))
+    """Upper bound on `||A_k||_2` for a stack `(m, p, q)` of non-negative matrices (inf where A_k is not finite)."""
+    out = np.full(A.shape[0], np.inf)
+    ok = np.all(np.isfinite(A), axis=(1, 2))
+    if not np.any(ok):
+        return out
+    F = A[ok]
+    s = np.linalg.norm(F, ord=2, axis=(1, 2))
+    with np.errstate(over="ignore"):
+        fro = np.sqrt(np.sum(F * F, axis=(1, 2)))
+        k = F.shape[1] * F.shape[2]
+        out[ok] = np.minimum(s * (1 + _SVD_SLACK) + F.shape[1] * np.finfo(float).eps * fro,
+                             fro * _sum_slack(k)) + _underflow(k)
+    return _finite_or_inf(out)
 
 
 def f_norm(system: System, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
     """`(m,)` upper bounds of `sup ||f||_2` over each box `[lo_k, hi_k]`."""
     a, b = system.f_interval(lo, hi)
     mag = np.maximum(np.abs(a), np.abs(b))
-    return np.sqrt(np.sum(mag * mag, axis=1)) * (1 + 1e-15)
+    with np.errstate(over="ignore", invalid="ignore"):
+        return _finite_or_inf(np.sqrt(np.sum(mag * mag, axis=1)) * _sum_slack(mag.shape[1]) + _underflow(mag.shape[1]))
 
 
 def jac_norm(system: System, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
@@ -51,7 +80,15 @@ def hess_norm(system: System, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
     mag = np.maximum(np.abs(a), np.abs(b))  # (m, n, n, n)
     m, n = mag.shape[0], mag.shape[1]
     per_row = _spectral_upper(mag.reshape(m * n, n, n)).reshape(m, n)
-    return np.sqrt(np.sum(per_row**2, axis=1)) * (1 + 1e-15)
+    with np.errstate(over="ignore", invalid="ignore"):
+        return _finite_or_inf(np.sqrt(np.sum(per_row**2, axis=1)) * _sum_slack(n) + _underflow(n))
+
+
+def offset_norm(system: System, A: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
+    """`(m,)` upper bounds of `sup ||Df(x) - A||_2` over each box, for a float `(n, n)` matrix A (e.g. the float
+    Jacobian `System.A`, which differs from the exact `Df(0)` by round-off)."""
+    a, b = system.jacobian_interval(lo, hi)
+    return _spectral_upper((Interval(a, b) - Interval(np.asarray(A, float)[None])).mag)
 
 
 @dataclass(frozen=True)

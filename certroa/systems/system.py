@@ -37,7 +37,10 @@ class EvaluationSettings:
 
 
 class System:
-    """Autonomous system `x' = f(x)`, `x` in R^n, `f(0) = 0`, in SEP-shifted coordinates.
+    """Autonomous system `x' = f(x)`, `x` in R^n, in SEP-shifted coordinates.
+
+    The equilibrium is at the origin only up to round-off (`|f(0)| < 1e-9` is checked here, cheaply); proofs use
+    the proven enclosure `equilibrium_box` of the true zero x* instead of `f(0) = 0`.
 
     Args:
         x: `(n, 1)` CasADi SX symbol of the state.
@@ -143,6 +146,26 @@ class System:
     @cached_property
     def eigenvalues(self) -> np.ndarray:
         return np.linalg.eigvals(self.A)
+
+    # -- the proven equilibrium ----------------------------------------------------------------
+    @cached_property
+    def _equilibrium(self):
+        from certroa.systems.equilibrium import enclose_equilibrium
+
+        return enclose_equilibrium(self)
+
+    @property
+    def equilibrium_box(self) -> tuple[np.ndarray, np.ndarray]:
+        """`(lo, hi)` `(n,)` each: a box around the origin proven to hold exactly one zero x* of f (interval
+        Krawczyk test, `systems.equilibrium`), computed on first use.  Raises ModelError when there is none
+        within 1e-6 of the origin (the cheap `|f(0)| < 1e-9` check at construction does not prove one)."""
+        e = self._equilibrium
+        return e.lo.copy(), e.hi.copy()
+
+    @property
+    def equilibrium_radius(self) -> float:
+        """Upper bound of `||x*||_2` over `equilibrium_box` (ModelError when no equilibrium is proven)."""
+        return self._equilibrium.radius
 
     @property
     def slowest_decay_rate(self) -> float:
