@@ -147,6 +147,13 @@ class System:
     def eigenvalues(self) -> np.ndarray:
         return np.linalg.eigvals(self.A)
 
+    @cached_property
+    def fingerprint(self) -> str:
+        """sha256 hex of the graph of f (constants exact) and the model parameters (`systems.fingerprint`)."""
+        from certroa.systems.fingerprint import system_fingerprint
+
+        return system_fingerprint(self)
+
     # -- the proven equilibrium ----------------------------------------------------------------
     @cached_property
     def _equilibrium(self):
