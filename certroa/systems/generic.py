@@ -3,7 +3,8 @@
 Two ways in:
     * `generic(lambda x: ca.vertcat(x[1], -ca.sin(x[0]) - 0.5 * x[1]), n=2)` in Python;
     * a case file with `kind = "generic"`, `equations = ["x2", "-sin(x1) - 0.5*x2"]` and an optional
-      `[system.params]` table; each equation is parsed with only the names below in scope.
+      `[system.params]` table; each equation is parsed by the whitelist of `systems.formula` (never `eval`):
+      numbers, `pi`, x1..xn, the parameters, `+ - * / **` and the functions in `FUNCTIONS`.
 The origin must be the equilibrium of interest (shift coordinates before).
 """
 
@@ -14,10 +15,8 @@ from typing import Callable
 import casadi as ca
 
 from certroa.errors import CaseError
+from certroa.systems.formula import FUNCTIONS, RESERVED, parse_formula
 from certroa.systems.system import EvaluationSettings, System, symbols
-
-FUNCTIONS = {name: getattr(ca, name) for name in ("sin", "cos", "tan", "exp", "log", "sqrt", "tanh", "atan", "fabs")}
-FUNCTIONS.update(abs=ca.fabs, pi=ca.pi)
 
 
 def generic(field: Callable[[ca.SX], ca.SX], n: int, name: str = "generic",
@@ -40,22 +39,18 @@ def from_equations(equations: list[str], params: dict[str, float] | None = None,
         raise CaseError(f"{name}: 'equations' must be a non-empty list of strings, one per state")
     n = len(equations)
     params = dict(params or {})
+    states = {f"x{i + 1}" for i in range(n)}
     for k, v in params.items():
-        if not isinstance(v, (int, float)):
+        if isinstance(v, bool) or not isinstance(v, (int, float)):
             raise CaseError(f"{name}: parameter {k!r} must be a number, got {v!r}")
+        if not (isinstance(k, str) and k.isidentifier()) or k in RESERVED or k in states:
+            raise CaseError(f"{name}: parameter name {k!r} is not allowed (a name, not x1..x{n}, "
+                            f"pi or a function in {sorted(FUNCTIONS)})")
 
     def field(x):
-        ns = dict(FUNCTIONS)
-        ns.update(params)
-        ns.update({f"x{i + 1}": x[i] for i in range(n)})
-        rows = []
-        for i, eq in enumerate(equations):
-            try:
-                rows.append(ca.SX(eval(eq, {"__builtins__": {}}, ns)))  # noqa: S307 - restricted namespace
-            except Exception as exc:  # any parse/name error is the user's equation
-                raise CaseError(f"{name}: cannot parse equation {i + 1} {eq!r}: {exc}. Use x1..x{n}, "
-                                f"parameters from [system.params] and {sorted(FUNCTIONS)}") from None
-        return ca.vertcat(*rows)
+        ns = {**{k: float(v) for k, v in params.items()}, **{f"x{i + 1}": x[i] for i in range(n)}}
+        return ca.vertcat(*[parse_formula(eq, ns, what=f"{name}: cannot parse equation {i + 1} {eq!r}")
+                            for i, eq in enumerate(equations)])
 
     sys_ = generic(field, n, name, evaluation, settings)
     sys_.meta.update({"equations": list(equations), "params": params})
