@@ -140,7 +140,8 @@ class System:
     # -- linearisation -----------------------------------------------------------------------
     @cached_property
     def A(self) -> np.ndarray:
-        """Jacobian at the SEP, `(n, n)`."""
+        """Float64 Jacobian at the origin, `(n, n)`: round-off included, so rigorous bounds that use it as the
+        linear part enclose `Df - A` (`systems.bounds.offset_norm`) instead of assuming `A = Df(0)` exactly."""
         return self.jacobian(np.zeros((1, self.n)))[0]
 
     @cached_property

@@ -16,7 +16,9 @@ for every x of the box (rigorous, float round-off included).  Operations, `s_u =
 * smooth scalar phi(u) (tanh, sech^2): phi(c) + phi'(c) g . d, remainder |phi'(c)| e + sup|phi''| rho^2 / 2,
   `rho = s_u + e_u`, sup over the range `[c - rho, c + rho]` (Taylor with Lagrange remainder);
 * the field: `f(z) + Df(z) d` with remainder `|D2f|_box w w / 2` (intervals of the CasADi graph) or, when f is not
-  twice differentiable, `|Df_box - Df(z)| w` (mean value with the Clarke Jacobian).
+  twice differentiable, `|Df_box - Df(z)| w` (mean value with the Clarke Jacobian).  Every term is enclosed per
+  cell around its own centre z, so nothing here assumes f(0) = 0 (the equilibrium enters only through the
+  exclusion set, built around `System.equilibrium_box`).
 
 Through the network `a_k = tanh(z_k)`, `J_k = sech^2(z_k) (W_k J_{k-1})` (the Jacobian, each entry an affine form),
 then `r = phi - phi(0)`, `V = |r|^2 + eps |x|^2`, `grad V = 2 J^T r + 2 eps x`, `Vdot = grad V . f`, and
