@@ -18,7 +18,10 @@ from certroa.systems.tape import Tape
 
 
 class System:
-    """Autonomous system `x' = f(x)`, `x` in R^n, `f(0) = 0`, in SEP-shifted coordinates.
+    """Autonomous system `x' = f(x)`, `x` in R^n, in SEP-shifted coordinates.
+
+    The equilibrium is at the origin only up to round-off (`|f(0)| < 1e-9` is checked here, cheaply); proofs use
+    the proven enclosure `equilibrium_box` of the true zero x* instead of `f(0) = 0`.
 
     Args:
         x: `(n, 1)` CasADi SX symbol of the state.
@@ -119,12 +122,40 @@ class System:
     # -- linearisation -----------------------------------------------------------------------
     @cached_property
     def A(self) -> np.ndarray:
-        """Jacobian at the SEP, `(n, n)`."""
+        """Float64 Jacobian at the origin, `(n, n)`: round-off included, so rigorous bounds that use it as the
+        linear part enclose `Df - A` (`systems.bounds.offset_norm`) instead of assuming `A = Df(0)` exactly."""
         return self.jacobian(np.zeros((1, self.n)))[0]
 
     @cached_property
     def eigenvalues(self) -> np.ndarray:
         return np.linalg.eigvals(self.A)
+
+    @cached_property
+    def fingerprint(self) -> str:
+        """sha256 hex of the graph of f (constants exact) and the model parameters (`systems.fingerprint`)."""
+        from certroa.systems.fingerprint import system_fingerprint
+
+        return system_fingerprint(self)
+
+    # -- the proven equilibrium ----------------------------------------------------------------
+    @cached_property
+    def _equilibrium(self):
+        from certroa.systems.equilibrium import enclose_equilibrium
+
+        return enclose_equilibrium(self)
+
+    @property
+    def equilibrium_box(self) -> tuple[np.ndarray, np.ndarray]:
+        """`(lo, hi)` `(n,)` each: a box around the origin proven to hold exactly one zero x* of f (interval
+        Krawczyk test, `systems.equilibrium`), computed on first use.  Raises ModelError when there is none
+        within 1e-6 of the origin (the cheap `|f(0)| < 1e-9` check at construction does not prove one)."""
+        e = self._equilibrium
+        return e.lo.copy(), e.hi.copy()
+
+    @property
+    def equilibrium_radius(self) -> float:
+        """Upper bound of `||x*||_2` over `equilibrium_box` (ModelError when no equilibrium is proven)."""
+        return self._equilibrium.radius
 
     @property
     def slowest_decay_rate(self) -> float:
