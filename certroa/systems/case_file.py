@@ -8,7 +8,8 @@ from pathlib import Path
 
 from certroa.errors import CaseError
 from certroa.systems.generic import from_equations
-from certroa.systems.network import Line, Unit, network
+from certroa.systems.network import network
+from certroa.systems.network_table import parse_network
 from certroa.systems.smib import smib
 from certroa.systems.system import EvaluationSettings, System
 
@@ -20,8 +21,6 @@ else:  # pragma: no cover
 #: Top-level tables a case file may hold besides [system]; each stage validates its own table.
 STAGE_TABLES = ("oracle", "certificate", "neural", "expansion", "pipeline")
 _TOP = {"name", "description", "source", "system", "evaluation", *STAGE_TABLES}
-_UNIT_KEYS = {"H", "D", "E", "P", "G_shunt", "B_shunt"}
-_LINE_KEYS = {"from", "to", "R", "X", "B_half"}
 
 
 def builtin_cases() -> list[str]:
@@ -108,27 +107,9 @@ def from_dict(doc: dict, default_name: str = "case") -> System:
         args = {k: _number(s, k, f"{name}: [system]") for k in ("M", "D", "Pm", "Pmax")}
         return smib(**args, name=name, evaluation=_evaluation(doc, 2), settings=settings)
     if kind == "network":
-        _check_keys(s, {"kind", "unit", "line"}, f"{name}: [system]")
-        units_t, lines_t = s.get("unit", []), s.get("line", [])
-        if not isinstance(units_t, list) or not isinstance(lines_t, list):
-            raise CaseError(f"{name}: use [[system.unit]] and [[system.line]] arrays of tables")
-        units = []
-        for k, u in enumerate(units_t, 1):
-            where = f"{name}: unit {k}"
-            _check_keys(u, _UNIT_KEYS, where)
-            units.append(Unit(*(_number(u, key, where) for key in ("H", "D", "E", "P")),
-                              G_shunt=_number(u, "G_shunt", where, False), B_shunt=_number(u, "B_shunt", where, False)))
-        lines = []
-        for k, ln in enumerate(lines_t, 1):
-            where = f"{name}: line {k}"
-            _check_keys(ln, _LINE_KEYS, where)
-            ends = [ln.get("from"), ln.get("to")]
-            if not all(isinstance(e, int) and not isinstance(e, bool) for e in ends):
-                raise CaseError(f"{where}: 'from' and 'to' must be integer unit numbers (from 1)")
-            lines.append(Line(ends[0], ends[1], _number(ln, "R", where), _number(ln, "X", where),
-                              _number(ln, "B_half", where, False)))
+        units, lines, buses = parse_network(s, name)
         n = 2 * (len(units) - 1)
-        return network(units, lines, name=name, evaluation=_evaluation(doc, n), settings=settings)
+        return network(units, lines, name=name, evaluation=_evaluation(doc, n), settings=settings, buses=buses)
     if kind == "generic":
         _check_keys(s, {"kind", "equations", "params"}, f"{name}: [system]")
         eqs = s.get("equations")

@@ -1,8 +1,10 @@
 """N virtual-synchronous-machine GFM units coupled by lines, reduced to the centre-of-inertia frame.
 
 Per unit i (paper eqs. swing1-Pe):   delta_i' = w_i,   M_i w_i' = P_i - Pe_i - D_i w_i,
-    Pe_i = sum_j E_i E_j (G_ij cos d_ij + B_ij sin d_ij),   Y = G + jB from series R + jX lines
-    (plus optional shunts).  COI reduction (appendix, with the P_j^e correction of NOTES.md):
+    Pe_i = sum_j E_i E_j (G_ij cos d_ij + B_ij sin d_ij),   Y = G + jB the admittance at the unit nodes:
+    the unit-to-unit lines (plus optional shunts), or, for a case with buses, the bus network of lines,
+    transformers, loads and shunts Kron-reduced to the units' internal EMF nodes (`kron.py`,
+    docs/networks.md).  COI reduction (appendix, with the P_j^e correction of NOTES.md):
     M_i nu_i' = (P_i - Pe_i - D_i nu_i) - (M_i / M_T) sum_j (P_j - Pe_j - D_j nu_j),  i < N,
     Dd_N = -sum_{i<N} M_i Dd_i / M_N,   nu_N = -sum_{i<N} M_i nu_i / M_N.
 State `x = [Dd_1..Dd_{N-1}, nu_1..nu_{N-1}]`, angles measured from the post-fault SEP.
@@ -11,12 +13,13 @@ The frame is closed only for a uniform ratio D_i / M_i (the common mode then dro
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import casadi as ca
 import numpy as np
 
 from certroa.errors import CaseError, ModelError
+from certroa.systems.kron import Bus, unit_node_admittance
 from certroa.systems.system import EvaluationSettings, System, symbols
 
 
@@ -28,6 +31,8 @@ class Unit:
     P: float
     G_shunt: float = 0.0
     B_shunt: float = 0.0
+    bus: int | None = None  # terminal bus id (cases with buses); None: the unit is bus number = its own number
+    X_int: float = 0.0      # internal reactance between the EMF node and the terminal bus (X'd, GFM coupling)
 
     @property
     def M(self) -> float:
@@ -41,25 +46,27 @@ class Line:
     R: float
     X: float
     B_half: float = 0.0  # half line-charging susceptance at each end (pi model)
+    tap: float = 1.0     # off-nominal turns ratio of a transformer at the `from` end (MATPOWER TAP)
+    shift: float = 0.0   # its phase shift in degrees (MATPOWER SHIFT)
 
 
-def admittance(units: list[Unit], lines: list[Line]) -> np.ndarray:
-    """Bus admittance matrix `Y` (N x N complex) from series lines, line charging and shunts."""
-    N = len(units)
-    Y = np.zeros((N, N), dtype=complex)
-    for ln in lines:
-        i, j = ln.src - 1, ln.dst - 1
-        y = 1.0 / complex(ln.R, ln.X)
-        Y[i, i] += y + 1j * ln.B_half
-        Y[j, j] += y + 1j * ln.B_half
-        Y[i, j] -= y
-        Y[j, i] -= y
-    for i, u in enumerate(units):
-        Y[i, i] += complex(u.G_shunt, u.B_shunt)
-    return Y
+def admittance(units: list[Unit], lines: list[Line], buses: list[Bus] | None = None,
+               name: str = "network") -> np.ndarray:
+    """Admittance matrix `Y` (N x N complex) at the unit nodes; `buses=None` is the unit-to-unit form."""
+    units, buses = _with_buses(units, buses)
+    return unit_node_admittance(units, lines, buses, name)
 
 
-def validate(units: list[Unit], lines: list[Line], name: str) -> None:
+def _with_buses(units: list[Unit], buses: list[Bus] | None) -> tuple[list[Unit], list[Bus]]:
+    """Without buses every unit is its own bus (id = unit number, no load)."""
+    if buses is not None:
+        return units, buses
+    return [replace(u, bus=k) for k, u in enumerate(units, 1)], [Bus(k) for k in range(1, len(units) + 1)]
+
+
+def validate(units: list[Unit], lines: list[Line], name: str, buses: list[Bus] | None = None) -> None:
+    """Raise `CaseError` / `ModelError` with the fix for a malformed network (lines name bus ids, or unit
+    numbers when `buses` is None)."""
     N = len(units)
     if N < 2:
         raise CaseError(f"{name}: a network needs at least 2 units (use kind = \"smib\" for one)")
@@ -70,38 +77,72 @@ def validate(units: list[Unit], lines: list[Line], name: str) -> None:
             raise CaseError(f"{name}: unit {k} has D = {u.D}; damping must be non-negative")
         if not u.E > 0:
             raise CaseError(f"{name}: unit {k} has E = {u.E}; voltage magnitude must be positive")
+        if u.X_int < 0:
+            raise CaseError(f"{name}: unit {k} has X_int = {u.X_int}; the internal reactance must be >= 0")
+    if buses is None and any(u.bus is not None for u in units):
+        raise CaseError(f"{name}: a unit names a bus, but the case declares no buses; add [[system.bus]] tables "
+                        "(then lines join bus ids) or drop the unit's bus key")
+    word = "unit" if buses is None else "bus"
+    ids = list(range(1, N + 1)) if buses is None else _validate_buses(units, buses, name)
     seen = set()
     for ln in lines:
         for end in (ln.src, ln.dst):
-            if not 1 <= end <= N:
-                raise CaseError(f"{name}: line {ln.src}-{ln.dst} names unit {end}, but units are numbered 1..{N}")
+            if end not in ids:
+                where = f"units are numbered 1..{N}" if buses is None else "no [[system.bus]] has that id"
+                raise CaseError(f"{name}: line {ln.src}-{ln.dst} names {word} {end}, but {where}")
         if ln.src == ln.dst:
-            raise CaseError(f"{name}: line {ln.src}-{ln.dst} connects a unit to itself; use a shunt instead")
+            raise CaseError(f"{name}: line {ln.src}-{ln.dst} connects a {word} to itself; use a shunt instead")
         if ln.R == 0 and ln.X == 0:
-            raise CaseError(f"{name}: line {ln.src}-{ln.dst} has zero impedance (R = X = 0); merge the two units "
+            raise CaseError(f"{name}: line {ln.src}-{ln.dst} has zero impedance (R = X = 0); merge the two {word}s "
                             "or give the line an impedance")
+        if not ln.tap > 0:
+            raise CaseError(f"{name}: line {ln.src}-{ln.dst} has tap = {ln.tap}; a turns ratio must be positive")
         key = frozenset((ln.src, ln.dst))
         if key in seen:
             raise CaseError(f"{name}: duplicate line {ln.src}-{ln.dst}; combine parallel lines into one equivalent")
         seen.add(key)
-    # connectivity by breadth-first search
-    adj = {i: set() for i in range(1, N + 1)}
-    for ln in lines:
-        adj[ln.src].add(ln.dst)
-        adj[ln.dst].add(ln.src)
-    reached, todo = {1}, [1]
-    while todo:
-        for j in adj[todo.pop()] - reached:
-            reached.add(j)
-            todo.append(j)
-    if len(reached) != N:
-        missing = sorted(set(adj) - reached)
-        raise CaseError(f"{name}: the network is disconnected (units {missing} are not reachable from unit 1); "
-                        "add lines or split the case")
+    _check_connected(ids, lines, word, name)
     ratios = np.array([u.D / u.M for u in units])
     if np.ptp(ratios) > 1e-9 * max(1.0, float(np.max(np.abs(ratios)))):
         raise ModelError(f"{name}: damping-to-inertia ratios D_i/M_i differ ({np.round(ratios, 6).tolist()}); the "
                          "COI-reduced model is autonomous only for a uniform ratio (NOTES.md). Use equal D_i/M_i.")
+
+
+def _validate_buses(units: list[Unit], buses: list[Bus], name: str) -> list[int]:
+    ids = [b.id for b in buses]
+    if len(set(ids)) != len(ids):
+        raise CaseError(f"{name}: bus ids must be unique, got {sorted(ids)}")
+    for b in buses:
+        if not b.V_load > 0:
+            raise CaseError(f"{name}: bus {b.id} has V_load = {b.V_load}; the load voltage must be positive")
+    direct = set()
+    for k, u in enumerate(units, 1):
+        if u.bus not in ids:
+            raise CaseError(f"{name}: unit {k} sits on bus {u.bus}, but no [[system.bus]] has that id; every unit of a "
+                            "case with buses needs bus = <id>")
+        if u.X_int == 0:
+            if u.bus in direct:
+                raise CaseError(f"{name}: two units sit on bus {u.bus} with X_int = 0, so their EMFs would be joined "
+                                "by a short circuit; give them internal reactances X_int > 0")
+            direct.add(u.bus)
+    return ids
+
+
+def _check_connected(ids: list[int], lines: list[Line], word: str, name: str) -> None:
+    """Breadth-first search from the first node over the lines."""
+    adj = {i: set() for i in ids}
+    for ln in lines:
+        adj[ln.src].add(ln.dst)
+        adj[ln.dst].add(ln.src)
+    reached, todo = {ids[0]}, [ids[0]]
+    while todo:
+        for j in adj[todo.pop()] - reached:
+            reached.add(j)
+            todo.append(j)
+    if len(reached) != len(ids):
+        missing = sorted(set(adj) - reached)
+        raise CaseError(f"{name}: the network is disconnected ({word}s {missing} are not reachable from {word} "
+                        f"{ids[0]}); add lines or split the case")
 
 
 def _reduced_rhs(units, G, B, dd_abs, nu_full):
@@ -168,11 +209,16 @@ def find_sep(units, G, B, name: str, tol: float = 1e-12, max_iter: int = 100) ->
 
 
 def network(units: list[Unit], lines: list[Line], name: str = "network",
-            evaluation: EvaluationSettings | None = None, settings: dict | None = None) -> System:
-    """Build the COI-reduced network system, SEP shifted to the origin; n = 2(N-1)."""
-    validate(units, lines, name)
+            evaluation: EvaluationSettings | None = None, settings: dict | None = None,
+            buses: list[Bus] | None = None) -> System:
+    """Build the COI-reduced network system, SEP shifted to the origin; n = 2(N-1).
+
+    `buses=None`: lines join units (every unit is its own bus).  Otherwise lines join bus ids, each unit
+    sits on `unit.bus` behind `unit.X_int`, and the load buses are Kron-reduced away (`kron.py`).
+    """
+    validate(units, lines, name, buses)
     N = len(units)
-    Y = admittance(units, lines)
+    Y = admittance(units, lines, buses, name)
     G, B = Y.real, Y.imag
     sep = find_sep(units, G, B, name)
     x = symbols(2 * (N - 1))
@@ -187,6 +233,8 @@ def network(units: list[Unit], lines: list[Line], name: str = "network",
             "units": [u.__dict__ for u in units], "lines": [ln.__dict__ for ln in lines],
             "sep_angles": sep.tolist(), "sep_label": "COI angles of the SEP (rad)",
             "Y": {"G": G.tolist(), "B": B.tolist()}}
+    if buses is not None:
+        meta["buses"] = [b.__dict__ for b in buses]
     return System(x, f, name, state_names=names, evaluation=evaluation, meta=meta, settings=settings)
 
 
