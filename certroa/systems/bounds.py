@@ -86,6 +86,8 @@ def bounds_ball(system: System, radius: float, split: int | None = None, center=
     """Bounds over the closed l2 ball of `radius` (around `center`, default the SEP)."""
     if split is None:
         split = max(1, int(round((4096) ** (1 / system.n))))  # about 4096 sub-boxes whatever n
+        if split ** system.n > 8192:  # rounding up overshoots in high dimension (n = 18: 2^18 boxes)
+            split -= 1
     lo, hi = ball_boxes(system.n, radius, split, center)
     return Bounds(float(f_norm(system, lo, hi).max()), float(jac_norm(system, lo, hi).max()),
                   float(hess_norm(system, lo, hi).max()), region=f"ball r={radius}")

@@ -98,7 +98,7 @@ def validate(units: list[Unit], lines: list[Line], name: str, buses: list[Bus] |
         if not ln.tap > 0:
             raise CaseError(f"{name}: line {ln.src}-{ln.dst} has tap = {ln.tap}; a turns ratio must be positive")
         key = frozenset((ln.src, ln.dst))
-        if key in seen:
+        if key in seen and buses is None:  # data with buses may hold parallel lines and transformers
             raise CaseError(f"{name}: duplicate line {ln.src}-{ln.dst}; combine parallel lines into one equivalent")
         seen.add(key)
     _check_connected(ids, lines, word, name)
