@@ -75,6 +75,8 @@ class PowerCase:
 def read_network_data(source, name: str | None = None) -> PowerCase:
     """`source`: a `.m` path (MATPOWER), a pandapower `.json` path, a PYPOWER dict (`baseMVA`, `bus`, `gen`,
     `branch`), a pandapower net, or `"pandapower:case39"` (any network function of `pandapower.networks`)."""
+    if type(source).__name__ == "pandapowerNet":  # a dict subclass: test it first
+        return from_pandapower(source, name or str(getattr(source, "name", "") or "pandapower_net"), "pandapower net")
     if isinstance(source, dict):
         return from_ppc(source, name or "case", "PYPOWER case dict")
     if isinstance(source, (str, Path)) and str(source).startswith("pandapower:"):
@@ -98,8 +100,6 @@ def read_network_data(source, name: str | None = None) -> PowerCase:
         ppc = {"baseMVA": float(cf.baseMVA), "bus": cf.bus.to_numpy(float), "gen": cf.gen.to_numpy(float),
                "branch": cf.branch.to_numpy(float)}
         return from_ppc(ppc, name or p.stem, f"MATPOWER file {p.name} (read with matpowercaseframes)")
-    if type(source).__name__ == "pandapowerNet":
-        return from_pandapower(source, name or str(getattr(source, "name", "") or "pandapower_net"), "pandapower net")
     raise CaseError(f"cannot read network data from a {type(source).__name__}")
 
 
