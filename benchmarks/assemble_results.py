@@ -2,8 +2,8 @@
 
     python benchmarks/assemble_results.py
 
-`results/summary.md` comes first, then one section per stage (oracle, quadratic, neural, expansion, pipeline), each
-file's top-level heading demoted one level.  Edit the files in `results/`, never RESULTS.md by hand.
+`results/summary.md` comes first, then one section per stage (oracle, quadratic, neural, expansion, pipeline,
+network), each file's top-level heading demoted one level.  Edit the files in `results/`, never RESULTS.md by hand.
 """
 
 from __future__ import annotations
@@ -11,7 +11,7 @@ from __future__ import annotations
 from pathlib import Path
 
 HERE = Path(__file__).parent
-STAGES = ("oracle", "quadratic", "neural", "expansion", "pipeline")
+STAGES = ("oracle", "quadratic", "neural", "expansion", "pipeline", "network")
 
 
 def demote(text: str) -> str:

@@ -2,8 +2,9 @@
 
 Per case: the Kron-reduced admittance, the SEP solve (damped Newton), the whole model build (`from_dict`:
 validation, admittance, SEP, CasADi graph, Jacobian tape and the Hurwitz check), the Hessian tape (built lazily),
-the tape lengths (instructions of f, Df, D2f), the oracle's throughput on uniform states of the window box
-(paper preset, T_max by the rule; the share labelled stable is given because diverging states stop early), and
+the tape lengths (instructions of f, Df, D2f), the oracle's throughput on uniform states of the window box and
+of the case's first evaluation slice (paper preset, T_max by the rule; the share labelled stable is given because
+diverging states stop early), and
 the interval-bound cost of f, Df (10^4 boxes) and D2f (10^3 boxes) on random boxes of width 0.05 in the window.
 Wall time by `perf_counter`, CPU time by `process_time` (torch one thread); the machine is shared, so wall
 times are inflated by other jobs and CPU times are the load-robust figures.
@@ -61,12 +62,16 @@ def measure(doc: dict, n_oracle: int, n_boxes: int, seed: int) -> dict:
            "admittance_s": t_adm, "sep_s": t_sep, "build_s": t_build, "build_cpu_s": c_build, "hess_tape_s": t_hess,
            "tape_f": len(s._tape_f.code), "tape_jac": len(s._tape_jac.code), "tape_hess": len(s._tape_hess.code)}
     if n_oracle:
-        X = rng.uniform(-w, w, (n_oracle, s.n))
         oracle = SimulationOracle(s)
-        res, wall, cpu = _timed(oracle.label, X)
-        row.update(oracle_states=n_oracle, oracle_wall_s=wall, oracle_cpu_s=cpu, oracle_per_s_wall=n_oracle / wall,
-                   oracle_per_s_cpu=n_oracle / cpu, oracle_stable_share=float(np.mean(res.labels)),
-                   t_max=oracle.settings.t_max)
+        i, j = s.evaluation.slices[0]
+        on_slice = np.zeros((n_oracle, s.n))
+        on_slice[:, [i, j]] = rng.uniform(-w, w, (n_oracle, 2))
+        for tag, X in (("oracle", rng.uniform(-w, w, (n_oracle, s.n))), ("oracle_slice", on_slice)):
+            res, wall, cpu = _timed(oracle.label, X)
+            row.update({f"{tag}_states": n_oracle, f"{tag}_wall_s": wall, f"{tag}_cpu_s": cpu,
+                        f"{tag}_per_s_wall": n_oracle / wall, f"{tag}_per_s_cpu": n_oracle / cpu,
+                        f"{tag}_stable_share": float(np.mean(res.labels))})
+        row.update(t_max=oracle.settings.t_max, first_slice=s.evaluation.slice_name((i, j)))
     for what, fn, m in (("f", s.f_interval, n_boxes), ("jac", s.jacobian_interval, n_boxes),
                         ("hess", s.hessian_interval, max(1, n_boxes // 10))):
         lo, hi = _boxes(s.n, m, w, 0.05, rng)
@@ -78,15 +83,17 @@ def measure(doc: dict, n_oracle: int, n_boxes: int, seed: int) -> dict:
 
 
 def markdown(rows: list[dict]) -> str:
-    head = ("| case | n | buses | admittance | SEP | build | Hessian tape | tape f / Df / D2f | oracle traj/s (CPU) | "
-            "stable share | f_interval, 1e4 boxes (CPU) | jacobian_interval, 1e4 (CPU) | hessian_interval, 1e3 (CPU) |")
+    head = ("| case | n | buses | admittance | SEP | build | Hessian tape | tape f / Df / D2f | oracle traj/s, box: "
+            "CPU (wall), stable share | oracle, first slice | f_interval, 1e4 boxes (CPU) | "
+            "jacobian_interval, 1e4 (CPU) | "
+            "hessian_interval, 1e3 (CPU) |")
     out = [head, "|" + "---|" * (head.count("|") - 1)]
     for r in rows:
-        ora = (f"{r['oracle_per_s_cpu']:.0f} ({r['oracle_per_s_wall']:.0f} wall)" if "oracle_per_s_cpu" in r else "-")
-        share = f"{r['oracle_stable_share']:.2f}" if "oracle_stable_share" in r else "-"
+        ora = [f"{r[f'{t}_per_s_cpu']:.0f} ({r[f'{t}_per_s_wall']:.0f}), {r[f'{t}_stable_share']:.2f}"
+               if f"{t}_per_s_cpu" in r else "-" for t in ("oracle", "oracle_slice")]
         out.append(f"| {r['case']} | {r['n']} | {r['buses']} | {r['admittance_s'] * 1e3:.2f} ms | "
                    f"{r['sep_s'] * 1e3:.1f} ms | {r['build_s']:.2f} s | {r['hess_tape_s']:.2f} s | "
-                   f"{r['tape_f']} / {r['tape_jac']} / {r['tape_hess']} | {ora} | {share} | "
+                   f"{r['tape_f']} / {r['tape_jac']} / {r['tape_hess']} | {ora[0]} | {ora[1]} | "
                    f"{r['f_interval_cpu_s']:.2f} s | {r['jac_interval_cpu_s']:.2f} s | "
                    f"{r['hess_interval_cpu_s']:.2f} s |")
     return "\n".join(out)

@@ -5,7 +5,7 @@ then to per-unit arrays of in-service elements.  MATPOWER files go through `matp
 nets through pandapower's own `to_ppc` converter; both are imported lazily (`pip install certroa[network]`).
 
 Column indices are MATPOWER's (caseformat): bus `BUS_I 0, BUS_TYPE 1, PD 2, QD 3, GS 4, BS 5, VM 7, VA 8`;
-gen `GEN_BUS 0, PG 1, VG 5, GEN_STATUS 7`; branch `F_BUS 0, T_BUS 1, BR_R 2, BR_X 3, BR_B 4, TAP 8,
+gen `GEN_BUS 0, PG 1, QG 2, VG 5, GEN_STATUS 7`; branch `F_BUS 0, T_BUS 1, BR_R 2, BR_X 3, BR_B 4, TAP 8,
 SHIFT 9, BR_STATUS 10`.
 """
 
@@ -52,7 +52,8 @@ class PowerCase:
         bus_ids: bus numbers (positive; MATPOWER's own, or pandapower's bus index + 1).
         bus_type: 1 PQ, 2 PV, 3 reference.
         Pd, Qd: load demand; Gs, Bs: shunt admittance (p.u. at 1 p.u. voltage).
-        gen_bus, Pg, Vg, gen_rows: generator bus id, scheduled output, voltage setpoint, 1-based data row.
+        gen_bus, Pg, Qg, Vg, gen_rows: generator bus id, scheduled output (Qg counts only at a PQ bus), voltage
+            setpoint, 1-based data row.
         source: where the data came from, in words (written into the case file).
     """
 
@@ -67,6 +68,7 @@ class PowerCase:
     Bs: np.ndarray
     gen_bus: np.ndarray
     Pg: np.ndarray
+    Qg: np.ndarray
     Vg: np.ndarray
     gen_rows: np.ndarray
     branches: tuple[Branch, ...]
@@ -141,5 +143,6 @@ def from_ppc(ppc: dict, name: str, source: str) -> PowerCase:
     g = np.flatnonzero(on_gen & np.isin(gen[:, 0].astype(int) + shift_ids, list(live_ids)))
     return PowerCase(name=name, source=source, base_mva=base, bus_ids=ids[live], bus_type=bus[live, 1].astype(int),
                      Pd=bus[live, 2] / base, Qd=bus[live, 3] / base, Gs=bus[live, 4] / base, Bs=bus[live, 5] / base,
-                     gen_bus=gen[g, 0].astype(int) + shift_ids, Pg=gen[g, 1] / base, Vg=gen[g, 5].copy(),
+                     gen_bus=gen[g, 0].astype(int) + shift_ids, Pg=gen[g, 1] / base, Qg=gen[g, 2] / base,
+                     Vg=gen[g, 5].copy(),
                      gen_rows=g + 1, branches=tuple(rows))

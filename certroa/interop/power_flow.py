@@ -1,8 +1,9 @@
 """AC power flow of a `PowerCase` by Newton-Raphson in polar coordinates (MATPOWER's `newtonpf`).
 
 Unknowns: the angles of PV and PQ buses and the magnitudes of PQ buses; the reference bus holds its angle (0)
-and generator setpoint `Vg`, a PV bus holds `Vg`.  With `S = V conj(Y V)` and mismatch
-`F = [Re(S - S_sch)[pv+pq], Im(S - S_sch)[pq]]`, each step solves `J dx = -F` with MATPOWER's derivatives
+and generator setpoint `Vg`, a PV bus holds `Vg`; a generator on a PQ bus injects its scheduled `Pg + j Qg`.
+With `S = V conj(Y V)` and mismatch `F = [Re(S - S_sch)[pv+pq], Im(S - S_sch)[pq]]`, each step solves
+`J dx = -F` with MATPOWER's derivatives
 
     dS/dVa = j diag(V) conj(diag(I) - Y diag(V)),   dS/dVm = diag(V) conj(Y diag(V/|V|)) + conj(diag(I)) diag(V/|V|).
 
@@ -61,7 +62,7 @@ def solve_power_flow(case: PowerCase, tol: float = 1e-12, max_iter: int = 30) ->
     pq = np.setdiff1d(np.arange(len(case.bus_ids)), np.concatenate([ref, pv]))
     Y = bus_admittance(case)
     Sg_sched = np.zeros(len(case.bus_ids), complex)
-    Sg_sched[gen_at] = case.Pg
+    Sg_sched[gen_at] = case.Pg + 1j * case.Qg  # Qg matters only where the bus is PQ (MATPOWER's rule)
     S_sch = Sg_sched - (case.Pd + 1j * case.Qd)
     Vm = np.ones(len(case.bus_ids))
     Vm[gen_at] = case.Vg
