@@ -145,3 +145,11 @@ def test_cli_import_writes_a_loadable_case(tmp_path):
     assert s.evaluation.window == 0.6 and s.evaluation.slices == ((0, 1),)
     assert "# Command: certroa import" in out.read_text()
     assert main(args) == 2  # refuses to overwrite without --force
+
+
+def test_a_generator_on_a_pq_bus_injects_its_scheduled_p_and_q():
+    ppc = {k: np.array(v, copy=True) if k != "baseMVA" else v for k, v in PPC.items()}
+    ppc["bus"][1, 1] = 1  # bus 2 becomes PQ: its generator delivers PG + j QG instead of holding VG
+    ppc["gen"][1, 2] = 25.0
+    pf = solve_power_flow(read_network_data(ppc, "pq_gen"))
+    assert abs(pf.Sg[1] - (0.8 + 0.25j)) < 1e-11
