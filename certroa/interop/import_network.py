@@ -57,9 +57,10 @@ def import_network(source, gfm, name: str | None = None, description: str | None
                    evaluation_notes: list[str] | None = None, command: str | None = None) -> ImportedCase:
     """Read `source` (see `read_network_data`) and `gfm` (see `read_gfm_table`), solve the power flow, and
     write the case.  `evaluation`: an optional `[evaluation]` table (window, samples, slices; `slices = "auto"`
-    applies `certroa.systems.modes.weak_mode_slices`) with `evaluation_notes`, comment lines saying why;
-    `command`: the command line that wrote the file, for its header.  Raises `ModelError` if the reduced
-    model's SEP does not reproduce the power flow to `SEP_TOL`."""
+    applies `certroa.systems.modes.weak_mode_slices`) with `evaluation_notes`, comment lines saying why; both
+    add to (and override) the GFM table's own `[evaluation]`; `command`: the command line that wrote the file,
+    for its header.  Raises `ModelError` if the reduced model's SEP does not reproduce the power flow to
+    `SEP_TOL`."""
     data = read_network_data(source, name)
     table = read_gfm_table(gfm, d_over_m)
     pf = solve_power_flow(data)
