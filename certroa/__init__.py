@@ -6,6 +6,6 @@ import certroa.certificates.neural.region  # noqa: F401  (NeuralSublevel)
 from certroa.errors import CertroaError
 from certroa.regions import Region, load_region
 from certroa.systems import System, load_case
+from certroa.version import __version__
 
-__version__ = "0.1.0"
 __all__ = ["System", "load_case", "Region", "load_region", "CertroaError", "__version__"]

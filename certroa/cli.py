@@ -9,10 +9,10 @@ from __future__ import annotations
 import argparse
 import sys
 
-from certroa.commands import check, info, report, run, truth, validate
+from certroa.commands import check, import_case, info, report, run, truth, validate
 from certroa.errors import CertroaError
 
-COMMANDS = (check, info, report, run, truth, validate)
+COMMANDS = (check, import_case, info, report, run, truth, validate)
 
 
 def build_parser() -> argparse.ArgumentParser:

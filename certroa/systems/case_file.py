@@ -14,7 +14,8 @@ from pathlib import Path
 from certroa.errors import CaseError, CertroaError
 from certroa.settings import CaseSettings
 from certroa.systems.generic import from_equations
-from certroa.systems.network import Line, Unit, network
+from certroa.systems.network import network
+from certroa.systems.network_table import parse_network
 from certroa.systems.smib import smib
 from certroa.systems.system import System
 
@@ -26,8 +27,6 @@ else:  # pragma: no cover
 #: Top-level tables a case file may hold besides [system]: one per stage (`CaseSettings`).
 STAGE_TABLES = CaseSettings.tables()
 _TOP = {"name", "description", "source", "system", *STAGE_TABLES}
-_UNIT_KEYS = {"H", "D", "E", "P", "G_shunt", "B_shunt"}
-_LINE_KEYS = {"from", "to", "R", "X", "B_half"}
 
 
 def builtin_cases() -> list[str]:
@@ -56,7 +55,8 @@ def load_case(name_or_path: str | Path) -> System:
     return from_dict(doc, default_name=path.stem)
 
 
-def _number(table: dict, key: str, where: str, required: bool = True, default: float = 0.0) -> float:
+def number(table: dict, key: str, where: str, required: bool = True, default: float = 0.0) -> float:
+    """`table[key]` as a float, or `default` when missing and not `required`; CaseError naming `where` otherwise."""
     if key not in table:
         if required:
             raise CaseError(f"{where}: missing required key {key!r}")
@@ -67,7 +67,8 @@ def _number(table: dict, key: str, where: str, required: bool = True, default: f
     return float(v)
 
 
-def _check_keys(table: dict, allowed: set, where: str) -> None:
+def check_keys(table: dict, allowed: set, where: str) -> None:
+    """CaseError unless `table` is a table whose keys are all in `allowed`."""
     if not isinstance(table, dict):
         raise CaseError(f"{where} must be a table")
     unknown = set(table) - allowed
@@ -97,7 +98,7 @@ def from_dict(doc: dict, default_name: str = "case") -> System:
     """
     problems: list[str] = []
     try:
-        _check_keys(doc, _TOP, "case file")
+        check_keys(doc, _TOP, "case file")
     except CaseError as exc:
         problems.append(str(exc))
     settings = CaseSettings.from_doc(doc, problems=problems, n=_dimension(doc.get("system")))
@@ -121,32 +122,14 @@ def _build(doc: dict, default_name: str, settings: CaseSettings) -> System:
         raise CaseError(f"{name}: [system] needs kind = \"smib\", \"network\" or \"generic\"")
     kind = s["kind"]
     if kind == "smib":
-        _check_keys(s, {"kind", "M", "D", "Pm", "Pmax"}, f"{name}: [system]")
-        args = {k: _number(s, k, f"{name}: [system]") for k in ("M", "D", "Pm", "Pmax")}
+        check_keys(s, {"kind", "M", "D", "Pm", "Pmax"}, f"{name}: [system]")
+        args = {k: number(s, k, f"{name}: [system]") for k in ("M", "D", "Pm", "Pmax")}
         return smib(**args, name=name, settings=settings)
     if kind == "network":
-        _check_keys(s, {"kind", "unit", "line"}, f"{name}: [system]")
-        units_t, lines_t = s.get("unit", []), s.get("line", [])
-        if not isinstance(units_t, list) or not isinstance(lines_t, list):
-            raise CaseError(f"{name}: use [[system.unit]] and [[system.line]] arrays of tables")
-        units = []
-        for k, u in enumerate(units_t, 1):
-            where = f"{name}: unit {k}"
-            _check_keys(u, _UNIT_KEYS, where)
-            units.append(Unit(*(_number(u, key, where) for key in ("H", "D", "E", "P")),
-                              G_shunt=_number(u, "G_shunt", where, False), B_shunt=_number(u, "B_shunt", where, False)))
-        lines = []
-        for k, ln in enumerate(lines_t, 1):
-            where = f"{name}: line {k}"
-            _check_keys(ln, _LINE_KEYS, where)
-            ends = [ln.get("from"), ln.get("to")]
-            if not all(isinstance(e, int) and not isinstance(e, bool) for e in ends):
-                raise CaseError(f"{where}: 'from' and 'to' must be integer unit numbers (from 1)")
-            lines.append(Line(ends[0], ends[1], _number(ln, "R", where), _number(ln, "X", where),
-                              _number(ln, "B_half", where, False)))
-        return network(units, lines, name=name, settings=settings)
+        units, lines, buses = parse_network(s, name)
+        return network(units, lines, name=name, settings=settings, buses=buses)
     if kind == "generic":
-        _check_keys(s, {"kind", "equations", "params"}, f"{name}: [system]")
+        check_keys(s, {"kind", "equations", "params"}, f"{name}: [system]")
         eqs = s.get("equations")
         return from_equations(eqs, s.get("params"), name=name, settings=settings)
     raise CaseError(f"{name}: unknown system kind {kind!r}; use \"smib\", \"network\" or \"generic\"")

@@ -8,8 +8,9 @@ import pytest
 from certroa.certificates import lqr_matrix, sep_neighbourhood
 from certroa.certificates.candidate import CellBounds
 from certroa.certificates.levels import level_on_sphere_lower_bound
-from certroa.certificates.quadratic_candidate import QuadraticCandidate
-from certroa.certificates.verifier import VerifierSettings, verify_level
+from certroa.certificates.quadratic.candidate import QuadraticCandidate
+from certroa.certificates.verifier import verify_level
+from certroa.settings import VerifierSettings
 from certroa.systems.generic import from_equations
 
 SMALL = VerifierSettings(max_cells=30_000, max_depth=12)

@@ -11,7 +11,7 @@ from fractions import Fraction
 import mpmath
 import numpy as np
 
-from certroa.certificates.quadratic_candidate import QuadraticCandidate
+from certroa.certificates.quadratic.candidate import QuadraticCandidate
 
 
 def _thin_P(cond=1e12, angle=0.5):

@@ -15,9 +15,10 @@ import numpy as np
 import pytest
 
 from certroa.certificates import certify_quadratic, sep_neighbourhood
-from certroa.certificates.quadratic_candidate import QuadraticCandidate
-from certroa.certificates.verifier import VerifierSettings, verify_level
+from certroa.certificates.quadratic.candidate import QuadraticCandidate
+from certroa.certificates.verifier import verify_level
 from certroa.errors import ModelError, VerificationError
+from certroa.settings import VerifierSettings
 from certroa.systems.bounds import bounds_ball, f_norm, hess_norm
 from certroa.systems.generic import from_equations
 
@@ -50,7 +51,7 @@ def test_sep_neighbourhood_excludes_the_diverging_state(overflow_system):
 
 
 def test_certified_quadratic_level_excludes_the_diverging_state(overflow_system):
-    region = certify_quadratic(overflow_system, np.eye(2), settings=VerifierSettings(max_cells=200_000))
+    region = certify_quadratic(overflow_system, np.eye(2), max_cells=200_000)
     assert region.status == "verified" and not region.contains(UNSTABLE)[0]
 
 
@@ -77,7 +78,7 @@ def test_a_field_without_equilibrium_is_built_but_never_certified(no_equilibrium
     with pytest.raises(ModelError, match="no equilibrium"):
         sep_neighbourhood(no_equilibrium)
     with pytest.raises(ModelError, match="equilibrium"):
-        certify_quadratic(no_equilibrium, np.eye(2), settings=VerifierSettings(max_cells=20_000))
+        certify_quadratic(no_equilibrium, np.eye(2), max_cells=20_000)
 
 
 def test_sep_neighbourhood_is_built_around_a_nearby_equilibrium():
