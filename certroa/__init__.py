@@ -5,4 +5,14 @@ from certroa.regions import Region, load_region
 from certroa.systems import System, load_case
 
 __version__ = "0.1.0"
-__all__ = ["System", "load_case", "Region", "load_region", "CertroaError", "__version__"]
+__all__ = ["System", "load_case", "Region", "load_region", "CertroaError", "verify", "__version__"]
+
+
+def verify(system, V, level=None, domain=None, settings=None, **kwargs):
+    """Check a user's Lyapunov function V with the sound verifier: verified / refuted / inconclusive.
+
+    See `certroa.certificates.expression.verify_expression` (V: CasADi SX expression of `system.x_sym`, a callable,
+    or a formula string over x1..xn; `level=None` searches the largest provable level; `domain` the box D)."""
+    from certroa.certificates.expression import verify_expression
+
+    return verify_expression(system, V, level=level, domain=domain, settings=settings, **kwargs)

@@ -118,7 +118,7 @@ class Region(ABC):
 #: modules of the higher layers that register Region types (certificates, readouts); imported lazily,
 #: only when a file names a type not yet registered, so layer 0 never imports them eagerly
 _PROVIDERS = ("certroa.certificates", "certroa.certificates.neural", "certroa.certificates.neural.region",
-              "certroa.active")
+              "certroa.certificates.expression.region", "certroa.active")
 
 
 def _import_providers() -> None:

@@ -1,0 +1,70 @@
+"""`ExpressionSublevel`: the region `{x in D : V(x) <= c}` of a user's V, D an axis box.
+
+D is the verifier's domain: it proved `V > c` on the faces of D, so the set is a union of components of
+`{V <= c}`; with `Vdot < 0` proven on it outside a verified SEP set it lies in the ROA (`verifier` docstring).
+V is stored as CasADi's `Function.serialize()` text (and the formula, when V came as one), so the file reloads
+without the code that built V; `contains` replays the expression with numpy (`Tape.numpy`).
+"""
+
+from __future__ import annotations
+
+import casadi as ca
+import numpy as np
+
+from certroa.errors import RegionFileError
+from certroa.regions.base import Region, register
+from certroa.systems.tape import Tape
+
+
+@register
+class ExpressionSublevel(Region):
+    """`{x : lo <= x <= hi, V(x) <= c}` for a scalar SX expression V.
+
+    Args:
+        expr: scalar SX expression of `x`.
+        x: `(n, 1)` SX state symbol.
+        c: level.
+        lo, hi: `(n,)` corners of the domain box D.
+        formula: the formula text V came from, if any (stored for the reader; the serialised function is used).
+    """
+
+    type_name = "expression_sublevel"
+
+    def __init__(self, expr: ca.SX, x: ca.SX, c: float, lo, hi, formula: str | None = None, name="expression",
+                 kind="verified", status="verified", evidence=None):
+        super().__init__(int(x.numel()), name, kind, status, evidence)
+        self.expr, self.x, self.c, self.formula = ca.SX(expr), x, float(c), formula
+        self.lo, self.hi = np.asarray(lo, float), np.asarray(hi, float)
+        self._tape = Tape(x, self.expr)
+
+    def bounding_box(self) -> tuple[np.ndarray, np.ndarray]:
+        """`(lo, hi)`: the domain box, which contains the region."""
+        return self.lo.copy(), self.hi.copy()
+
+    def value(self, X: np.ndarray) -> np.ndarray:
+        """`(m,)` V at the rows of `X` `(m, n)` (float64 replay of the expression)."""
+        return self._tape.numpy(np.asarray(X, float)).reshape(-1)
+
+    def _contains(self, X):
+        inside = np.all((X >= self.lo) & (X <= self.hi), axis=1)
+        out = np.zeros(X.shape[0], bool)
+        if inside.any():
+            out[inside] = self.value(X[inside]) <= self.c
+        return out
+
+    def _arrays(self):
+        fun = ca.Function("V", [self.x], [self.expr])
+        return {"c": self.c, "formula": self.formula}, {"function": np.array(fun.serialize()), "lo": self.lo,
+                                                        "hi": self.hi}
+
+    @classmethod
+    def _from_arrays(cls, params, arrays, common):
+        n = int(common["n"])
+        try:
+            fun = ca.Function.deserialize(str(arrays["function"]))
+        except RuntimeError as exc:  # e.g. written by another CasADi version
+            raise RegionFileError(f"cannot rebuild V from the stored CasADi function ({exc}); formula stored: "
+                                  f"{params.get('formula')!r}") from None
+        x = ca.vertcat(*[ca.SX.sym(f"x{i + 1}") for i in range(n)])
+        return cls(fun(x), x, params["c"], arrays["lo"], arrays["hi"], params.get("formula"), common["name"],
+                   common["kind"], common["status"], common["evidence"])
