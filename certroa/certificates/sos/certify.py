@@ -1,0 +1,142 @@
+"""Entry point: `certify_sos(system, degree=4)`: the SOS step proposes V, the shared sound verifier proves it.
+
+    region = certify_sos(system, degree=4)                 # ExpressionSublevel, kind verified only if proven
+    region.evidence["sos"]                                 # recasting, program sizes, SOS history, solve times
+
+1. Recast the field exactly into a polynomial one (`recast.py`; polynomial fields unchanged).
+2. Propose V(z) by the expanding-interior iteration (`lyapunov.py`; cvxpy + clarabel), started from the lifted
+   Lyapunov quadratic of the linearisation, with the shape `p = lift(|x|^2 / w^2)` (w the evaluation window).
+   A program whose largest Gram block exceeds `max_gram` is not solved; its sizes are reported instead.
+3. Substitute `z = (sin(theta), 1 - cos(theta), y_rest)`, `theta, y = T x`, into V: a CasADi expression of the
+   ORIGINAL state, periodic in the angles, so `{V <= c}` has copies around the 2 pi-shifted SEPs.  It is proven on
+   the original trigonometric field by `certroa.verify` (`ExpressionCandidate`, the shared verifier) on a domain
+   box D around the SEP's component (sampled extent of `{V <= L}`, `L` in `box_levels` times the SOS level,
+   grown by `box_margin`); the verifier proves `V > c` on D's faces, so the sampled box is never trusted.
+   The SOS certificate itself is never trusted: only the verifier's verdict makes the region `verified`.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import replace
+
+import casadi as ca
+import numpy as np
+
+from certroa.certificates.expression import ExpressionCandidate, ExpressionSettings, verify_expression
+from certroa.certificates.expression.region import ExpressionSublevel
+from certroa.certificates.sep_neighbourhood import lyapunov_matrix
+from certroa.certificates.sos.lyapunov import SOSResult, program_sizes, sos_lyapunov
+from certroa.certificates.sos.poly import Poly
+from certroa.certificates.sos.recast import Recast, recast
+from certroa.certificates.sos.settings import SOSSettings
+
+
+def poly_to_casadi(V: Poly, z) -> ca.SX:
+    """`sum_t c_t z^E_t` as an SX expression of the `(k, 1)` SX z (monomials built once, shared)."""
+    cache = {tuple([0] * V.k): ca.SX(1.0)}
+
+    def mono(e):
+        e = tuple(int(v) for v in e)
+        if e not in cache:
+            i = max(j for j in range(len(e)) if e[j] > 0)
+            prev = list(e)
+            prev[i] -= 1
+            cache[e] = mono(prev) * z[i]
+        return cache[e]
+
+    out = ca.SX(0.0)
+    for e, c in zip(V.E, V.c, strict=True):
+        out = out + float(c) * mono(e)
+    return out
+
+
+def propose_sos(system, s: SOSSettings, progress: bool = False) -> tuple[Recast, SOSResult, Poly, Poly]:
+    """Steps 1-2: `(recast, result, V0, p)`."""
+    R = recast(system)
+    Tinv = np.linalg.inv(R.T)
+    P_x = lyapunov_matrix(system.A, np.eye(system.n))
+    V0 = R.lift(Tinv.T @ P_x @ Tinv)
+    w = system.evaluation.window
+    p = R.lift(Tinv.T @ Tinv / w**2)
+    X = np.random.default_rng(s.seed).uniform(-3 * w, 3 * w, (20_000, system.n))
+    Z = R.z_numpy(X)
+    res = SOSResult(None, 0.0, program_sizes(R, s.degree))
+    if res.sizes["largest_gram"] > s.max_gram:  # report the sizes, run nothing
+        res.status = "too_large"
+        return R, res, V0, p
+    start, per_degree = V0, []
+    for d in (range(2, s.degree + 1, 2) if s.warm_start else [s.degree]):
+        out = sos_lyapunov(R, start, p, replace(s, degree=d), Z, progress=progress)
+        per_degree.append({"degree": d, "status": out.status, "beta": out.beta, "history": out.history,
+                           "sdp_solves": out.solves, "sdp_s": out.solve_s, "sdp_cpu_s": out.solve_cpu_s})
+        res.solves, res.solve_s, res.solve_cpu_s = (res.solves + out.solves, res.solve_s + out.solve_s,
+                                                    res.solve_cpu_s + out.solve_cpu_s)
+        if out.V is not None:
+            start = out.V
+        if d == s.degree:
+            res.V, res.beta, res.status = out.V, out.beta, out.status
+    res.history = per_degree
+    return R, res, V0, p
+
+
+def extent_box(cand, c: float, reach: float, rng, margin: float, dirs: int = 3000, steps: int = 300):
+    """A box around the sampled extent of the SEP's component of `{V <= c}` (rays from 0 until `V > c`), times
+    `margin`; a search aid only (the verifier proves `V > c` on its faces)."""
+    n = cand.n
+    d = rng.standard_normal((dirs, n))
+    d /= np.linalg.norm(d, axis=1, keepdims=True)
+    d = np.vstack([d, np.eye(n), -np.eye(n)])
+    t = np.linspace(0.0, reach, steps + 1)[1:]
+    v = cand.value((d[:, None, :] * t[None, :, None]).reshape(-1, n)).reshape(d.shape[0], steps)
+    out = v > c
+    first = np.where(out.any(1), out.argmax(1), steps - 1)
+    ext = np.max(np.abs(d * t[first][:, None]), axis=0) * margin
+    return -ext, ext
+
+
+def certify_sos(system, degree: int | None = None, settings: SOSSettings | None = None, progress: bool = False):
+    """SOS proposal + sound verification (module docstring); returns an `ExpressionSublevel`.
+
+    Kind `verified` only when the verifier proved a level; else kind `reference` with status `inconclusive` /
+    `refuted` (or level 0 when no SOS proposal was made, e.g. a program too large: see `evidence["sos"]`).
+    """
+    s = settings or SOSSettings()
+    if degree is not None:
+        s = replace(s, degree=int(degree))
+    t0, p0 = time.perf_counter(), time.process_time()
+    R, res, V0, _ = propose_sos(system, s, progress)
+    sos_info = {"degree": s.degree, "status": res.status, "beta": res.beta, "sizes": res.sizes,
+                "history": res.history, "sdp_solves": res.solves, "sdp_s": res.solve_s, "sdp_cpu_s": res.solve_cpu_s,
+                "recast": {"angles": R.p, "variables": R.names, "T": R.T.tolist()}, "settings": s.as_dict()}
+    x = system.x_sym
+    name = f"{system.name}_sos{s.degree}"
+    if res.V is None:
+        w = system.evaluation.window * np.ones(system.n)
+        ev = {"method": "sos", "sos": sos_info, "reason": f"no SOS proposal ({res.status})"}
+        return ExpressionSublevel(poly_to_casadi(V0, R.z_of_x(x)), x, 0.0, -w, w, name=name, kind="reference",
+                                  status="inconclusive", evidence=ev)
+    sos_info["V"] = {"E": res.V.E.tolist(), "c": res.V.c.tolist()}
+    cand = ExpressionCandidate(system, poly_to_casadi(res.V, R.z_of_x(x)))
+    es = ExpressionSettings(max_cells=s.verify_max_cells, rel_tol=s.verify_rel_tol, seed=s.seed)
+    rng = np.random.default_rng(s.seed + 1)
+    reach = 2 * np.pi * max(1.0, float(np.linalg.norm(np.linalg.inv(R.T), 2)))
+    best, attempts, t_v, c_v = None, [], time.perf_counter(), time.process_time()
+    for L in s.box_levels:
+        box = extent_box(cand, float(L), reach, rng, s.box_margin)
+        out = verify_expression(system, cand, domain=box, settings=es, name=name)
+        attempts.append({"box_level": L, "half_width": box[1].tolist(), "status": out.status, "level": float(out.level),
+                         "calls": len(out.history), "time_s": out.time_s})
+        if best is None or (out.verified and (not best.verified or out.level > best.level)):
+            best = out
+        if out.verified and out.level < 0.9 * L:  # not limited by this box: a bigger one cannot help
+            break
+    result = best
+    ev = dict(result.region.evidence)
+    ev.update({"method": "sos (expanding interior, exact trigonometric recasting) + shared verifier on the "
+                         "original field", "sos": sos_info, "box_attempts": attempts,
+               "verify_s": time.perf_counter() - t_v, "verify_cpu_s": time.process_time() - c_v,
+               "total_s": time.perf_counter() - t0, "total_cpu_s": time.process_time() - p0})
+    reg = result.region
+    return ExpressionSublevel(reg.expr, reg.x, reg.c, reg.lo, reg.hi, name=name, kind=reg.kind, status=reg.status,
+                              evidence=ev)
