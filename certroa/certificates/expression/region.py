@@ -2,8 +2,11 @@
 
 D is the verifier's domain: it proved `V > c` on the faces of D, so the set is a union of components of
 `{V <= c}`; with `Vdot < 0` proven on it outside a verified SEP set it lies in the ROA (`verifier` docstring).
-V is stored as CasADi's `Function.serialize()` text (and the formula, when V came as one), so the file reloads
-without the code that built V; `contains` replays the expression with numpy (`Tape.numpy`).
+With `coords` M the set is `{x = M y : y in D, V(y) <= c}`: V and D live in linear coordinates y (e.g. the line
+angle differences of a network, where a box around the SEP's component avoids the 2 pi-periodic copies of
+`{V <= c}`), and `contains` maps states by `y = M^-1 x`.  V is stored as CasADi's `Function.serialize()` text
+(and the formula, when V came as one), so the file reloads without the code that built V; `contains` replays the
+expression with numpy (`Tape.numpy`).
 """
 
 from __future__ import annotations
@@ -26,36 +29,54 @@ class ExpressionSublevel(Region):
         c: level.
         lo, hi: `(n,)` corners of the domain box D.
         formula: the formula text V came from, if any (stored for the reader; the serialised function is used).
+        coords: optional `(n, n)` M with `x = M y`; V, lo, hi are then in y (module docstring).
     """
 
     type_name = "expression_sublevel"
 
     def __init__(self, expr: ca.SX, x: ca.SX, c: float, lo, hi, formula: str | None = None, name="expression",
-                 kind="verified", status="verified", evidence=None):
+                 kind="verified", status="verified", evidence=None, coords=None):
         super().__init__(int(x.numel()), name, kind, status, evidence)
         self.expr, self.x, self.c, self.formula = ca.SX(expr), x, float(c), formula
         self.lo, self.hi = np.asarray(lo, float), np.asarray(hi, float)
+        self.coords = None if coords is None else np.asarray(coords, float)
         self._tape = Tape(x, self.expr)
 
     def bounding_box(self) -> tuple[np.ndarray, np.ndarray]:
-        """`(lo, hi)`: the domain box, which contains the region."""
-        return self.lo.copy(), self.hi.copy()
+        """`(lo, hi)` in x: the domain box (or, with coords, the bounding box of its image), containing the region."""
+        if self.coords is None:
+            return self.lo.copy(), self.hi.copy()
+        mid, half = self.coords @ (0.5 * (self.lo + self.hi)), np.abs(self.coords) @ (0.5 * (self.hi - self.lo))
+        return mid - half * (1 + 1e-12), mid + half * (1 + 1e-12)
+
+    def to_own(self, X: np.ndarray) -> np.ndarray:
+        """States `(m, n)` in the coordinates of V and D (`y = M^-1 x`; unchanged without coords)."""
+        X = np.asarray(X, float)
+        return X if self.coords is None else np.linalg.solve(self.coords, X.T).T
+
+    def expression_in(self, x: ca.SX) -> ca.SX:
+        """V as an SX expression of the `(n, 1)` state x of the original system."""
+        y = x if self.coords is None else ca.mtimes(ca.DM(np.linalg.inv(self.coords)), x)
+        return ca.substitute(self.expr, self.x, y)
 
     def value(self, X: np.ndarray) -> np.ndarray:
-        """`(m,)` V at the rows of `X` `(m, n)` (float64 replay of the expression)."""
-        return self._tape.numpy(np.asarray(X, float)).reshape(-1)
+        """`(m,)` V at the rows of `X` `(m, n)` (float64 replay of the expression; X in the original coordinates)."""
+        return self._tape.numpy(self.to_own(X)).reshape(-1)
 
     def _contains(self, X):
+        X = self.to_own(X)
         inside = np.all((X >= self.lo) & (X <= self.hi), axis=1)
         out = np.zeros(X.shape[0], bool)
         if inside.any():
-            out[inside] = self.value(X[inside]) <= self.c
+            out[inside] = self._tape.numpy(X[inside]).reshape(-1) <= self.c
         return out
 
     def _arrays(self):
         fun = ca.Function("V", [self.x], [self.expr])
-        return {"c": self.c, "formula": self.formula}, {"function": np.array(fun.serialize()), "lo": self.lo,
-                                                        "hi": self.hi}
+        arrays = {"function": np.array(fun.serialize()), "lo": self.lo, "hi": self.hi}
+        if self.coords is not None:
+            arrays["coords"] = self.coords
+        return {"c": self.c, "formula": self.formula}, arrays
 
     @classmethod
     def _from_arrays(cls, params, arrays, common):
@@ -67,4 +88,4 @@ class ExpressionSublevel(Region):
                                   f"{params.get('formula')!r}") from None
         x = ca.vertcat(*[ca.SX.sym(f"x{i + 1}") for i in range(n)])
         return cls(fun(x), x, params["c"], arrays["lo"], arrays["hi"], params.get("formula"), common["name"],
-                   common["kind"], common["status"], common["evidence"])
+                   common["kind"], common["status"], common["evidence"], arrays.get("coords"))

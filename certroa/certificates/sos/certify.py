@@ -117,14 +117,16 @@ def certify_sos(system, degree: int | None = None, settings: SOSSettings | None 
         return ExpressionSublevel(poly_to_casadi(V0, R.z_of_x(x)), x, 0.0, -w, w, name=name, kind="reference",
                                   status="inconclusive", evidence=ev)
     sos_info["V"] = {"E": res.V.E.tolist(), "c": res.V.c.tolist()}
-    cand = ExpressionCandidate(system, poly_to_casadi(res.V, R.z_of_x(x)))
+    vsys, E, M = verification_frame(system, R)
+    Rv = Recast(R.n, R.p, np.eye(R.n), R.F, R.names)  # z of the verification coordinates y (= T x)
+    cand = ExpressionCandidate(vsys, poly_to_casadi(res.V, Rv.z_of_x(vsys.x_sym)))
     es = ExpressionSettings(max_cells=s.verify_max_cells, rel_tol=s.verify_rel_tol, seed=s.seed)
     rng = np.random.default_rng(s.seed + 1)
-    reach = 2 * np.pi * max(1.0, float(np.linalg.norm(np.linalg.inv(R.T), 2)))
+    reach = 2 * np.pi * (1.0 if M is not None else max(1.0, float(np.linalg.norm(np.linalg.inv(R.T), 2))))
     best, attempts, t_v, c_v = None, [], time.perf_counter(), time.process_time()
     for L in s.box_levels:
         box = extent_box(cand, float(L), reach, rng, s.box_margin)
-        out = verify_expression(system, cand, domain=box, settings=es, name=name)
+        out = verify_expression(vsys, cand, domain=box, settings=es, exclude=E, name=name)
         attempts.append({"box_level": L, "half_width": box[1].tolist(), "status": out.status, "level": float(out.level),
                          "calls": len(out.history), "time_s": out.time_s})
         if best is None or (out.verified and (not best.verified or out.level > best.level)):
@@ -138,5 +140,25 @@ def certify_sos(system, degree: int | None = None, settings: SOSSettings | None 
                "verify_s": time.perf_counter() - t_v, "verify_cpu_s": time.process_time() - c_v,
                "total_s": time.perf_counter() - t0, "total_cpu_s": time.process_time() - p0})
     reg = result.region
+    if M is not None:
+        ev["coordinates"] = {"x = M y, M": M.tolist(), "field_rel_error": vsys.meta["field_rel_error"]}
     return ExpressionSublevel(reg.expr, reg.x, reg.c, reg.lo, reg.hi, name=name, kind=reg.kind, status=reg.status,
-                              evidence=ev)
+                              evidence=ev, coords=M)
+
+
+def verification_frame(system, R: Recast):
+    """`(system to verify on, its exclusion set, M or None)`.  With angle coordinates `y = T x` (T not the
+    identity) the proof runs in y (`systems.transform.linear_change` with `x = M y`, `M = T^-1`, its field error
+    accounted by the verifier): the 2 pi-periodic copies of `{V <= c}` then sit at `y_j = 2 pi k`, and a box in y
+    around the SEP's component avoids them, where a box in x (a slanted set) reaches into them.  The exclusion
+    is the x-SEP ellipsoid pushed to y (`push_exclusion`, shrunk to stay inside the exact image)."""
+    from certroa.certificates.certificate import push_exclusion
+    from certroa.certificates.sep_neighbourhood import sep_neighbourhood
+    from certroa.systems.transform import linear_change
+
+    E = sep_neighbourhood(system)
+    if np.array_equal(R.T, np.eye(R.n)):
+        return system, E, None
+    M = np.linalg.inv(R.T)
+    ysys = linear_change(system, M, name=f"{system.name}_angles")
+    return ysys, push_exclusion(ysys, E), M

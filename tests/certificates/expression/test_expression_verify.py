@@ -136,3 +136,23 @@ def test_cli_exit_codes(smib, monkeypatch, capsys):
     assert main(["verify", "case1", "--V", quad, "--level", "0.2", "--max-cells", "4"]) == 3
     assert main(["verify", "case1", "--V", quad, "--domain", "1,2,3"]) == 2
     assert main(["verify", "case1", "--V", "x1 + y", "--level", "0.2"]) == 2
+
+
+def test_region_in_linear_coordinates(tmp_path):
+    """`coords` M: the set `{x = M y : y in D, V(y) <= c}`; contains, bounding box and file round trip."""
+    y = ca.vertcat(ca.SX.sym("y1"), ca.SX.sym("y2"))
+    M = np.array([[1.0, 0.5], [-0.3, 2.0]])
+    region = ExpressionSublevel(2 * (1 - ca.cos(y[0])) + y[1] ** 2, y, 0.5, [-1.0, -1.0], [1.0, 1.0], coords=M,
+                                kind="reference", status="inconclusive")
+    Y = np.random.default_rng(2).uniform(-1.5, 1.5, (20000, 2))
+    X = Y @ M.T
+    direct = (np.all(np.abs(Y) <= 1, 1)) & (2 * (1 - np.cos(Y[:, 0])) + Y[:, 1] ** 2 <= 0.5)
+    assert np.array_equal(region.contains(X)[np.abs(2 * (1 - np.cos(Y[:, 0])) + Y[:, 1] ** 2 - 0.5) > 1e-9],
+                          direct[np.abs(2 * (1 - np.cos(Y[:, 0])) + Y[:, 1] ** 2 - 0.5) > 1e-9])
+    lo, hi = region.bounding_box()
+    assert np.all(X[direct] >= lo) and np.all(X[direct] <= hi)
+    back = certroa.load_region(region.save(tmp_path / "r.npz"))
+    assert np.array_equal(back.contains(X), region.contains(X)) and np.allclose(back.coords, M)
+    x = ca.vertcat(ca.SX.sym("x1"), ca.SX.sym("x2"))
+    fx = ca.Function("v", [x], [region.expression_in(x)])
+    np.testing.assert_allclose(np.array([float(fx(xi)) for xi in X[:20]]), region.value(X[:20]), rtol=1e-12)

@@ -1,0 +1,77 @@
+"""`certify_sos`: proposals proven by the shared verifier on the original field, then checked by the soundness
+battery (oracle labels of uniform region samples, and the sampled decrease at the proven level)."""
+
+import casadi as ca
+import numpy as np
+import pytest
+from soundness import battery, decrease_battery
+
+import certroa
+from certroa.certificates import sep_neighbourhood
+from certroa.certificates.expression import ExpressionCandidate
+from certroa.certificates.sos import SOSSettings, certify_sos
+from certroa.systems import generic
+from certroa.systems.system import EvaluationSettings
+
+FAST = SOSSettings(degree=2, iterations=2, bisection_steps=4, verify_max_cells=100_000, verify_rel_tol=0.1,
+                   box_levels=(1.5,))
+
+
+def cubic():
+    """`x1' = -x1 + x1^3, x2' = -x2 + x1 x2`: the ROA is the strip |x1| < 1 (x1 = +-1 are equilibria)."""
+    return generic(lambda x: ca.vertcat(-x[0] + x[0] ** 3, -x[1] + x[0] * x[1]), 2, name="cubic",
+                   evaluation=EvaluationSettings(window=1.0))
+
+
+def reversed_van_der_pol():
+    """`x1' = -x2, x2' = x1 + (x1^2 - 1) x2`: the ROA is bounded by the unstable limit cycle (|x1| < 2.01)."""
+    return generic(lambda x: ca.vertcat(-x[1], x[0] + (x[0] ** 2 - 1) * x[1]), 2, name="vdp",
+                   evaluation=EvaluationSettings(window=2.5))
+
+
+def assert_battery(system, region, n=2000):
+    """0 unstable among n oracle-labelled uniform samples, and Vdot < 0 at samples of the region minus E."""
+    assert region.kind == "verified" and region.status == "verified"
+    res = battery(system, region, n=n, seed=0)
+    assert res.X.shape[0] == n and res.n_unstable == 0
+    E = sep_neighbourhood(system)
+    dec = decrease_battery(system, ExpressionCandidate(system, region.expr), region, E, n=n, seed=1)
+    assert dec.X.shape[0] > 0.9 * n and dec.n_violating == 0
+    return res
+
+
+def test_polynomial_system_with_known_roa():
+    system = cubic()
+    region = certify_sos(system, settings=FAST)
+    assert region.kind == "verified"
+    sos = region.evidence["sos"]
+    assert sos["recast"]["angles"] == 0 and sos["sizes"]["largest_gram"] >= 1
+    # inside the true ROA |x1| < 1 (a sound region cannot cross the equilibria x1 = +-1) and most of the window
+    X = np.random.default_rng(0).uniform(-1, 1, (50_000, 2))
+    inside = region.contains(X)
+    assert np.all(np.abs(X[inside, 0]) < 1) and inside.mean() > 0.6
+    assert region.contains(np.array([[0.9, 0.0], [-0.9, 0.0]])).all()
+
+
+def test_too_large_a_program_is_reported_not_run():
+    region = certify_sos(cubic(), settings=SOSSettings(degree=4, max_gram=5))
+    assert region.kind == "reference" and region.status == "inconclusive"
+    sos = region.evidence["sos"]
+    assert sos["status"] == "too_large" and sos["sdp_solves"] == 0 and sos["sizes"]["largest_gram"] > 5
+
+
+@pytest.mark.slow
+def test_reversed_van_der_pol_passes_the_battery():
+    system = reversed_van_der_pol()
+    region = certify_sos(system, settings=SOSSettings(degree=2, iterations=4))
+    assert_battery(system, region)
+    assert region.contains(np.array([[1.0, 0.0], [0.0, 1.0]])).all()
+
+
+@pytest.mark.slow
+def test_case1_sos_passes_the_battery():
+    system = certroa.load_case("case1")
+    region = certify_sos(system, settings=SOSSettings(degree=2, iterations=4))
+    assert_battery(system, region)
+    # the proven set is a component of {V <= c} on the original trigonometric field, not a copy at 2 pi
+    assert region.contains(np.zeros((1, 2)))[0] and not region.contains(np.array([[2 * np.pi, 0.0]]))[0]
