@@ -133,7 +133,7 @@ def sampled_bracket(system, cand, lo, hi, exclude, samples: int, seed: int) -> f
 
 
 def verify_expression(system, V, level: float | None = None, domain=None, settings: ExpressionSettings | None = None,
-                      *, exclude=None, name: str | None = None) -> VerifyResult:
+                      *, exclude=None, name: str | None = None, hint: float | None = None) -> VerifyResult:
     """Verify a user's V at `level`, or search its largest provable level (module docstring).
 
     Args:
@@ -145,6 +145,7 @@ def verify_expression(system, V, level: float | None = None, domain=None, settin
         settings: `ExpressionSettings` (budget, search tolerance, exclusion, seed).
         exclude: a verified QuadraticSublevel/Ball to exclude instead of `settings.exclusion`.
         name: region name (default `<case>_expression`).
+        hint: a level to try first in the search (e.g. the level an SOS proposal claims); proven like any other.
     """
     t0, p0 = time.perf_counter(), time.process_time()
     s = settings or ExpressionSettings()
@@ -169,7 +170,7 @@ def verify_expression(system, V, level: float | None = None, domain=None, settin
         best = float(level) if calls[float(level)][0] == "verified" else None
         deciding = float(level)
     else:
-        best, deciding = _search(system, cand, check, lo, hi, E, s)
+        best, deciding = _search(system, cand, check, lo, hi, E, s, hint)
     status, verdict, _ = calls[deciding] if deciding is not None else ("inconclusive", None, None)
     refuted = sorted(c for c, (st, _, _) in calls.items() if st == "refuted" and (best is None or c > best))
     cex_level = refuted[0] if refuted else None
@@ -189,7 +190,7 @@ def verify_expression(system, V, level: float | None = None, domain=None, settin
                         evidence["time_s"], evidence["cpu_s"])
 
 
-def _search(system, cand, check, lo, hi, E, s: ExpressionSettings):
+def _search(system, cand, check, lo, hi, E, s: ExpressionSettings, hint=None):
     """Geometric bisection on `t = c - V(0)`; returns `(best proven level or None, deciding level or None)`."""
     v0 = float(cand.value(np.zeros((1, system.n)))[0])
     c_hi = sampled_bracket(system, cand, lo, hi, E, s.bracket_samples, s.seed)
@@ -197,6 +198,8 @@ def _search(system, cand, check, lo, hi, E, s: ExpressionSettings):
     if not t_hi > 0:
         return None, None
     t = 0.5 * t_hi if np.isfinite(t_hi) else 1.0
+    if hint is not None and 0 < hint - v0 < t_hi:
+        t = float(hint) - v0
     t_init, t_lo, best, lowest = t, 0.0, None, None
     for _ in range(s.max_calls):
         c = v0 + t

@@ -95,6 +95,15 @@ def extent_box(cand, c: float, reach: float, rng, margin: float, dirs: int = 300
     return -ext, ext
 
 
+def face_min(cand, box, rng, m: int = 20_000) -> float:
+    """Sampled `min V` on the faces of the box (levels near it are limited by the face check)."""
+    lo, hi = box
+    F = rng.uniform(lo, hi, (m, lo.size))
+    axis, side = rng.integers(0, lo.size, m), rng.integers(0, 2, m)
+    F[np.arange(m), axis] = np.where(side == 1, hi[axis], lo[axis])
+    return float(cand.value(F).min())
+
+
 def certify_sos(system, degree: int | None = None, settings: SOSSettings | None = None, progress: bool = False):
     """SOS proposal + sound verification (module docstring); returns an `ExpressionSublevel`.
 
@@ -126,12 +135,12 @@ def certify_sos(system, degree: int | None = None, settings: SOSSettings | None 
     best, attempts, t_v, c_v = None, [], time.perf_counter(), time.process_time()
     for L in s.box_levels:
         box = extent_box(cand, float(L), reach, rng, s.box_margin)
-        out = verify_expression(vsys, cand, domain=box, settings=es, exclude=E, name=name)
+        out = verify_expression(vsys, cand, domain=box, settings=es, exclude=E, name=name, hint=1.0)
         attempts.append({"box_level": L, "half_width": box[1].tolist(), "status": out.status, "level": float(out.level),
                          "calls": len(out.history), "time_s": out.time_s})
         if best is None or (out.verified and (not best.verified or out.level > best.level)):
             best = out
-        if out.verified and out.level < 0.9 * L:  # not limited by this box: a bigger one cannot help
+        if not out.verified or out.level < 0.9 * face_min(cand, box, rng):  # not limited by this box's faces
             break
     result = best
     ev = dict(result.region.evidence)

@@ -24,7 +24,8 @@ class SOSSettings:
         verify_max_cells: verifier cells per call (the sound check on the original trigonometric field).
         verify_rel_tol: tolerance of the verifier's largest-level search.
         box_levels: levels (multiples of the SOS level) whose sampled extent, times `box_margin`, makes the
-            verifier's domain box D; the next is tried when the proven level is limited by D's faces.
+            verifier's domain box D (in the angle coordinates for a network); the next is tried only when the
+            proven level is within 10 % of D's sampled face minimum of V (limited by the box).
         box_margin: growth of the sampled extent to the domain box.
         seed: seed of every sample (bracket, extent rays).
     """
@@ -38,7 +39,7 @@ class SOSSettings:
     max_gram: int = 120
     verify_max_cells: int = 1_000_000
     verify_rel_tol: float = 0.03
-    box_levels: tuple = (1.5, 4.0)
+    box_levels: tuple = (1.0, 1.5, 2.5)
     box_margin: float = 1.25
     seed: int = 0
 
