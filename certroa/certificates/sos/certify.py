@@ -59,7 +59,11 @@ def propose_sos(system, s: SOSSettings, progress: bool = False) -> tuple[Recast,
     V0 = R.lift(Tinv.T @ P_x @ Tinv)
     w = system.evaluation.window
     p = R.lift(Tinv.T @ Tinv / w**2)
-    X = np.random.default_rng(s.seed).uniform(-3 * w, 3 * w, (20_000, system.n))
+    rng = np.random.default_rng(s.seed)  # bisection brackets: uniform samples, and rays at log-uniform radii (the
+    X = rng.uniform(-3 * w, 3 * w, (10_000, system.n))  # small-scale limits in 6-D are missed by the uniform ones)
+    d = rng.standard_normal((10_000, system.n))
+    d *= (w * 10 ** rng.uniform(-3, np.log10(3), 10_000) / np.linalg.norm(d, axis=1))[:, None]
+    X = np.vstack([X, d])
     Z = R.z_numpy(X)
     res = SOSResult(None, 0.0, program_sizes(R, s.degree))
     if res.sizes["largest_gram"] > s.max_gram:  # report the sizes, run nothing

@@ -85,7 +85,7 @@ class _Plan:
 
 def _bisect(solve_at, hi: float, steps: int, lo: float | None = None):
     """Largest t in (0, hi] with `solve_at(t)` feasible, by `steps` solves: from a known-good `lo` (tried first)
-    geometric bisection in `[lo, hi]`; else from `hi / 2` down by 3x until feasible, then bisection.
+    geometric bisection in `[lo, hi]`; else from `hi / 2` down by 10x until feasible, then bisection.
     Returns `(t, payload)` or `(0, None)`."""
     best = (0.0, None)
     t = 0.5 * hi if lo is None or not lo < hi else lo
@@ -96,7 +96,7 @@ def _bisect(solve_at, hi: float, steps: int, lo: float | None = None):
             lo, best = t, (t, payload)
         else:
             hi = t
-        t = np.sqrt(lo * hi) if lo > 0 else t / 3
+        t = np.sqrt(lo * hi) if lo > 0 else t / 10
     return best
 
 
