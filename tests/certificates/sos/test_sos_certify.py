@@ -40,6 +40,22 @@ def assert_battery(system, region, n=2000):
     return res
 
 
+def test_sos_proposal_decreases_on_its_level_set():
+    """The SOS step alone (a proposal, not a proof): on samples of {V <= 1}, V >= 0 and Vdot < 0 away from 0."""
+    from certroa.certificates.sos import propose_sos
+
+    system = cubic()
+    R, res, _, _ = propose_sos(system, SOSSettings(degree=2, iterations=0, bisection_steps=4))
+    assert res.status == "ok" and res.sizes["largest_gram"] == res.sizes["gram"]["decrease"]
+    X = np.random.default_rng(0).uniform(-1.2, 1.2, (20_000, 2))
+    Z = R.z_numpy(X)
+    v = res.V(Z)
+    vdot = sum(res.V.diff(i)(Z) * R.F[i](Z) for i in range(R.k))
+    inside = (v <= 1) & (np.linalg.norm(X, axis=1) > 1e-2)
+    assert inside.mean() > 0.3 and np.all(v >= -1e-9) and np.all(vdot[inside] < 0)
+
+
+@pytest.mark.slow
 def test_polynomial_system_with_known_roa():
     system = cubic()
     region = certify_sos(system, settings=FAST)
