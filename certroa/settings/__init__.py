@@ -9,9 +9,12 @@ from certroa.settings.case import CaseSettings
 from certroa.settings.certificate import MAX_CELLS, CertificateSettings, VerifierSettings
 from certroa.settings.evaluation import EvaluationSettings
 from certroa.settings.expansion import ExpansionSettings
+from certroa.settings.expression import ExpressionSettings
 from certroa.settings.neural import NeuralSettings
 from certroa.settings.oracle import OracleSettings
 from certroa.settings.pipeline import METHODS, PipelineSettings
+from certroa.settings.sos import SOSSettings
 
 __all__ = ["Settings", "ranged", "CaseSettings", "CertificateSettings", "VerifierSettings", "MAX_CELLS",
-           "EvaluationSettings", "ExpansionSettings", "NeuralSettings", "OracleSettings", "PipelineSettings", "METHODS"]
+           "EvaluationSettings", "ExpansionSettings", "ExpressionSettings", "SOSSettings", "NeuralSettings",
+           "OracleSettings", "PipelineSettings", "METHODS"]

@@ -13,9 +13,11 @@ from certroa.errors import ConfigError
 from certroa.settings.certificate import CertificateSettings
 from certroa.settings.evaluation import EvaluationSettings
 from certroa.settings.expansion import ExpansionSettings
+from certroa.settings.expression import ExpressionSettings
 from certroa.settings.neural import NeuralSettings
 from certroa.settings.oracle import OracleSettings
 from certroa.settings.pipeline import PipelineSettings
+from certroa.settings.sos import SOSSettings
 
 
 @dataclass(frozen=True)
@@ -27,6 +29,8 @@ class CaseSettings:
     certificate: CertificateSettings = field(default_factory=CertificateSettings)
     neural: NeuralSettings = field(default_factory=NeuralSettings)
     expansion: ExpansionSettings = field(default_factory=ExpansionSettings)
+    sos: SOSSettings = field(default_factory=SOSSettings)
+    expression: ExpressionSettings = field(default_factory=ExpressionSettings)
     pipeline: PipelineSettings = field(default_factory=PipelineSettings)
 
     @classmethod

@@ -44,7 +44,7 @@ def _finite_or_inf(b: np.ndarray) -> np.ndarray:
     return np.where(np.isfinite(b), b, np.inf)
 
 
-def _spectral_upper(A: np.ndarray) -> np.ndarray:
+def spectral_upper(A: np.ndarray) -> np.ndarray:
     """Upper bound on `||A_k||_2` for a stack `(m, p, q)` of non-negative matrices (inf where A_k is not finite)."""
     out = np.full(A.shape[0], np.inf)
     ok = np.all(np.isfinite(A), axis=(1, 2))
@@ -71,7 +71,7 @@ def f_norm(system: System, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
 def jac_norm(system: System, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
     """`(m,)` upper bounds of `sup ||Df||_2` (spectral norm) over each box."""
     a, b = system.jacobian_interval(lo, hi)
-    return _spectral_upper(np.maximum(np.abs(a), np.abs(b)))
+    return spectral_upper(np.maximum(np.abs(a), np.abs(b)))
 
 
 def hess_norm(system: System, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
@@ -79,7 +79,7 @@ def hess_norm(system: System, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
     a, b = system.hessian_interval(lo, hi)
     mag = np.maximum(np.abs(a), np.abs(b))  # (m, n, n, n)
     m, n = mag.shape[0], mag.shape[1]
-    per_row = _spectral_upper(mag.reshape(m * n, n, n)).reshape(m, n)
+    per_row = spectral_upper(mag.reshape(m * n, n, n)).reshape(m, n)
     with np.errstate(over="ignore", invalid="ignore"):
         return _finite_or_inf(np.sqrt(np.sum(per_row**2, axis=1)) * _sum_slack(n) + _underflow(n))
 
@@ -88,7 +88,7 @@ def offset_norm(system: System, A: np.ndarray, lo: np.ndarray, hi: np.ndarray) -
     """`(m,)` upper bounds of `sup ||Df(x) - A||_2` over each box, for a float `(n, n)` matrix A (e.g. the float
     Jacobian `System.A`, which differs from the exact `Df(0)` by round-off)."""
     a, b = system.jacobian_interval(lo, hi)
-    return _spectral_upper((Interval(a, b) - Interval(np.asarray(A, float)[None])).mag)
+    return spectral_upper((Interval(a, b) - Interval(np.asarray(A, float)[None])).mag)
 
 
 @dataclass(frozen=True)
