@@ -2,6 +2,9 @@
 
 Errors are raised at the boundary (case files, configs, public calls) with a message that says
 what to fix, so no traceback from deep inside numpy or casadi reaches a user for bad input.
+
+`exit_code` is the command line's exit status for each class (the table in README.md): 2 bad input (the
+default), 3 a method failed (`VerificationError`, `OracleError`).
 """
 
 from __future__ import annotations
@@ -13,6 +16,10 @@ class CertroaError(Exception):
     `problems` lists every mistake when several were found at once (e.g. all bad keys of a case file); raise
     `SomeError(problems=[...])` to report them together, one per line.
     """
+
+    #: exit status of the command line (README: 0 success, 1 a claim refuted, 2 bad input, 3 a method failed,
+    #: 4 internal error, 130 interrupted)
+    exit_code = 2
 
     def __init__(self, *args, problems: list[str] | None = None):
         self.problems = list(problems) if problems else [str(a) for a in args[:1]]
@@ -35,7 +42,10 @@ class ConfigError(CertroaError, ValueError):
 
 
 class VerificationError(CertroaError, RuntimeError):
-    """A verifier was asked something it cannot decide (e.g. bounds unavailable)."""
+    """A verifier was asked something it cannot decide (e.g. bounds unavailable), or a region cannot be trusted
+    as a proven set (`certroa.regions.trust.require_verified`)."""
+
+    exit_code = 3
 
 
 class RegionFileError(CertroaError, OSError):
@@ -44,3 +54,5 @@ class RegionFileError(CertroaError, OSError):
 
 class OracleError(CertroaError, RuntimeError):
     """An oracle failed to label a state (integration failure, external tool error)."""
+
+    exit_code = 3

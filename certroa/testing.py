@@ -5,8 +5,9 @@
 
 A region is judged against simulation, never against the certifier's own claim:
 
-1. kind and status rules: kind `verified` iff status `verified`, and then a verdict of the production cell test
-   if the evidence records one; kind `probabilistic` has status `estimated`.
+1. kind and status rules: kind `verified` iff status `verified`, and then a proof record that holds for the
+   system (`certroa.regions.trust.check`) and a verdict of the production cell test if the evidence records one;
+   kind `probabilistic` has status `estimated`.
 2. save / load round trip (`certroa.load_region`): same type, name, kind, status, evidence and `contains`.
 3. kind `verified`: no state the oracle labels unstable among `n` uniform samples of the whole region and
    `n_boundary` samples of it next to its boundary (where a wrong margin shows first).  The oracle's early
@@ -32,6 +33,21 @@ from certroa.certificates import PRODUCTION, QuadraticCandidate, sep_neighbourho
 from certroa.certificates.neural import NeuralCandidate, NeuralSublevel
 from certroa.oracle import SimulationOracle
 from certroa.regions import Ball, QuadraticSublevel, Region, load_region
+from certroa.regions.proof import ProofRecord, register_kind, subject_digest
+from certroa.regions.trust import check
+
+#: a proof kind for tests only: a set the test knows to lie in the ROA by an argument of its own (`assume_verified`)
+register_kind("test_assumption", {"reason"})
+
+
+def assume_verified(region: Region, system, reason: str) -> Region:
+    """Label `region` verified for `system` with a "test_assumption" record stating `reason` (why the test knows the
+    set lies in the ROA, e.g. "f = -x on |x|_1 < 1.2"); for tests of the stages that consume a proven set (the
+    kind is registered only where this module is imported, and `certroa recheck` never proves it)."""
+    region.proof = ProofRecord("test_assumption", system.fingerprint, subject_digest(region),
+                               {"statement": f"assumed by a test: {reason}", "reason": reason})
+    region.kind = region.status = "verified"
+    return region
 
 
 @dataclass
@@ -132,11 +148,13 @@ def recorded_exclusion(region: Region) -> Region | None:
     return None
 
 
-def check_kind_and_status(region: Region) -> None:
-    """Rule 1 of the module docstring."""
+def check_kind_and_status(region: Region, system=None) -> None:
+    """Rule 1 of the module docstring (the proof record's system binding only when `system` is given)."""
     assert (region.kind == "verified") == (region.status == "verified"), \
         f"{region.name}: kind {region.kind!r} with status {region.status!r}"
     if region.kind == "verified":
+        res = check(region, system)
+        assert res.ok, f"{region.name} is labelled verified but its proof record does not hold: {res.reason}"
         strategy = (region.evidence.get("verdict") or {}).get("strategy", PRODUCTION)
         assert strategy == PRODUCTION, f"{region.name} is verified by the cell test {strategy!r}"
     if region.kind == "probabilistic":
@@ -148,7 +166,7 @@ def check_round_trip(region: Region, X: np.ndarray, directory: str | Path | None
     with tempfile.TemporaryDirectory() as tmp:
         back = load_region(region.save(Path(directory or tmp) / "region.npz"))
         assert type(back) is type(region), f"loaded a {type(back).__name__}, saved a {type(region).__name__}"
-        for attr in ("n", "name", "kind", "status"):
+        for attr in ("n", "name", "kind", "status", "proof"):
             assert getattr(back, attr) == getattr(region, attr), f"{attr} changed by the round trip"
         assert json.dumps(back.evidence, sort_keys=True) == json.dumps(region.state()[0]["evidence"], sort_keys=True)
         assert np.array_equal(back.contains(X), region.contains(X)), "contains changed by the round trip"
@@ -167,7 +185,7 @@ def check_certifier(system, region: Region, *, n: int = 10_000, n_boundary: int 
     Raises:
         AssertionError: naming the rule that failed and the states that show it.
     """
-    check_kind_and_status(region)
+    check_kind_and_status(region, system)
     X, Xb = region_samples(region, n, seed), boundary_samples(region, n_boundary, seed)
     assert X.shape == (n, system.n) and bool(np.all(region.contains(Xb))), "samples outside the region"
     check_round_trip(region, np.vstack([X, Xb]))

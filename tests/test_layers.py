@@ -12,7 +12,7 @@ from pathlib import Path
 import pytest
 
 ROOT = Path(__file__).resolve().parents[1] / "certroa"
-LAYERS = {"errors": 0, "digest": 0, "version": 0, "settings": 0, "systems": 0, "regions": 0, "cases": 0,
+LAYERS = {"errors": 0, "digest": 0, "threads": 0, "version": 0, "settings": 0, "systems": 0, "regions": 0, "cases": 0,
           "oracle": 1, "certificates": 1,
           "active": 2, "evaluation": 3, "interop": 3, "pipeline": 4, "cli": 4, "commands": 4, "__main__": 4,
           "__init__": 4}
@@ -78,10 +78,11 @@ def test_imports_point_down(module, top, path):
 def test_no_string_imports_and_no_private_reach_ins(module, top, path):
     tree = ast.parse(path.read_text())
     for node in ast.walk(tree):
-        if isinstance(node, ast.Import | ast.ImportFrom):  # importlib.resources (package data) is fine
+        if isinstance(node, ast.Import | ast.ImportFrom):  # package data and installed versions are fine
             names = [a.name for a in node.names] if isinstance(node, ast.Import) else \
                 [f"{node.module}.{a.name}" for a in node.names]
-            loaders = [n for n in names if n.split(".")[0] in ("importlib", "pkgutil") and n != "importlib.resources"]
+            loaders = [n for n in names if n.split(".")[0] in ("importlib", "pkgutil")
+                       and n not in ("importlib.resources", "importlib.metadata")]
             assert not loaders, f"{module}:{node.lineno} loads modules by name ({loaders})"
         if isinstance(node, ast.Call) and getattr(node.func, "id", getattr(node.func, "attr", "")) in (
                 "__import__", "import_module"):

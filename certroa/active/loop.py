@@ -25,7 +25,8 @@ from certroa.active.initial_data import core_samples, far_field
 from certroa.active.readout import LCBReadout, certify_slice
 from certroa.active.surrogate import GPSurrogate
 from certroa.active.ugfs import frontier_search
-from certroa.errors import ConfigError
+from certroa.errors import ConfigError, VerificationError
+from certroa.regions.trust import require_verified
 from certroa.settings import ExpansionSettings
 
 
@@ -112,17 +113,19 @@ def expand(system, core, oracle, settings: ExpansionSettings | None = None, prog
 
     Args:
         system: the `System` (window, slices and `n` are taken from it).
-        core: verified core `Omega_base`; positives of D_0 are drawn from it, and it is passed to the oracle
-            as `safe_region` (early stable exit).
+        core: verified core `Omega_base` (a proven set of this system: `certroa.regions.trust.require_verified`);
+            positives of D_0 are drawn from it, and it is passed to the oracle as `safe_region` (early stable exit).
         oracle: see module docstring.
         settings: `ExpansionSettings` (default: `ExpansionSettings.from_system(system)`).
         progress: optional callable receiving each history row.
     """
     st = settings or ExpansionSettings.from_system(system)
-    if core.kind != "verified":
-        raise ConfigError(f"the expansion grows a verified core; got a region of kind {core.kind!r}")
     if core.n != system.n:
         raise ConfigError(f"core lives in R^{core.n}, system in R^{system.n}")
+    try:  # the core is the oracle's safe region and the readout's anchor: a proven set of this system
+        require_verified(core, system, role="the expansion's core")
+    except VerificationError as exc:
+        raise ConfigError(str(exc)) from None
     t0 = time.perf_counter()
     torch.manual_seed(st.seed)
     rng = np.random.default_rng(st.seed)

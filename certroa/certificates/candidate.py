@@ -56,6 +56,11 @@ class Candidate(ABC):
     def cell_bounds(self, lo: np.ndarray, hi: np.ndarray) -> CellBounds:
         """Rigorous bounds over the boxes `[lo_k, hi_k]` (`lo`, `hi` each `(m, n)`, `lo <= hi`)."""
 
+    def identity(self) -> dict | None:
+        """`{"type", "digest", ...}`: what identifies V exactly (a verdict records it, and a region made from the
+        verdict must be a sublevel set of the same V: `Region.sublevel_set`); None when V has no stored form."""
+        return None
+
     def value_bounds(self, lo: np.ndarray, hi: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """`(m,)` rigorous `(v_lo, v_hi)` over each box; override when cheaper than `cell_bounds`."""
         cb = self.cell_bounds(lo, hi)

@@ -30,8 +30,10 @@ from __future__ import annotations
 import numpy as np
 import scipy.linalg
 
+from certroa.digest import array_digest
 from certroa.errors import ModelError, VerificationError
 from certroa.regions import QuadraticSublevel
+from certroa.regions.proof import ProofRecord, subject_digest
 from certroa.systems.bounds import bounds_ball, offset_norm
 from certroa.systems.system import System
 
@@ -66,9 +68,41 @@ def _up(v: float) -> float:
     return float(np.nextafter(np.nextafter(v, np.inf), np.inf))
 
 
+def taylor_margin(system: System, P: np.ndarray) -> dict:
+    """The rigorous constants of the Taylor proof for this P (module docstring): `lam_q`, `lam_p`, `p_norm`, `e1`,
+    `margin = lam_q - 2 ||P|| e1` (shrunk), the equilibrium box and `r_eq`.  ModelError when no equilibrium is
+    proven near the origin or the linear decrease is not strict."""
+    A = system.A
+    eq_lo, eq_hi = system.equilibrium_box  # ModelError when no equilibrium is proven
+    Qc = -(A.T @ P + P @ A)  # the Q this P really certifies, after round-off
+    lam_q, _ = _eig_bounds(0.5 * (Qc + Qc.T), _product_error(A, P))
+    lam_p, p_norm = _eig_bounds(P)
+    e1 = float(offset_norm(system, A, eq_lo[None], eq_hi[None])[0])
+    margin = (lam_q - 2.0 * p_norm * e1) * (1 - 4 * _EPS)
+    if not (lam_p > 0 and margin > 0):
+        raise ModelError("the linearisation's Lyapunov decrease is not strict; cannot certify a SEP neighbourhood")
+    return {"lam_q": lam_q, "lam_p": lam_p, "p_norm": p_norm, "e1": e1, "margin": margin, "eq_lo": eq_lo,
+            "eq_hi": eq_hi, "r_eq": system.equilibrium_radius}
+
+
+def radius_bound(system: System, k: dict, r: float) -> tuple[float, float]:
+    """`(B2, r*)` on the ball of radius r around x*; r* = 0 when B2 is not finite (no bound)."""
+    b2 = bounds_ball(system, _up(r + k["r_eq"])).d2f
+    if not np.isfinite(b2):
+        return b2, 0.0
+    return b2, (k["margin"] / (k["p_norm"] * b2) * (1 - 4 * _EPS) if b2 > 0 else np.inf)
+
+
+def inscribed_level(k: dict, r: float) -> float:
+    """`c0` of the origin-centred ellipsoid inside E* for every x* of the equilibrium box (0.0 when none)."""
+    s = np.sqrt(k["lam_p"]) * r * (1 - 4 * _EPS) - np.sqrt(k["p_norm"]) * k["r_eq"] * (1 + 4 * _EPS)
+    return float(s * s * (1 - 4 * _EPS)) if s > 0 else 0.0
+
+
 def sep_neighbourhood(system: System, Q: np.ndarray | None = None, rho: float = 1.0, shrink: float = 0.98,
                       iterations: int = 6) -> QuadraticSublevel:
-    """Verified ellipsoid `{x^T P x <= c0}` around the SEP (a Region of kind `verified`; module docstring).
+    """Verified ellipsoid `{x^T P x <= c0}` around the SEP (a Region of kind `verified` with a "sep_taylor" proof
+    record: level, radius, B2, equilibrium box, the digest of P; module docstring).
 
     Args:
         system: the system; its `A` must be Hurwitz and it must have a proven equilibrium near the origin.
@@ -83,42 +117,34 @@ def sep_neighbourhood(system: System, Q: np.ndarray | None = None, rho: float = 
     """
     n = system.n
     Q = np.eye(n) if Q is None else np.asarray(Q, float)
-    A = system.A
-    P = lyapunov_matrix(A, Q)
-    eq_lo, eq_hi = system.equilibrium_box  # ModelError when no equilibrium is proven
-    r_eq = system.equilibrium_radius
-    Qc = -(A.T @ P + P @ A)  # the Q this P really certifies, after round-off
-    lam_q, _ = _eig_bounds(0.5 * (Qc + Qc.T), _product_error(A, P))
-    lam_p, p_norm = _eig_bounds(P)
-    e1 = float(offset_norm(system, A, eq_lo[None], eq_hi[None])[0])
-    margin = (lam_q - 2.0 * p_norm * e1) * (1 - 4 * _EPS)
-    if not (lam_p > 0 and margin > 0):
-        raise ModelError("the linearisation's Lyapunov decrease is not strict; cannot certify a SEP neighbourhood")
-
-    def radius_bound(r):
-        """`(B2, r*)` on the ball of radius r around x*; r* = 0 when B2 is not finite (no bound)."""
-        b2 = bounds_ball(system, _up(r + r_eq)).d2f
-        if not np.isfinite(b2):
-            return b2, 0.0
-        return b2, (margin / (p_norm * b2) * (1 - 4 * _EPS) if b2 > 0 else np.inf)
-
+    P = lyapunov_matrix(system.A, Q)
+    k = taylor_margin(system, P)
     r = float(rho)
     for _ in range(iterations):
-        b2, r_star = radius_bound(r)
+        b2, r_star = radius_bound(system, k, r)
         if r_star >= r:
             break
         r = 0.5 * r if not np.isfinite(b2) else shrink * r_star
     else:
-        b2, r_star = radius_bound(r)
+        b2, r_star = radius_bound(system, k, r)
         if not r_star >= r:
             raise VerificationError(f"{system.name}: the Taylor bound did not settle (B2 = {b2:.3g} on the ball of "
                                     f"radius {r:.3g}); the SEP neighbourhood could not be certified")
-    s = np.sqrt(lam_p) * r * (1 - 4 * _EPS) - np.sqrt(p_norm) * r_eq * (1 + 4 * _EPS)
-    c0 = float(s * s * (1 - 4 * _EPS)) if s > 0 else 0.0
-    if not c0 > _up(p_norm * r_eq * r_eq):
+    c0, r_eq = inscribed_level(k, r), k["r_eq"]
+    if not c0 > _up(k["p_norm"] * r_eq * r_eq):
         raise VerificationError(f"{system.name}: the SEP neighbourhood (radius {r:.3g}) does not contain the "
                                 f"equilibrium box (radius {r_eq:.3g}) in its interior")
+    eq_box = [k["eq_lo"].tolist(), k["eq_hi"].tolist()]
     evidence = {"method": "linearisation Lyapunov + Taylor remainder around the proven equilibrium", "radius": r,
-                "B2": b2, "lambda_min_Q": lam_q, "norm_P": p_norm, "Q": Q, "jacobian_offset": e1,
-                "equilibrium_box": [eq_lo.tolist(), eq_hi.tolist()], "equilibrium_radius": r_eq}
-    return QuadraticSublevel(P, c0, name="sep_neighbourhood", kind="verified", status="verified", evidence=evidence)
+                "B2": b2, "lambda_min_Q": k["lam_q"], "norm_P": k["p_norm"], "Q": Q, "jacobian_offset": k["e1"],
+                "equilibrium_box": eq_box, "equilibrium_radius": r_eq}
+    region = QuadraticSublevel(P, c0, name="sep_neighbourhood", evidence=evidence)
+    claim = {"statement": "every trajectory from the ellipsoid converges to the unique equilibrium x* in the box: "
+                          "W = (x - x*)^T P (x - x*) decreases on ||x - x*|| <= radius (Taylor bound with B2 >= "
+                          "sup||D2f|| on that ball), and {x^T P x <= level} lies in {W <= lambda_min(P) radius^2}",
+             "level": c0, "radius": r, "B2": float(b2), "equilibrium_box": eq_box, "P": array_digest(P)}
+    details = {"lambda_min_Q": k["lam_q"], "norm_P": k["p_norm"], "jacobian_offset": k["e1"],
+               "equilibrium_radius": r_eq}
+    rec = ProofRecord("sep_taylor", system.fingerprint, subject_digest(region), claim, details)
+    return QuadraticSublevel(P, c0, name="sep_neighbourhood", kind="verified", status="verified", evidence=evidence,
+                             proof=rec)

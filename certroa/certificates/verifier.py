@@ -36,12 +36,20 @@ has its straddling cells tested whole.
 A system built by a linear change of coordinates (`systems.transform`) carries `meta["field_rel_error"]`
 delta (its exact field is `(I + G) f`, `||G|| <= delta`); every cell bound then adds
 `delta sup||grad V|| sup||f||`.  All arithmetic is float64.
+
+What was proven is recorded in the verdict (issue #14): the system's fingerprint, the candidate's identity
+(`Candidate.identity()`: P, the network weights' or the expression's digest), the box D verified on and whether
+it contains all of `{V <= c}` (the candidate's proven `sublevel_box`) or only `{x in D : V <= c}` was proven
+(`domain`), the exclusion set (its subject digest, its state and its proof record: E must pass
+`certroa.regions.trust.require_verified` for this system) and the cell-test strategy.  A region made from a
+verdict (`certificates.records.verifier_record`) must be the set the verdict proved.
 """
 
 from __future__ import annotations
 
 import time
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass, field, fields
+from typing import Any
 
 import numpy as np
 
@@ -50,6 +58,9 @@ from certroa.certificates.cell_test import PRODUCTION, SoundCellTest, strategy_n
 from certroa.certificates.cells import domain_box, faces, grid, split
 from certroa.errors import ConfigError
 from certroa.regions import Ball, QuadraticSublevel, Region
+from certroa.regions.proof import subject_digest
+from certroa.regions.proof_kinds import region_state
+from certroa.regions.trust import require_verified
 from certroa.settings import VerifierSettings
 from certroa.systems.bounds import f_norm, jac_norm
 
@@ -62,6 +73,12 @@ class Verdict:
     `inconclusive` (budget exhausted, or `{V <= c}` reaches the domain boundary); `reason` says which.
     `counterexamples` `(k, n)` are such states; `counterexample_lo/hi` `(k, n)` their cells.  `strategy` names
     the cell test (`SoundCellTest.name`); only a `"production"` verdict proves anything (`proven`).
+
+    What was proven (module docstring): `system` (fingerprint), `candidate` (`Candidate.identity()`, None for a
+    candidate without one), `domain` `{"lo", "hi", "contains_sublevel"}` (the box verified on; `contains_sublevel`
+    when it is the candidate's proven box around all of `{V <= c}`), `exclusion` `{"type", "subject", "state"}` or
+    None, `exclusion_record` (E's ProofRecord), `coordinates` (the system's `meta["linear_change"]` with its
+    `field_rel_error`, or None).
     """
 
     status: str
@@ -81,6 +98,12 @@ class Verdict:
     settings: dict = field(default_factory=dict)
     domain_boundary: bool = False  # inconclusive because V > c could not be proven on the domain's faces
     strategy: str = PRODUCTION
+    system: str | None = None
+    candidate: dict | None = None
+    domain: dict | None = None
+    exclusion: dict | None = None
+    exclusion_record: Any = None
+    coordinates: dict | None = None
 
     @property
     def verified(self) -> bool:
@@ -93,20 +116,24 @@ class Verdict:
         return self.verified and self.strategy == PRODUCTION
 
     def evidence(self) -> dict:
-        """JSON-able summary (no arrays except the first counterexamples)."""
-        d = asdict(self)
+        """JSON-able summary (no arrays except the first counterexamples; the exclusion's record is in the
+        region's proof record, not here)."""
+        d = {f.name: getattr(self, f.name) for f in fields(self) if f.name != "exclusion_record"}
         for k in ("counterexamples", "counterexample_lo", "counterexample_hi"):
             d[k] = np.asarray(d[k])[:8].tolist()
         return d
 
 
 # -- exclusion --------------------------------------------------------------------------------------
-def _check_exclusion(exclude: Region | None, n: int) -> None:
+def _check_exclusion(exclude: Region | None, system) -> dict | None:
+    """The exclusion's description for the verdict; it must be a proven set of this system (`require_verified`)."""
     if exclude is None:
-        return
-    if not isinstance(exclude, (QuadraticSublevel, Ball)) or exclude.kind != "verified" or exclude.n != n:
+        return None
+    if not isinstance(exclude, (QuadraticSublevel, Ball)) or exclude.n != system.n:
         raise ConfigError("exclude must be a verified QuadraticSublevel or Ball in R^n lying in the ROA "
                           "(e.g. certroa.certificates.sep_neighbourhood(system))")
+    require_verified(exclude, system, role="exclude")
+    return {"type": exclude.type_name, "subject": subject_digest(exclude), "state": region_state(exclude)}
 
 
 def _inside_exclusion(exclude: Region | None, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
@@ -215,7 +242,8 @@ def verify_level(system, candidate: Candidate, c: float, *, exclude: Region | No
         system: the `System` (f and its rigorous bounds).
         candidate: the Lyapunov candidate.
         c: the level.
-        exclude: verified closed set around the SEP in the ROA (QuadraticSublevel or Ball), or None.
+        exclude: verified closed set around the SEP in the ROA (QuadraticSublevel or Ball, a proven set of this
+            system: `certroa.regions.trust.require_verified`), or None.
         domain: optional box (`Box` or `(lo, hi)`); needed when the candidate has no `sublevel_box`.
         settings: budget and tolerances (default `VerifierSettings()`).
         cell_test: the cell test's strategy (default `SoundCellTest()`, the production one; tests pass mutants).
@@ -225,10 +253,15 @@ def verify_level(system, candidate: Candidate, c: float, *, exclude: Region | No
     strategy = strategy_name(cell_test)
     if candidate.n != system.n:
         raise ConfigError(f"candidate lives in R^{candidate.n}, system in R^{system.n}")
-    _check_exclusion(exclude, system.n)
+    ex_info = _check_exclusion(exclude, system)
     c = float(c)
     s = VerifierSettings() if settings is None else settings
     lo0, hi0, face_check = domain_box(candidate, c, domain)
+    lin = system.meta.get("linear_change")
+    claim = dict(system=system.fingerprint, candidate=candidate.identity(),
+                  domain={"lo": lo0.tolist(), "hi": hi0.tolist(), "contains_sublevel": not face_check},
+                  exclusion=ex_info, exclusion_record=None if exclude is None else exclude.proof,
+                  coordinates=None if lin is None else {**lin, "field_rel_error": system.meta["field_rel_error"]})
     stats = dict(n_cells=0, n_proven=0, n_proven_direct=0, n_outside=0, n_excluded=0, n_unresolved=0,
                  depth_reached=0)
     empty = np.zeros((0, system.n))
@@ -236,7 +269,7 @@ def verify_level(system, candidate: Candidate, c: float, *, exclude: Region | No
 
     def done(status, reason, boundary=False):
         return Verdict(status, c, reason, cex, cex_lo, cex_hi, time_s=time.perf_counter() - t0,
-                       settings=asdict(s), domain_boundary=boundary, strategy=strategy, **stats)
+                       settings=asdict(s), domain_boundary=boundary, strategy=strategy, **stats, **claim)
 
     if face_check:  # V > c on the domain boundary, proven on face cells (same budget rules)
         flo, fhi = faces(lo0, hi0, s.initial_split)

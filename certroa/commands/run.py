@@ -1,7 +1,9 @@
 """`certroa run CASE --out DIR`: every method on a case, the paper's tables and figures (docs/outputs.md).
 
-The case is loaded (every table built and checked, `certroa validate`) before any stage runs: a case file with
-mistakes is refused with all of them listed (exit code 2).
+The case is loaded (every table built and checked, `certroa validate`) and `--out` checked before any stage
+runs: a case file with mistakes is refused with all of them listed (exit code 2), and so is a non-empty `--out`
+without `--force` (which removes the earlier run's outputs first) or `--resume` (which continues the run there).
+Exit code 3 when a method failed, 130 on Ctrl-C (results.json then holds the finished methods).
 """
 
 from __future__ import annotations
@@ -28,17 +30,23 @@ def register(sub) -> None:
     p.add_argument("--no-figures", action="store_true", help="skip the figures")
     p.add_argument("--n-jobs", type=int, default=None, help="oracle worker processes (default 1)")
     p.add_argument("--quiet", action="store_true", help="no progress bars")
+    p.add_argument("--force", action="store_true", help="replace the run in a non-empty --out")
+    p.add_argument("--resume", action="store_true", help="continue the run in --out (same case and settings)")
     p.set_defaults(func=run)
 
 
 def run(args) -> int:
-    import torch
+    import sys
 
+    from certroa.errors import ConfigError
     from certroa.pipeline import PipelineConfig, run_pipeline
+    from certroa.pipeline.outputs import check_run_dir, clear_outputs
     from certroa.pipeline.report import format_tables
     from certroa.systems import load_case
+    from certroa.threads import single_threaded
 
-    torch.set_num_threads(1)  # small batches: one thread is fastest and leaves the other core free
+    if args.force and args.resume:
+        raise ConfigError("--force replaces the run in --out and --resume continues it: pass one of them")
     system = load_case(args.case)
     smoke = args.smoke or (os.environ.get("CERTROA_SMOKE", "") not in ("", "0")) or None
     config = PipelineConfig.build(system, seed=args.seed, budget=args.budget, methods=args.methods,
@@ -46,7 +54,22 @@ def run(args) -> int:
                                   figures=False if args.no_figures else None, n_jobs=args.n_jobs,
                                   progress=False if args.quiet else None)
     out = args.out or os.path.join("runs", system.name)
-    doc = run_pipeline(system, out, config)
+    check_run_dir(out, force=args.force, resume=args.resume)
+    if args.force:
+        clear_outputs(out)
+    command = ["certroa", *getattr(args, "argv", sys.argv[1:])]
+    try:
+        with single_threaded():  # small batches: one thread is fastest and leaves the other core free
+            doc = run_pipeline(system, out, config, resume=args.resume, command=command)
+    except KeyboardInterrupt:
+        print(f"certroa: interrupted: {os.path.join(out, 'results.json')} holds the finished methods; continue with "
+              f"`certroa run {args.case} --out {out} --resume` (the same flags)", file=sys.stderr)
+        return 130
     print(format_tables(doc))
     print(f"wrote {out}/results.json, {out}/tables.md, {out}/regions/, {out}/figures/")
+    failed = [m for m, e in doc["methods"].items() if e["status"] == "failed"]
+    if failed:
+        print(f"certroa: {len(failed)} method(s) failed: {', '.join(failed)} (see methods.<name>.error in "
+              "results.json)", file=sys.stderr)
+        return 3
     return 0

@@ -59,12 +59,11 @@ def run(args) -> int:
     from certroa.oracle import OracleSettings, SimulationOracle, truth_box, truth_slice
     from certroa.oracle.executors import dask_executor
 
+    out, png = output_paths(args)  # checked before any simulation
     system = load_case(args.case)
     settings = OracleSettings.from_system(system, **({"t_max": args.t_max} if args.t_max else {}))
     client, executor = dask_executor(args.dask) if args.dask else (None, None)
     safe = None if args.no_safe_region else sep_neighbourhood(system)
-    out = Path(args.out)
-    out.parent.mkdir(parents=True, exist_ok=True)
     t0 = time.perf_counter()
     with SimulationOracle(system, settings, executor=executor, n_jobs=args.n_jobs,
                           chunk_size=args.chunk_size) as oracle:
@@ -89,23 +88,39 @@ def run(args) -> int:
     print(f"{system.name}: {res.queries} states labelled in {elapsed:.1f} s "
           f"({res.queries / max(elapsed, 1e-9):.0f} /s), stable {res.labels.mean():.4f}, "
           f"T_max {res.settings['t_max']:.4g} s; {res.reason_counts()} -> {out}")
-    if args.png and args.slice:
-        png = out.with_suffix(".png") if args.png is True else Path(args.png)
+    if png is not None:
         _draw(tm, system, png)
         print(f"drawn -> {png}")
-    elif args.png:
-        raise ConfigError("--png draws a slice; use it with --slice")
     return 0
 
 
-def _draw(tm, system, path: Path) -> None:
-    import matplotlib
+def output_paths(args) -> tuple[Path, Path | None]:
+    """`(npz, png or None)` as they will be written (numpy appends `.npz`), checked before any work."""
+    out = Path(args.out)
+    if out.suffix != ".npz":
+        out = out.with_name(out.name + ".npz")
+    if out.is_dir():
+        raise ConfigError(f"--out {args.out!r} is a directory; give a file name such as map.npz")
+    if args.png and not args.slice:
+        raise ConfigError("--png draws a slice; use it with --slice")
+    png = None if not args.png else (out.with_suffix(".png") if args.png is True else Path(args.png))
+    for path in (out, png):
+        if path is None:
+            continue
+        try:
+            path.parent.mkdir(parents=True, exist_ok=True)
+        except OSError as exc:
+            raise ConfigError(f"cannot create the directory of {str(path)!r} ({exc.strerror}); give a writable "
+                              "path") from None
+    return out, png
 
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+
+def _draw(tm, system, path: Path) -> None:
+    from matplotlib.figure import Figure  # the object API: no pyplot state, no backend switch
 
     a, b = tm.pair
-    fig, ax = plt.subplots(figsize=(4.5, 4))
+    fig = Figure(figsize=(4.5, 4))
+    ax = fig.subplots()
     w, half = tm.window, (tm.axis[1] - tm.axis[0]) / 2
     # labels[i, j] has x_a = axis[i] on the horizontal axis: transpose for imshow's [row=y, col=x].
     ax.imshow(tm.labels.T, origin="lower", extent=(-w - half, w + half, -w - half, w + half), cmap="RdYlGn",
@@ -115,4 +130,3 @@ def _draw(tm, system, path: Path) -> None:
     ax.set_title(f"{system.name} oracle truth ({tm.labels.mean() * 100:.1f}% stable)")
     fig.tight_layout()
     fig.savefig(path, dpi=120)
-    plt.close(fig)

@@ -4,8 +4,8 @@
     >>> result.claimed            # (m,) bool: the region says "in the ROA"
     >>> result.claimed_unstable   # (m,) bool: claimed, but the oracle's simulation says unstable
 
-States come as an `(m, n)` array or a file (`load_points`: `.npy`, `.npz`, `.csv`/`.txt` with an optional
-header row).
+States come as an `(m, n)` array or a file (`load_points`, `evaluation/points.py`: `.npy`, `.npz` with `X`,
+`.csv`/`.txt` with an optional header of the state names; validated: shape, names, finite values).
 """
 
 from __future__ import annotations
@@ -16,7 +16,10 @@ from pathlib import Path
 import numpy as np
 
 from certroa.errors import ConfigError
+from certroa.evaluation.points import load_points
 from certroa.oracle import SimulationOracle
+
+__all__ = ["CheckResult", "check_region", "load_points"]
 
 
 @dataclass
@@ -49,34 +52,6 @@ class CheckResult:
             d["claimed_stable"] = int(np.sum(self.claimed & (self.labels == 1)))
             d["claimed_unstable"] = int(self.claimed_unstable.sum())
         return d
-
-
-def load_points(path: str | Path, n: int | None = None) -> np.ndarray:
-    """Read states from `.npy`, `.npz` (key `X`, else the first array) or `.csv`/`.txt` (comma or blank separated,
-    an optional non-numeric header row); returns an `(m, n)` float64 array."""
-    path = Path(path)
-    if not path.exists():
-        raise ConfigError(f"points file {str(path)!r} does not exist")
-    if path.suffix == ".npy":
-        X = np.load(path, allow_pickle=False)
-    elif path.suffix == ".npz":
-        with np.load(path, allow_pickle=False) as z:
-            X = z["X"] if "X" in z.files else z[z.files[0]]
-    else:
-        text = path.read_text().strip().splitlines()
-        delim = "," if text and "," in text[0] else None
-        try:
-            float((text[0].split(delim) if text else ["0"])[0])
-            skip = 0
-        except ValueError:
-            skip = 1  # header row
-        X = np.loadtxt(path, delimiter=delim, skiprows=skip, ndmin=2)
-    X = np.asarray(X, dtype=np.float64)
-    if X.ndim == 1:
-        X = X[None, :]
-    if X.ndim != 2 or (n is not None and X.shape[1] != n):
-        raise ConfigError(f"{path}: expected an (m, {n or 'n'}) array of states, got shape {X.shape}")
-    return X
 
 
 def check_region(region, X, system=None, oracle=None) -> CheckResult:

@@ -14,9 +14,10 @@ from abc import ABC, abstractmethod
 
 import numpy as np
 
-from certroa.errors import ConfigError
+from certroa.errors import ConfigError, VerificationError
 from certroa.oracle.executors import map_ordered, process_pool, resolve_n_jobs
 from certroa.oracle.result import OracleResult
+from certroa.regions.trust import require_verified
 
 
 def _run_chunk(oracle: "Oracle", X: np.ndarray, safe_region, n_traj: int) -> OracleResult:
@@ -51,17 +52,23 @@ class Oracle(ABC):
         """JSON-able settings written into every result."""
         return {}
 
+    def proof_system(self):
+        """The System a `safe_region`'s proof record must be for (None: only the record's integrity is checked,
+        e.g. an external simulator without a System)."""
+        return getattr(self, "_system", None)
+
     # -- public call ----------------------------------------------------------------------------
     def label(self, X, *, safe_region=None, n_traj: int = 0, progress: bool = False) -> OracleResult:
         """Label the rows of `X`.
 
         Args:
             X: `(m, n)` float64 SEP-shifted initial states (a single `(n,)` state is accepted).
-            safe_region: a Region of kind `verified` that lies in the ROA (e.g. a verified certificate
-                sublevel set); a trajectory entering it is stable (early exit).  For a forward-invariant set
-                inside the eps_s ball (`sep_neighbourhood` in the paper cases) this is exactly the T_max label;
-                for a larger verified set it is the infinite-horizon verdict, which differs from the T_max label
-                only for a trajectory that enters so late that it is not yet within eps_s at T_max.
+            safe_region: a proven subset of the ROA (`certroa.regions.trust.require_verified` for the oracle's
+                system, e.g. a verified certificate sublevel set); a trajectory entering it is stable (early
+                exit).  For a forward-invariant set inside the eps_s ball (`sep_neighbourhood` in the paper
+                cases) this is exactly the T_max label; for a larger verified set it is the infinite-horizon
+                verdict, which differs from the T_max label only for a trajectory that enters so late that it is
+                not yet within eps_s at T_max.
             n_traj: states returned per stable trajectory (eq. inherit); they are not queries.
             progress: progress bar over chunks on a terminal.
 
@@ -78,11 +85,12 @@ class Oracle(ABC):
         if not isinstance(n_traj, (int, np.integer)) or n_traj < 0:
             raise ConfigError(f"n_traj must be a non-negative integer, got {n_traj!r}")
         if safe_region is not None:
-            if getattr(safe_region, "kind", None) != "verified" or getattr(safe_region, "status", None) != "verified":
-                raise ConfigError("safe_region must be a Region of kind 'verified' (a proven subset of the ROA); "
-                                  f"got kind={getattr(safe_region, 'kind', None)!r}. Pass None to run to T_max")
-            if safe_region.n != self.n:
+            if getattr(safe_region, "n", self.n) != self.n:
                 raise ConfigError(f"safe_region lives in R^{safe_region.n}, the oracle in R^{self.n}")
+            try:
+                require_verified(safe_region, self.proof_system(), role="safe_region")
+            except VerificationError as exc:
+                raise ConfigError(f"{exc}. Pass None to run to T_max") from None
         rows = self.chunk_size
         if self.executor is None and self.n_jobs > 1:
             # Enough chunks to keep every local worker busy; chunking never changes a result.
@@ -118,4 +126,5 @@ class Oracle(ABC):
     def __getstate__(self):
         state = dict(self.__dict__)
         state["executor"], state["_pool"] = None, None  # workers label their chunk serially
+        state.pop("_system", None)  # trust is decided in the parent; a System does not pickle
         return state

@@ -50,7 +50,8 @@ class BatchField:
         if self.backend == "torch":
             import torch
 
-            torch.set_num_threads(1)  # workers parallelise across chunks; threads would oversubscribe
+            # no torch.set_num_threads here: the oracle holds one thread per chunk (`certroa.threads`) and
+            # restores the caller's count
             self._torch = torch
 
     def __getstate__(self):

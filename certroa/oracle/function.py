@@ -63,7 +63,8 @@ class FunctionOracle(Oracle):
         fn: the simulator, called once per initial state (picklable when run on processes or Dask).
         n: state dimension.
         settings: label thresholds; `t_max` must be concrete unless `system` is given to resolve it.
-        system: optional System, only to resolve `t_max` by the decay-rate rule.
+        system: optional System, to resolve `t_max` by the decay-rate rule and to check that a `safe_region`'s
+            proof record was made for it (without one only the record's integrity is checked).
         executor, n_jobs, chunk_size: see `Oracle` (external tools usually want chunk_size 1).
     """
 
@@ -73,6 +74,7 @@ class FunctionOracle(Oracle):
         settings = settings or OracleSettings.paper()
         if system is not None:
             settings = settings.resolved(system)
+            self._system = system  # a safe region's record must be for it (`Oracle.proof_system`)
         if settings.t_max is None:
             raise ConfigError("FunctionOracle needs a concrete t_max: set OracleSettings(t_max=...) or pass system=")
         self.fn, self.settings = fn, settings

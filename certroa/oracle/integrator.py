@@ -13,10 +13,15 @@ pair of Dormand & Prince (1980) (`certroa.oracle.dopri`) with the step control o
 Wanner, I.4 (as in scipy's RK45).
 
 Exit tests after every accepted step (the label is paper eq. oracle):
+    f(x) NaN or inf                 -> 0, `undefined` (the field is not defined at a state the trajectory reached,
+                                       the initial state included: no solution continues from it);
     ||x|| >= rho_max                -> 0, `diverged`  (checked at step ends);
     x in safe_region (verified)     -> 1, `entered_certified`;
     t = T_max                       -> 1 `converged` if ||x|| < eps_s, else 0 `horizon`.
 No exit ever looks at the velocity, so a pole slip that settles at a 2*pi-shifted SEP copy ends as `horizon`.
+A step whose stages are not finite is rejected and shrunk; a trajectory whose step shrinks to nothing on such
+steps is `undefined` too (f is NaN/inf arbitrarily close to it: an overflow ahead of a blow-up), while one whose
+step shrinks to nothing on finite steps (stiff), or that exceeds `max_steps`, raises OracleError.
 """
 
 from __future__ import annotations
@@ -72,7 +77,15 @@ def integrate(field, X0: np.ndarray, s, safe_region=None, n_traj: int = 0) -> Or
     if record:
         rec = np.full((m, slots, n), np.nan)
     k1 = field(x) if ids.size else x
-    h = _initial_step(field, x, k1, s.rtol, s.atol, T) if ids.size else t
+    undefined = ~np.all(np.isfinite(k1), axis=0)  # f(x0) NaN/inf: no trajectory starts there
+    if np.any(undefined):
+        reasons[ids[undefined]] = "undefined"
+        keep = ~undefined
+        ids, x, t, k1 = ids[keep], np.ascontiguousarray(x[:, keep]), t[keep], np.ascontiguousarray(k1[:, keep])
+    with np.errstate(all="ignore"):
+        h = _initial_step(field, x, k1, s.rtol, s.atol, T) if ids.size else t
+    # a NaN trial state in the first-step heuristic leaves h undefined: start small, the control grows it
+    h = np.where(np.isfinite(h) & (h > 0), h, 1e-6 * min(T, 1.0))
     stats["f_evals"] += 2 * ids.size
     steps = np.zeros(ids.size, np.int64)
 
@@ -95,30 +108,36 @@ def integrate(field, X0: np.ndarray, s, safe_region=None, n_traj: int = 0) -> Or
         h, steps = h_next, steps + 1
 
         nrm = np.linalg.norm(x, axis=0)
-        div = acc & (nrm >= rho)
-        fin = acc & ~div & (t >= T)
+        und = acc & ~np.all(np.isfinite(k1), axis=0)  # f at the accepted state is NaN/inf (FSAL: k1 = f(x))
+        div = acc & ~und & (nrm >= rho)
+        fin = acc & ~und & ~div & (t >= T)
         ent = np.zeros_like(acc)
         if safe_region is not None:
-            cand = np.flatnonzero(acc & ~div & ~fin)
+            cand = np.flatnonzero(acc & ~und & ~div & ~fin)
             if cand.size:
                 ent[cand] = safe_region.contains(x[:, cand].T)
         if record:
-            live = acc & ~div
+            live = acc & ~div & ~und
             slot = np.minimum((t[live] / T * slots).astype(np.int64), slots - 1)
             rid = ids[live]
             empty = np.isnan(rec[rid, slot, 0])
             rec[rid[empty], slot[empty]] = x[:, live][:, empty].T
         conv = fin & (nrm < eps)
-        for mask, lab, why in ((div, 0, "diverged"), (ent, 1, "entered_certified"),
+        for mask, lab, why in ((und, 0, "undefined"), (div, 0, "diverged"), (ent, 1, "entered_certified"),
                                (conv, 1, "converged"), (fin & ~conv, 0, "horizon")):
             labels[ids[mask]], reasons[ids[mask]], t_dec[ids[mask]] = lab, why, t[mask]
-        stuck = ~(div | ent | fin) & ((steps >= s.max_steps) | (h <= 1e-13 * np.maximum(t, 1.0)))
+        stuck = ~(und | div | ent | fin) & ((steps >= s.max_steps) | ~(h > 1e-13 * np.maximum(t, 1.0)))
+        # stuck on stages that are not finite: f is undefined (NaN/inf) arbitrarily close to the trajectory
+        lost = stuck & ~finite
+        labels[ids[lost]], reasons[ids[lost]], t_dec[ids[lost]] = 0, "undefined", t[lost]
+        und, stuck = und | lost, stuck & finite
+        ended = und | div | ent | fin
         if np.any(stuck):
             k = np.flatnonzero(stuck)[0]
             raise OracleError(f"integration from x0 = {X0[ids[k]].tolist()} failed at t = {t[k]:.6g} s of T_max = "
                               f"{T:.6g} s after {int(steps[k])} steps (step size {h[k]:.3g}); the system may be stiff "
                               "or blow up: raise max_steps, loosen rtol/atol, or lower rho_max")
-        keep = ~(div | ent | fin)
+        keep = ~ended
         if not keep.all():
             ids, t, h, steps = ids[keep], t[keep], h[keep], steps[keep]
             x, k1 = np.ascontiguousarray(x[:, keep]), np.ascontiguousarray(k1[:, keep])

@@ -10,8 +10,9 @@ import numpy as np
 #: How a label was decided.  `diverged`: left the rho_max ball (0).  `converged`: reached T_max inside the
 #: eps_s ball (1).  `entered_certified`: entered the caller's verified safe region (1).  `horizon`: reached
 #: T_max inside the rho_max ball but outside the eps_s ball, e.g. settled at a 2*pi-shifted SEP copy (0).
-#: `external`: an external oracle returned a bare label without a trajectory.
-REASONS = ("diverged", "converged", "entered_certified", "horizon", "external")
+#: `external`: an external oracle returned a bare label without a trajectory.  `undefined`: the field is NaN or inf
+#: at a state the trajectory reached (or at the initial state), e.g. an overflow inf - inf (0).
+REASONS = ("diverged", "converged", "entered_certified", "horizon", "external", "undefined")
 
 
 @dataclass

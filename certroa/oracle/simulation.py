@@ -9,6 +9,7 @@ from certroa.oracle.field import BatchField
 from certroa.oracle.integrator import integrate
 from certroa.oracle.result import OracleResult
 from certroa.settings import OracleSettings
+from certroa.threads import single_threaded
 
 
 class SimulationOracle(Oracle):
@@ -32,6 +33,7 @@ class SimulationOracle(Oracle):
                  chunk_size: int = 8192):
         super().__init__(system.n, executor=executor, n_jobs=n_jobs, chunk_size=chunk_size)
         self.system_name = system.name
+        self._system = system  # the safe region's record must be for it (`Oracle.proof_system`); not pickled
         if settings is None:
             self.settings = OracleSettings.from_system(system)
         else:
@@ -43,4 +45,5 @@ class SimulationOracle(Oracle):
                 "system": self.system_name}
 
     def _label_chunk(self, X: np.ndarray, safe_region, n_traj: int) -> OracleResult:
-        return integrate(self.field, X, self.settings, safe_region=safe_region, n_traj=n_traj)
+        with single_threaded():  # many small batches; the caller's torch thread count is restored after
+            return integrate(self.field, X, self.settings, safe_region=safe_region, n_traj=n_traj)

@@ -7,15 +7,22 @@ Top level:
     settings   every setting that changes an answer (evaluation, budget, per-stage settings, oracle, truth)
     methods    {method: MethodEntry}, see `METHOD_KEYS`
     truth      null, or {"slices": {name: pct}, "mean_pct", "box_pct", "grid", "box_samples", "oracle"}
-    timings    wall times in seconds {"stages": {...}, "methods": {...}, "total_s"}; the only block that
-               changes between two runs with the same seed (`comparable` drops it)
+    timings    wall times in seconds {"stages": {...}, "methods": {...}, "total_s"}
+    system     the System's identity: fingerprint, name, n, case {path, sha256, text} (`System.identity()`)
+    complete   false while methods are missing (the file is written after every method and on Ctrl-C)
+    provenance certroa and dependency versions, timestamp, machine, command line (`pipeline.provenance`)
+`timings` and `provenance` are the only blocks that change between two runs with the same seed
+(`comparable` drops them).  `system`, `complete` and `provenance` are written by every run and optional when
+read (files of earlier versions lack them).
 
-A method entry: `status` (a Region status, or `failed` when the stage raised an error),
+A method entry: `status` (a Region status, `failed` when the stage raised an error, `missing` when it has not run:
+interrupted, or still running),
 `kind`, `region` (path relative to the run directory, loadable by `certroa.load_region`), `slices`
 ({"x1,x3": pct}), `slices_stderr`, `mean_pct`, `grid` (exact-grid variant with bracket, or null), `box_pct`,
 `box_stderr`, `queries` (oracle queries, null where they do not apply), `history` (per expansion round, or
 null), `summary` (selected evidence), `truth` (null, or {"slices": {name: comparison}, "box": comparison}),
-`error` (null, or why the method has no region).
+`error` (null, or why the method has no region), and `proof` (null, or the kind and digest of the region's proof
+record; `kind` is `verified` only when that record holds for the run's system).
 """
 
 from __future__ import annotations
@@ -31,13 +38,18 @@ TOP_KEYS = ("schema", "case", "n", "state_names", "seed", "smoke", "settings", "
 METHOD_KEYS = ("status", "kind", "region", "slices", "slices_stderr", "mean_pct", "grid", "box_pct", "box_stderr",
                "queries", "history", "summary", "truth", "error")
 #: statuses a method entry may carry: a Region's, or why there is no region
-METHOD_STATUSES = ("verified", "refuted", "inconclusive", "estimated", "failed")
+METHOD_STATUSES = ("verified", "refuted", "inconclusive", "estimated", "failed", "missing")
+#: keys every run writes but older files may lack
+OPTIONAL_TOP_KEYS = ("system", "complete", "provenance")
+OPTIONAL_METHOD_KEYS = ("proof",)
+#: blocks that differ between two runs with the same settings and seed
+VOLATILE_KEYS = ("timings", "provenance")
 COMPARISON_KEYS = ("truth_pct", "claimed_pct", "coverage_pct", "false_inclusion_pct", "n_points", "n_false")
 
 
 def empty_method(status: str, error: str | None = None) -> dict:
-    """A method entry with no region (status `failed`)."""
-    entry = {k: None for k in METHOD_KEYS}
+    """A method entry with no region (status `failed` or `missing`)."""
+    entry = {k: None for k in METHOD_KEYS + OPTIONAL_METHOD_KEYS}
     entry.update(status=status, error=error, slices={}, slices_stderr={})
     return entry
 
@@ -72,7 +84,7 @@ def validate(doc: dict) -> dict:
             _fail(f"method {name!r} lacks key(s) {miss}")
         if m["status"] not in METHOD_STATUSES:
             _fail(f"method {name!r} has status {m['status']!r}, expected one of {METHOD_STATUSES}")
-        if m["status"] == "failed":
+        if m["status"] in ("failed", "missing"):
             if not m["error"]:
                 _fail(f"method {name!r} is {m['status']} but gives no error message")
             continue
@@ -96,8 +108,29 @@ def validate(doc: dict) -> dict:
 
 
 def comparable(doc: dict) -> dict:
-    """`doc` without its `timings` block: two runs with the same settings and seed give equal `comparable` docs."""
-    return {k: v for k, v in doc.items() if k != "timings"}
+    """`doc` without its `timings` and `provenance` blocks: two runs with the same settings and seed give equal
+    `comparable` docs."""
+    return {k: v for k, v in doc.items() if k not in VOLATILE_KEYS}
+
+
+def resume_problems(doc: dict, system, case_settings: dict) -> list[str]:
+    """Why the run recorded in `doc` cannot be continued with `system` and these settings (`[]`: it can)."""
+    out = []
+    rec = doc.get("system") or {}
+    if rec.get("fingerprint") != system.fingerprint:
+        out.append(f"it was made for another system (fingerprint {str(rec.get('fingerprint'))[:12]}..., this case "
+                   f"{system.fingerprint[:12]}...)")
+    case, now = rec.get("case") or {}, system.case_source or {}
+    if case.get("sha256") != now.get("sha256"):
+        out.append("the case file differs from the one it was run with")
+    old = (doc.get("settings") or {}).get("case_settings")
+    new = _clean(case_settings)
+    if old != new:
+        diff = sorted(f"[{t}] {k}" for t in set(old or {}) | set(new) for k in
+                      set((old or {}).get(t, {})) | set(new.get(t, {}))
+                      if (old or {}).get(t, {}).get(k) != new.get(t, {}).get(k))
+        out.append(f"its settings differ ({', '.join(diff[:6]) or 'not recorded'})")
+    return out
 
 
 def _clean(obj):

@@ -8,7 +8,10 @@ Writes into the run directory (docs/outputs.md): `results.json` (schema `certroa
 Stages run in this order: the oracle is built; the certificates (`lqr`, `quadratic`, `neural`); the expansion
 (`proposed`, grown from the best verified certificate); Monte-Carlo evaluation on the shared per-slice samples;
 the ground truth (slice grids + box samples) and each method's coverage and false inclusion; tables; figures.
-A method that fails is recorded (`failed`, with the error) and the run goes on.
+A method that fails is recorded (`failed`, with the error) and the run goes on.  Each method is evaluated as soon
+as it finishes and results.json is rewritten then (the methods still to run marked `missing`), and on Ctrl-C;
+`resume=True` continues such a run.  Every region file records the system (`Region.save(system=)`), and
+results.json the system's identity and the provenance of the run.
 """
 
 from __future__ import annotations
@@ -28,8 +31,10 @@ from certroa.oracle import SimulationOracle, truth_box, truth_slice
 from certroa.pipeline import results
 from certroa.pipeline.config import PipelineConfig
 from certroa.pipeline.figures import draw_figures
-from certroa.pipeline.methods import METHOD_IMPLS
+from certroa.pipeline.methods import METHOD_IMPLS, MethodOutput
+from certroa.pipeline.provenance import provenance
 from certroa.pipeline.report import write_tables
+from certroa.regions import load_region, trust
 from certroa.systems import load_case
 
 
@@ -38,28 +43,53 @@ def _log(msg: str, config: PipelineConfig) -> None:
         tqdm.write(msg, file=sys.stderr)
 
 
-def _run_methods(system, config, impls, context, timings, out_dir) -> tuple[dict, dict]:
-    outputs, errors = {}, {}
-    bar = tqdm(config.run.methods, desc=f"{system.name}: methods", disable=not config.run.progress, file=sys.stderr)
-    for name in bar:
-        bar.set_postfix_str(name)
-        t0, c0 = time.perf_counter(), time.process_time()
-        try:
-            out = impls[name](system, config, context)
-            outputs[name] = out
-            out.region.save(out_dir / "regions" / f"{name}.npz")  # at once: a long run shows progress on disk
-            context["regions"][name] = out.region
-        except (CertroaError, ArithmeticError, ValueError, RuntimeError) as exc:
-            # keep the run going: the other methods are still worth reporting; the error is recorded
-            errors[name] = ("failed", f"{type(exc).__name__}: {exc}")
-            if config.run.progress:
-                traceback.print_exc(file=sys.stderr)
-        timings["methods"][name] = time.perf_counter() - t0
-        # CPU time of this process: on a shared machine wall time overstates the cost
-        timings["methods_cpu"][name] = time.process_time() - c0
-        if name in errors:
-            _log(f"  {name}: {errors[name][0]}: {errors[name][1]}", config)
-    return outputs, errors
+def _entry(system, name: str, o, config, out_dir: Path, slices, samples: int) -> dict:
+    """The method entry of results.json for a region (Monte-Carlo evaluation on the shared seeded samples)."""
+    path = out_dir / "regions" / f"{name}.npz"
+    region = o.region
+    if region.kind == "verified":  # the label must hold: the record is checked for this system
+        res = trust.check(region, system)
+        if not res.ok:
+            return results.empty_method("failed", f"the region says it is verified but {res.reason}")
+    ev = evaluate_region(region, slices, samples, config.run.seed, grid=config.run.grid,
+                         box_samples=config.run.box_samples)
+    proof = None if region.proof is None else {"kind": region.proof.kind, "digest": region.proof.digest()}
+    return {"status": region.status, "kind": region.kind, "region": str(path.relative_to(out_dir)), **ev,
+            "queries": o.queries, "history": o.history, "summary": o.summary, "truth": None, "error": None,
+            "proof": proof}
+
+
+def _run_method(system, config, impl, name, context, timings, out_dir):
+    """Run one method; `(output or None, error or None)`; its region saved at once (progress on disk)."""
+    t0, c0 = time.perf_counter(), time.process_time()
+    out, err = None, None
+    try:
+        out = impl(system, config, context)
+        out.region.save(out_dir / "regions" / f"{name}.npz", system=system)
+        context["regions"][name] = out.region
+    except (CertroaError, ArithmeticError, ValueError, RuntimeError) as exc:
+        # keep the run going: the other methods are still worth reporting; the error is recorded
+        err = f"{type(exc).__name__}: {exc}"
+        if config.run.progress:
+            traceback.print_exc(file=sys.stderr)
+        _log(f"  {name}: failed: {err}", config)
+    timings["methods"][name] = time.perf_counter() - t0
+    # CPU time of this process: on a shared machine wall time overstates the cost
+    timings["methods_cpu"][name] = time.process_time() - c0
+    return out, err
+
+
+def _restore(system, doc: dict, name: str, out_dir: Path) -> MethodOutput | None:
+    """A finished method of the run being resumed, from its entry and region file (None when it failed)."""
+    e = doc["methods"][name]
+    if e["status"] == "failed":
+        return None
+    region = load_region(out_dir / e["region"])
+    if region.kind == "verified":
+        trust.require_verified(region, system, role=f"the region of {name}")
+    settings = (doc["settings"].get("methods") or {}).get(name, {})
+    return MethodOutput(region=region, queries=e["queries"], history=e["history"], summary=e["summary"] or {},
+                        settings=settings)
 
 
 def _truth(system, slices, oracle, config, out_dir, safe_region):
@@ -82,16 +112,24 @@ def _truth(system, slices, oracle, config, out_dir, safe_region):
     return maps, box
 
 
-def run_pipeline(case, out, config: PipelineConfig | None = None, impls: dict | None = None, oracle=None) -> dict:
+def run_pipeline(case, out, config: PipelineConfig | None = None, impls: dict | None = None, oracle=None, *,
+                 resume: bool = False, command: list[str] | None = None) -> dict:
     """Run every method of `config` on `case` (a name, a TOML path or a System); returns the results doc.
+
+    results.json is written after every method (the methods not yet run marked `missing`, `complete` false) and
+    on Ctrl-C (KeyboardInterrupt is re-raised after the finished methods are written).
 
     Args:
         case: case name, case-file path, or a `System`.
-        out: run directory (created).
+        out: run directory (created; a library call writes into it whatever it holds, see `pipeline.outputs`).
         config: `PipelineConfig` (default: `PipelineConfig.build(system)`); it holds every stage's settings, which
             the method adapters pass to the stages.
         impls: `{method: run_fn}` replacing the stage adapters (tests, user methods); see `certroa.pipeline.methods`.
         oracle: an Oracle to use instead of the case's `SimulationOracle`.
+        resume: continue the run recorded in `out/results.json`: its finished methods (and failed ones) are kept,
+            the missing ones run, then truth, tables and figures; ConfigError when it was made for another system,
+            case file or settings.
+        command: the command line recorded in the provenance block (default `sys.argv`).
     """
     t_start, c_start = time.perf_counter(), time.process_time()
     system = load_case(case) if isinstance(case, (str, Path)) else case
@@ -100,64 +138,87 @@ def run_pipeline(case, out, config: PipelineConfig | None = None, impls: dict | 
         raise ConfigError(f"the config was built for case {config.case!r}, not {system.name!r}: "
                           "PipelineConfig.build(system, ...) with the system you run")
     out_dir = Path(out)
+    if out_dir.exists() and not out_dir.is_dir():
+        raise ConfigError(f"the run directory {str(out)!r} is a file; give a directory")
+    previous = results.read(out_dir) if resume else None
+    if previous is not None:
+        why = results.resume_problems(previous, system, config.settings.to_dict())
+        if why:
+            raise ConfigError(f"cannot resume the run in {str(out)!r}: {'; '.join(why)}; run it again with --force "
+                              "(or into another directory)")
     (out_dir / "regions").mkdir(parents=True, exist_ok=True)
     impls = METHOD_IMPLS if impls is None else impls
-    timings = {"stages": {}, "methods": {}, "methods_cpu": {}}
+    timings = {"stages": {"evaluation": 0.0}, "methods": {}, "methods_cpu": {}}
     if oracle is None:
         oracle = SimulationOracle(system, config.settings.oracle, n_jobs=config.run.n_jobs)
     context = {"regions": {}, "oracle": oracle, "outputs": {}}
-
-    outputs, errors = _run_methods(system, config, impls, context, timings, out_dir)
-    context["outputs"] = outputs
-
-    t0 = time.perf_counter()
     slices = slices_of(system)
     samples = int(config.run.samples or system.evaluation.samples)
-    methods: dict = {}
-    for name in config.run.methods:
-        if name in errors:
-            methods[name] = results.empty_method(*errors[name])
-            continue
-        o = outputs[name]
-        path = out_dir / "regions" / f"{name}.npz"
-        ev = evaluate_region(o.region, slices, samples, config.run.seed, grid=config.run.grid,
-                             box_samples=config.run.box_samples)
-        methods[name] = {"status": o.region.status, "kind": o.region.kind, "region": str(path.relative_to(out_dir)),
-                         **ev, "queries": o.queries, "history": o.history, "summary": o.summary, "truth": None,
-                         "error": None}
-    timings["stages"]["evaluation"] = time.perf_counter() - t0
+    methods = {name: results.empty_method("missing", "not run yet (interrupted, or still running)")
+               for name in config.run.methods}
+    outputs: dict = {}
+    doc = {"schema": results.SCHEMA, "case": system.name, "n": system.n, "state_names": list(system.state_names),
+           "seed": int(config.run.seed), "smoke": bool(config.run.smoke),
+           "settings": {"pipeline": config.to_dict(), "samples": samples,
+                        "evaluation": {"window": system.evaluation.window, "slices": [s.name for s in slices]},
+                        "oracle": getattr(oracle, "settings_dict", dict)(), "methods": {},
+                        "case_settings": config.settings.to_dict()},
+           "methods": methods, "truth": None, "timings": timings, "system": system.identity(), "complete": False,
+           "provenance": provenance(command)}
+    json_path = out_dir / "results.json"
+    try:
+        for name in config.run.methods:
+            if previous is not None and previous["methods"].get(name, {}).get("status", "missing") != "missing":
+                methods[name] = previous["methods"][name]
+                timings["methods"][name] = previous["timings"]["methods"].get(name)
+                timings["methods_cpu"][name] = previous["timings"]["methods_cpu"].get(name)
+                o = _restore(system, previous, name, out_dir)
+            else:
+                o, err = _run_method(system, config, impls[name], name, context, timings, out_dir)
+                if o is None:
+                    methods[name] = results.empty_method("failed", err)
+            if o is not None:
+                outputs[name] = o
+                context["regions"][name] = o.region
+                doc["settings"]["methods"][name] = o.settings
+                t0 = time.perf_counter()
+                if methods[name]["status"] == "missing":
+                    methods[name] = _entry(system, name, o, config, out_dir, slices, samples)
+                timings["stages"]["evaluation"] += time.perf_counter() - t0
+            results.write(doc, json_path)
+        context["outputs"] = outputs
+        _finish(system, config, doc, outputs, oracle, out_dir, slices)
+        doc["complete"] = True
+    except KeyboardInterrupt:
+        results.write(doc, json_path)  # what is finished, the rest marked missing
+        raise
+    timings["total_s"] = time.perf_counter() - t_start
+    timings["total_cpu_s"] = time.process_time() - c_start
+    write_tables(doc, out_dir / "tables.md")
+    results.write(doc, json_path)
+    return doc
 
-    truth_doc, maps, box = None, {}, None
+
+def _finish(system, config, doc, outputs, oracle, out_dir, slices) -> None:
+    """Truth (and each method's comparison with it), then the figures."""
+    timings, maps = doc["timings"], {}
     if config.run.truth:
         t0 = time.perf_counter()
         # early stable exit only into the foundation's SEP ellipsoid: never into a region under test, so a
         # wrong certificate cannot bias the truth it is judged against
         maps, box = _truth(system, slices, oracle, config, out_dir, sep_neighbourhood(system))
-        truth_doc = {"slices": {s: m.truth_pct for s, m in maps.items()},
-                     "mean_pct": mean_pct({s: m.truth_pct for s, m in maps.items()}),
-                     "box_pct": None if box is None else 100.0 * float(np.mean(box[1] == 1)),
-                     "grid": config.run.truth_grid, "box_samples": config.run.truth_box,
-                     "files": sorted(str(p.relative_to(out_dir)) for p in (out_dir / "truth").glob("*.npz"))}
+        doc["truth"] = {"slices": {s: m.truth_pct for s, m in maps.items()},
+                        "mean_pct": mean_pct({s: m.truth_pct for s, m in maps.items()}),
+                        "box_pct": None if box is None else 100.0 * float(np.mean(box[1] == 1)),
+                        "grid": config.run.truth_grid, "box_samples": config.run.truth_box,
+                        "files": sorted(str(p.relative_to(out_dir)) for p in (out_dir / "truth").glob("*.npz"))}
         for name, o in outputs.items():
-            methods[name]["truth"] = {
-                "slices": {s: compare_slice(o.region, m).to_dict() for s, m in maps.items()},
-                "box": None if box is None else compare_box(o.region, *box).to_dict()}
+            if doc["methods"][name]["status"] != "failed":
+                doc["methods"][name]["truth"] = {
+                    "slices": {s: compare_slice(o.region, m).to_dict() for s, m in maps.items()},
+                    "box": None if box is None else compare_box(o.region, *box).to_dict()}
         timings["stages"]["truth"] = time.perf_counter() - t0
-
-    doc = {"schema": results.SCHEMA, "case": system.name, "n": system.n, "state_names": list(system.state_names),
-           "seed": int(config.run.seed), "smoke": bool(config.run.smoke),
-           "settings": {"pipeline": config.to_dict(), "samples": samples,
-                        "evaluation": {"window": system.evaluation.window, "slices": [s.name for s in slices]},
-                        "oracle": getattr(oracle, "settings_dict", dict)(),
-                        "methods": {name: o.settings for name, o in outputs.items()}},
-           "methods": methods, "truth": truth_doc, "timings": timings}
-
     if config.run.figures:
         t0 = time.perf_counter()
         draw_figures(system, doc, outputs, maps, oracle, out_dir / "figures", config)
         timings["stages"]["figures"] = time.perf_counter() - t0
-    timings["total_s"] = time.perf_counter() - t_start
-    timings["total_cpu_s"] = time.process_time() - c_start
-    write_tables(doc, out_dir / "tables.md")
-    results.write(doc, out_dir / "results.json")
-    return doc

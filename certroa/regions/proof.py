@@ -4,27 +4,30 @@ A region is *verified* because a certroa prover made a `ProofRecord` for it, not
 
     ProofRecord(kind, system, subject, claim, details, children)      schema "certroa.proof/1"
 
-* `kind`: which prover: "verifier" (the adaptive-cell verifier of `grad V . f < 0`), "sep_taylor" (the SEP
-  neighbourhood's Taylor proof), "union", "flow", "expression" (a user V through the verifier); more kinds
-  join through `register_kind` (with the claim keys they must state).
+* `kind`: which prover: "verifier" (the adaptive-cell verifier of `grad V . f < 0`), "expression" (the same for a
+  user's V), "sep_taylor" (the SEP neighbourhood's Taylor proof), "union", "linear_image" (a proven set mapped to
+  other linear coordinates), "flow"; more kinds join through `register_kind`, with the claim keys they must
+  state and a validator of their own (`certroa.regions.trust`).
 * `system`: `System.fingerprint` (sha256 hex of the tape's instructions, constants as `float.hex`, and of the
   model parameters) - a record is only about that system.
 * `subject`: `subject_digest(region)`, the digest of the arrays and parameters that define the set (P and c,
-  network weights and level, boxes...; never its name, labels or evidence) - a record cannot move to another set.
-* `claim`: what is proven, in words (`statement`) and parameters (level, domain box, exclusion digest,
-  verifier strategy "production", ...); `details`: verdict statistics (cells, depth; no timings, which change
-  between runs); both JSON-able, floats finite (written exactly: `repr` round-trips and `digest` uses float.hex).
+  network weights and level, boxes...; never its name, labels, evidence or record) - a record cannot move to
+  another set.
+* `claim`: what is proven, in words (`statement`) and parameters (candidate, level, domain box, exclusion,
+  verifier strategy "production", coordinates...); `details`: verdict statistics (cells, depth, verifier
+  settings; no timings, which change between runs); both JSON-able, floats finite (written exactly: `repr`
+  round-trips and `digest` uses float.hex).
 * `children`: the records this proof relies on (the exclusion set's, a flow target's, the members of a union).
 
 Records are frozen (claim and details become read-only mappings and tuples), compare by value, and
 `to_dict` / `from_dict` round-trip through JSON; `from_dict` validates strictly (exact keys, schema string,
 known kind, 64-hex digests, required claim keys, finite floats) and raises RegionFileError naming the problem.
 
-`check(region, system=None)` is cheap and proves nothing by itself: it says that `region` carries a well-formed
-record (attribute `proof`, or `evidence["proof"]` as a dict) whose subject is this very set and - when `system` is
-given - whose whole tree was made for this system; a union's children must be its members' records, in order.
-It does not re-run the proof (a record can be written by hand: there is no signature); re-running is `recheck`
-(planned).  Without `system` the system binding is not checked (`ProofCheck.system_checked` is False).
+Whether a region may be trusted is decided in one place, `certroa.regions.trust` (re-exported here):
+`check(region, system)` (the record is well-formed, about this very set, made for this system, and every kind's
+validator accepts it and its children) and `require_verified(region, system)` (the same, plus the label, or a
+VerificationError saying why not).  Neither re-runs the proof (a record can be written by hand: there is no
+signature); `certroa recheck` does (`certroa.certificates.recheck`).
 """
 
 from __future__ import annotations
@@ -41,31 +44,44 @@ import numpy as np
 from certroa.digest import array_digest, canonical, digest, float_digest
 from certroa.errors import ConfigError, RegionFileError
 
-__all__ = ["SCHEMA", "ProofRecord", "ProofCheck", "check", "subject_digest", "register_kind", "claim_keys",
-           "digest", "array_digest", "float_digest", "canonical"]
+__all__ = ["SCHEMA", "PRODUCTION", "ProofRecord", "ProofCheck", "check", "check_record", "require_verified",
+           "record_of", "subject_digest", "register_kind", "claim_keys", "validator_of", "digest", "array_digest",
+           "float_digest", "canonical"]
 
 SCHEMA = "certroa.proof/1"
+#: the verifier's sound cell test (`certificates.cell_test.PRODUCTION`); only its verdicts prove anything
+PRODUCTION = "production"
 _HEX = re.compile(r"[0-9a-f]{64}")
 _KEYS = ("schema", "kind", "system", "subject", "claim", "details", "children")
 #: claim keys each kind must state (besides "statement", required for all)
-_CLAIM_KEYS: dict[str, frozenset] = {
-    "verifier": frozenset({"level", "domain", "exclusion", "strategy"}),
-    "sep_taylor": frozenset({"level", "radius", "equilibrium_box"}),
-    "union": frozenset(),
-    "flow": frozenset(),
-    "expression": frozenset({"formula"}),
-}
+_CLAIM_KEYS: dict[str, frozenset] = {}
+#: kind -> validator(record, region | None, system fingerprint) (`certroa.regions.trust`); None: the default
+_VALIDATORS: dict[str, Any] = {}
 
 
-def register_kind(kind: str, claim_keys=()) -> None:
-    """Admit a new proof kind, with the claim keys its records must carry (besides "statement")."""
+def register_kind(kind: str, claim_keys=(), validator=None) -> None:
+    """Admit a new proof kind, with the claim keys its records must carry (besides "statement") and its validator.
+
+    `validator(record, region, fingerprint)` is called by `check` for every record of this kind in a tree, with the
+    region it is about when known (else None) and the system fingerprint it must be for; it raises
+    `certroa.regions.trust.Refused(reason)` to refuse, and checks the record's children itself
+    (`certroa.regions.trust.check_record(child, child_region, child_fingerprint)`).  None: every child is checked
+    as a record of the same system, about a set not known here (`trust.same_system_children`)."""
     if not isinstance(kind, str) or not kind.isidentifier():
         raise ConfigError(f"proof kind must be an identifier, got {kind!r}")
+    if validator is not None and not callable(validator):
+        raise ConfigError(f"the validator of proof kind {kind!r} must be callable")
     _CLAIM_KEYS[kind] = frozenset(claim_keys)
+    _VALIDATORS[kind] = validator
 
 
 def claim_keys(kind: str) -> frozenset:
     return _CLAIM_KEYS[kind] | {"statement"}
+
+
+def validator_of(kind: str):
+    """The validator registered for `kind` (None: the default)."""
+    return _VALIDATORS.get(kind)
 
 
 def _freeze(v: Any, where: str, error=ConfigError) -> Any:
@@ -182,7 +198,7 @@ class ProofRecord:
 
 
 # -- binding a record to a set ----------------------------------------------------------------------------------
-_META_LABELS = ("name", "kind", "status", "evidence")
+_META_LABELS = ("name", "kind", "status", "evidence", "proof", "origin")
 
 
 def _geometry(params: Any) -> Any:
@@ -198,7 +214,8 @@ def _geometry(params: Any) -> Any:
 
 def subject_digest(region) -> str:
     """Digest of what defines the set: its type, dimension, parameters and arrays (`Region._arrays`), without its
-    name, kind, status or evidence.  One ulp in P, c or a network weight changes it."""
+    name, kind, status, evidence or record (nor those of nested regions).  One ulp in P, c or a network weight
+    changes it."""
     params, arrays = region._arrays()
     return digest({"type": region.type_name, "n": int(region.n), "params": _geometry(canonical_params(params)),
                    "arrays": {k: array_digest(v) for k, v in arrays.items()}})
@@ -217,51 +234,6 @@ def canonical_params(params: Any) -> Any:
     return params
 
 
-@dataclass(frozen=True)
-class ProofCheck:
-    """Outcome of `check`: `ok`, `reason` (what failed, or what was checked), `system_checked`."""
-
-    ok: bool
-    reason: str
-    system_checked: bool
-
-    def __bool__(self) -> bool:
-        return self.ok
-
-
-def record_of(region) -> ProofRecord | None:
-    """The region's record: attribute `proof` (a ProofRecord) or `evidence["proof"]` (its dict form)."""
-    rec = getattr(region, "proof", None)
-    if rec is None:
-        rec = getattr(region, "evidence", {}).get("proof")
-    if rec is None or isinstance(rec, ProofRecord):
-        return rec
-    return ProofRecord.from_dict(rec)
-
-
-def check(region, system=None) -> ProofCheck:
-    """Does `region` carry a well-formed proof record of itself (for `system`)?  Module docstring."""
-    checked = system is not None
-    try:
-        rec = record_of(region)
-    except RegionFileError as exc:
-        return ProofCheck(False, f"malformed proof record: {exc}", checked)
-    if rec is None:
-        return ProofCheck(False, f"region {getattr(region, 'name', '?')!r} carries no proof record", checked)
-    subject = subject_digest(region)
-    if rec.subject != subject:
-        return ProofCheck(False, "the proof record is about another set (subject digest differs)", checked)
-    if checked:
-        fp = system.fingerprint
-        for r in rec.walk():
-            if r.system != fp:
-                return ProofCheck(False, f"the proof record ({r.kind}) was made for another system "
-                                         f"(fingerprint {r.system[:12]}..., this system {fp[:12]}...)", checked)
-    if rec.kind == "union":
-        members = getattr(region, "members", None)
-        if members is None or len(members) != len(rec.children):
-            return ProofCheck(False, "a union record needs one child record per member", checked)
-        for k, (m, child) in enumerate(zip(members, rec.children, strict=True)):
-            if child.subject != subject_digest(m):
-                return ProofCheck(False, f"union member {k}: the child record is about another set", checked)
-    return ProofCheck(True, f"{rec.kind} record of this set" + (" for this system" if checked else ""), checked)
+# the trust decisions and the built-in kinds (each registers itself); imported last: they use the names above
+from certroa.regions import proof_kinds  # noqa: E402, F401
+from certroa.regions.trust import ProofCheck, check, check_record, record_of, require_verified  # noqa: E402

@@ -1,10 +1,17 @@
-"""Elementary regions: l2 ball, axis box, quadratic sublevel set, and unions of regions."""
+"""Elementary regions: l2 ball, axis box, quadratic sublevel set, and unions of regions.
+
+Every one is of kind `reference` unless built with the proof record of a certroa prover (`proof=`): a set made by
+hand proves nothing (`certroa.regions.trust`).
+"""
 
 from __future__ import annotations
 
 import numpy as np
 
+from certroa.digest import array_digest
 from certroa.regions.base import Region, register
+from certroa.regions.proof import ProofRecord, subject_digest
+from certroa.regions.trust import require_verified
 
 
 @register
@@ -14,8 +21,8 @@ class Ball(Region):
     type_name = "ball"
 
     def __init__(self, radius: float, n: int, center=None, name="ball", kind="reference", status="inconclusive",
-                 evidence=None):
-        super().__init__(n, name, kind, status, evidence)
+                 evidence=None, proof=None):
+        super().__init__(n, name, kind, status, evidence, proof)
         self.radius = float(radius)
         self.center = np.zeros(n) if center is None else np.asarray(center, float)
 
@@ -40,9 +47,9 @@ class Box(Region):
 
     type_name = "box"
 
-    def __init__(self, lo, hi, name="box", kind="reference", status="inconclusive", evidence=None):
+    def __init__(self, lo, hi, name="box", kind="reference", status="inconclusive", evidence=None, proof=None):
         lo, hi = np.asarray(lo, float), np.asarray(hi, float)
-        super().__init__(lo.size, name, kind, status, evidence)
+        super().__init__(lo.size, name, kind, status, evidence, proof)
         self.lo, self.hi = lo, hi
 
     def _contains(self, X):
@@ -61,17 +68,24 @@ class Box(Region):
 
 @register
 class QuadraticSublevel(Region):
-    """`{x : x^T P x <= c}` for a symmetric positive-definite `P` `(n, n)`."""
+    """`{x : x^T P x <= c}` for a symmetric positive-definite `P` `(n, n)`; kind `verified` only with the proof
+    record of a certroa prover (`certify_quadratic`, `sep_neighbourhood`)."""
 
     type_name = "quadratic_sublevel"
 
-    def __init__(self, P, c: float, name="quadratic", kind="verified", status="verified", evidence=None):
+    def __init__(self, P, c: float, name="quadratic", kind="reference", status="inconclusive", evidence=None,
+                 proof=None):
         P = np.asarray(P, float)
-        super().__init__(P.shape[0], name, kind, status, evidence)
+        super().__init__(P.shape[0], name, kind, status, evidence, proof)
         self.P, self.c = 0.5 * (P + P.T), float(c)
 
     def value(self, X: np.ndarray) -> np.ndarray:
         return np.einsum("mi,ij,mj->m", X, self.P, X)
+
+    def sublevel_set(self) -> dict:
+        """`V = x^T P x` at level c, no domain box (`Region.sublevel_set`)."""
+        return {"candidate": {"type": "quadratic", "digest": array_digest(self.P)}, "level": self.c, "domain": None,
+                "coords": None}
 
     def _contains(self, X):
         return self.value(X) <= self.c
@@ -95,9 +109,21 @@ class Union(Region):
 
     type_name = "union"
 
-    def __init__(self, members: list[Region], name="union", kind="probabilistic", status="estimated", evidence=None):
-        super().__init__(members[0].n, name, kind, status, evidence)
+    def __init__(self, members: list[Region], name="union", kind="probabilistic", status="estimated", evidence=None,
+                 proof=None):
+        super().__init__(members[0].n, name, kind, status, evidence, proof)
         self.members = list(members)
+
+    @classmethod
+    def of_verified(cls, members: list[Region], system, name: str = "union", evidence=None) -> "Union":
+        """A union of kind verified: every member must be a proven set for `system` (`require_verified`); the
+        union's record has the members' records as children, in order."""
+        for k, m in enumerate(members):
+            require_verified(m, system, role=f"union member {k}")
+        rec = ProofRecord("union", system.fingerprint, subject_digest(cls(members)),
+                          {"statement": "a union of proven subsets of the region of attraction"}, {},
+                          tuple(m.proof for m in members))
+        return cls(members, name, "verified", "verified", evidence, rec)
 
     def _contains(self, X):
         out = np.zeros(X.shape[0], dtype=bool)

@@ -7,6 +7,7 @@ together, in one `CaseError`.
 
 from __future__ import annotations
 
+import hashlib
 import sys
 from importlib import resources
 from pathlib import Path
@@ -48,11 +49,57 @@ def resolve(name_or_path: str | Path) -> Path:
 def load_case(name_or_path: str | Path) -> System:
     """Load a built-in case (`"case1"`, `"case2"`, `"case3"`) or a user TOML file; returns the System."""
     path = resolve(name_or_path)
+    if path.is_dir():
+        raise CaseError(f"{path} is a directory; give a TOML case file or one of {builtin_cases()}")
     try:
-        doc = tomllib.loads(path.read_text())
+        text = path.read_text()
+    except (OSError, UnicodeDecodeError) as exc:
+        raise CaseError(f"{path}: cannot read the case file ({type(exc).__name__}); give a UTF-8 TOML file") from None
+    system = from_text(text, default_name=path.stem, where=str(path))
+    system.case_source = source_of(path, text)
+    return system
+
+
+def source_of(path: Path, text: str) -> dict:
+    """`{"path", "sha256", "text"}` of a case file, as results and region files record it."""
+    return {"path": str(Path(path).resolve()), "sha256": hashlib.sha256(text.encode()).hexdigest(), "text": text}
+
+
+def from_text(text: str, default_name: str = "case", where: str = "case file") -> System:
+    """Build a System from the text of a TOML case file (`where` names it in errors)."""
+    try:
+        doc = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
-        raise CaseError(f"{path}: malformed TOML: {exc}") from None
-    return from_dict(doc, default_name=path.stem)
+        raise CaseError(f"{where}: malformed TOML: {exc}") from None
+    return from_dict(doc, default_name=default_name)
+
+
+def load_recorded(origin: dict) -> System:
+    """The system a results or region file records (`System.identity()`): its case file if it still exists
+    unchanged (sha256), else the case text stored in the file; CaseError when neither is there or the system
+    built has another fingerprint."""
+    case = origin.get("case") if isinstance(origin, dict) else None
+    if not isinstance(case, dict):
+        raise CaseError("the file records no case file; pass --case CASE")
+    path, text = case.get("path"), case.get("text")
+    p = Path(path) if isinstance(path, str) else None
+    if p is not None and p.is_file():
+        try:
+            current = p.read_text()
+        except (OSError, UnicodeDecodeError):
+            current = None
+        if current is not None and hashlib.sha256(current.encode()).hexdigest() == case.get("sha256"):
+            text = current
+    if not isinstance(text, str):
+        raise CaseError(f"the recorded case file {path!r} is gone or changed and its text is not stored; pass --case")
+    system = from_text(text, default_name=Path(path).stem if p is not None else "case", where=f"recorded case {path}")
+    system.case_source = {"path": path, "sha256": hashlib.sha256(text.encode()).hexdigest(), "text": text}
+    fp = origin.get("fingerprint")
+    if fp is not None and system.fingerprint != fp:
+        raise CaseError(f"the recorded case {path!r} builds another system than the one recorded (fingerprint "
+                        f"{system.fingerprint[:12]}... vs {str(fp)[:12]}...); pass --case with the case it was made "
+                        "for")
+    return system
 
 
 def number(table: dict, key: str, where: str, required: bool = True, default: float = 0.0) -> float:

@@ -50,6 +50,8 @@ class System:
             self.evaluation = EvaluationSettings(self.evaluation.window, self.evaluation.samples, n_slices)
         self.meta = dict(meta or {})
         self.settings = settings.replace(evaluation=self.evaluation)
+        #: the case file this system was read from: `{"path", "sha256", "text"}` (set by `load_case`), or None
+        self.case_source: dict | None = None
         if check_equilibrium:
             self._check_sep()
 
@@ -136,6 +138,12 @@ class System:
         from certroa.systems.fingerprint import system_fingerprint
 
         return system_fingerprint(self)
+
+    def identity(self) -> dict:
+        """What results and region files record about this system: `{"fingerprint", "name", "n", "case"}`, `case`
+        the case file's `{"path", "sha256", "text"}` (None for a system built in code)."""
+        return {"fingerprint": self.fingerprint, "name": self.name, "n": self.n,
+                "case": None if self.case_source is None else dict(self.case_source)}
 
     # -- the proven equilibrium ----------------------------------------------------------------
     @cached_property

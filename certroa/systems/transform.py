@@ -43,7 +43,8 @@ def linear_change(system: System, T, name: str | None = None) -> System:
         T: `(n, n)` invertible float64 matrix.
         name: name of the new system (default `<name>_linear_change`).
 
-    Returns a `System` whose `meta["linear_change"]` holds `T`, `T_inv` (nested lists) and `parent`, and
+    Returns a `System` whose `meta["linear_change"]` holds `T`, `T_inv` (nested lists), `parent` and
+    `parent_fingerprint`, and
     whose `meta["field_rel_error"]` is the relative field error `delta` the verifier accounts for.
     Evaluation windows and stage settings are carried unchanged (they describe the x-system).
     """
@@ -57,7 +58,9 @@ def linear_change(system: System, T, name: str | None = None) -> System:
     f_sub = ca.substitute(system.f_expr, system.x_sym, ca.mtimes(ca.DM(T), y))
     f_y = ca.mtimes(ca.DM(M), f_sub)
     meta = dict(system.meta)
-    meta["linear_change"] = {"T": T.tolist(), "T_inv": M.tolist(), "parent": system.name}
+    # the parent's fingerprint: a proof made in y is recorded for the x-system (`certificates.records`)
+    meta["linear_change"] = {"T": T.tolist(), "T_inv": M.tolist(), "parent": system.name,
+                             "parent_fingerprint": system.fingerprint}
     # a parent error G1 (x' = (I + G1) f_graph) becomes T^-1 G1 T in y: the factors compose
     parent = float(system.meta.get("field_rel_error", 0.0)) * np.linalg.cond(T) * (1 + 1e-9)
     meta["field_rel_error"] = (1 + delta) * (1 + parent) - 1 + delta * 1e-9

@@ -24,8 +24,11 @@ SYS_A, SYS_B = "a" * 64, "b" * 64
 
 
 def _verifier_record(region, system=SYS_A, children=()):
+    view = region.sublevel_set()
+    exclusion = None if not children else {"type": "quadratic_sublevel", "subject": children[0].subject}
     claim = {"statement": "grad V . f < 0 on {V <= c} minus the exclusion", "level": float(region.c),
-             "domain": None, "exclusion": None, "strategy": "production"}
+             "candidate": view["candidate"], "domain": {"lo": [-9.0, -9.0], "hi": [9.0, 9.0], "contains_sublevel": True},
+             "exclusion": exclusion, "strategy": "production", "coordinates": None}
     return ProofRecord("verifier", system, subject_digest(region), claim, {"n_cells": 1234, "depth": 7}, children)
 
 
@@ -62,9 +65,10 @@ def _broken(**change):
     ({"schema": "certroa.proof/0"}, "schema"), ({"kind": "trust_me"}, "unknown kind"),
     ({"system": "ABC"}, "system"), ({"subject": "0" * 63}, "subject"), ({"extra": 1}, "unexpected keys"),
     ({"details": KeyError}, "missing keys"), ({"claim": {"statement": "x"}}, "claim lacks"),
-    ({"claim": {"statement": "", "level": 1.0, "domain": None, "exclusion": None, "strategy": "p"}}, "statement"),
-    ({"claim": {"statement": "x", "level": float("nan"), "domain": None, "exclusion": None, "strategy": "p"}},
-     "non-finite"),
+    ({"claim": {"statement": "", "level": 1.0, "domain": None, "exclusion": None, "strategy": "p", "candidate": None,
+                "coordinates": None}}, "statement"),
+    ({"claim": {"statement": "x", "level": float("nan"), "domain": None, "exclusion": None, "strategy": "p",
+                "candidate": None, "coordinates": None}}, "non-finite"),
     ({"children": [{"schema": SCHEMA}]}, "missing keys"), ({"children": "none"}, "children"),
 ])
 def test_from_dict_is_strict(change, message):
@@ -124,22 +128,24 @@ def test_check_binds_the_record_to_its_set_and_system():
     assert not check(moved) and "another set" in check(moved).reason
 
 
-def test_check_reads_the_record_from_evidence_and_walks_children():
+def test_check_walks_children_and_ignores_evidence():
     region = QuadraticSublevel(np.eye(2), 0.5)
+    region.evidence["proof"] = _verifier_record(region).to_dict()
+    assert not check(region)  # a record in the evidence is no record: only `proof` counts
     foreign_child = _verifier_record(QuadraticSublevel(np.eye(2), 1e-3), system=SYS_B)
-    region.evidence["proof"] = _verifier_record(region, children=(foreign_child,)).to_dict()
-    assert check(region)  # integrity and subject only
-    assert not check(region, _System(SYS_A))  # the exclusion's record was made for another system
-    region.evidence["proof"] = {"schema": SCHEMA}
+    region.proof = _verifier_record(region, children=(foreign_child,))
+    assert not check(region)  # the exclusion's record was made for another system than its parent
+    assert "another system" in check(region).reason
+    region.proof = {"schema": SCHEMA}
     assert not check(region) and "malformed" in check(region).reason
 
 
 def test_union_record_needs_its_members_records():
-    a, b = QuadraticSublevel(np.eye(2), 0.5), Ball(0.1, 2, kind="verified", status="verified")
-    u = Union([a, b], kind="verified", status="verified")
+    a, b = QuadraticSublevel(np.eye(2), 0.5), QuadraticSublevel(np.eye(2), 0.01)
     ra = _verifier_record(a)
-    rb = ProofRecord("sep_taylor", SYS_A, subject_digest(b),
-                     {"statement": "ball in the ROA", "level": 0.01, "radius": 0.1, "equilibrium_box": None})
+    rb = ProofRecord("sep_taylor", SYS_A, subject_digest(b), {"statement": "ellipse in the ROA", "level": 0.01,
+                                                              "radius": 0.1, "equilibrium_box": None, "B2": 1.0})
+    u = Union([a, b])
     u.proof = ProofRecord("union", SYS_A, subject_digest(u), {"statement": "union of verified sets"}, {}, (ra, rb))
     assert check(u, _System(SYS_A))
     u.proof = ProofRecord("union", SYS_A, subject_digest(u), {"statement": "union"}, {}, (rb, ra))

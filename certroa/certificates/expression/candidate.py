@@ -29,6 +29,7 @@ import casadi as ca
 import numpy as np
 
 from certroa.certificates.candidate import Candidate, CellBounds
+from certroa.certificates.expression.region import expression_identity
 from certroa.certificates.expression.source import VSource, as_expression
 from certroa.errors import ConfigError
 from certroa.systems.bounds import spectral_upper
@@ -68,6 +69,10 @@ class ExpressionCandidate(Candidate):
         self.expr, self.formula = as_expression(system, V)
         self.second_order, self.multiplier = bool(second_order), bool(multiplier)
         self._x = system.x_sym
+
+    def identity(self) -> dict:
+        """`{"type": "expression", "digest", "formula"}` (`expression.region.expression_identity`)."""
+        return expression_identity(self._x, self.expr, self.formula)
 
     # -- tapes (built lazily: the Hessian of g of a large V takes a moment) --------------------------------
     @cached_property

@@ -14,9 +14,22 @@ from __future__ import annotations
 import casadi as ca
 import numpy as np
 
+from certroa.digest import digest
 from certroa.errors import RegionFileError
 from certroa.regions.base import Region, register
 from certroa.systems.tape import Tape
+
+
+def serialized(x: ca.SX, expr: ca.SX) -> str:
+    """CasADi's `Function.serialize()` text of `V(x) = expr`, with the state renamed `x1..xn` (the text holds the
+    symbols' names; with fixed names it is the same through a save / load round trip and for a V written in y)."""
+    xs = ca.vertcat(*[ca.SX.sym(f"x{i + 1}") for i in range(x.numel())])
+    return ca.Function("V", [xs], [ca.substitute(expr, x, xs)]).serialize()
+
+
+def expression_identity(x: ca.SX, expr: ca.SX, formula: str | None = None) -> dict:
+    """`{"type": "expression", "digest", "formula"}`: V identified by the digest of its serialised function."""
+    return {"type": "expression", "digest": digest(serialized(x, expr)), "formula": formula}
 
 
 @register
@@ -35,8 +48,8 @@ class ExpressionSublevel(Region):
     type_name = "expression_sublevel"
 
     def __init__(self, expr: ca.SX, x: ca.SX, c: float, lo, hi, formula: str | None = None, name="expression",
-                 kind="verified", status="verified", evidence=None, coords=None):
-        super().__init__(int(x.numel()), name, kind, status, evidence)
+                 kind="reference", status="inconclusive", evidence=None, coords=None, proof=None):
+        super().__init__(int(x.numel()), name, kind, status, evidence, proof)
         self.expr, self.x, self.c, self.formula = ca.SX(expr), x, float(c), formula
         self.lo, self.hi = np.asarray(lo, float), np.asarray(hi, float)
         self.coords = None if coords is None else np.asarray(coords, float)
@@ -59,6 +72,12 @@ class ExpressionSublevel(Region):
         y = x if self.coords is None else ca.mtimes(ca.DM(np.linalg.inv(self.coords)), x)
         return ca.substitute(self.expr, self.x, y)
 
+    def sublevel_set(self) -> dict:
+        """V (its serialised function's digest), c, the box D and the coordinates M (`Region.sublevel_set`)."""
+        return {"candidate": {"type": "expression", "digest": digest(self._arrays()[1]["function"].item())},
+                "level": self.c, "domain": {"lo": self.lo.tolist(), "hi": self.hi.tolist()},
+                "coords": None if self.coords is None else self.coords.tolist()}
+
     def value(self, X: np.ndarray) -> np.ndarray:
         """`(m,)` V at the rows of `X` `(m, n)` (float64 replay of the expression; X in the original coordinates)."""
         return self._tape.numpy(self.to_own(X)).reshape(-1)
@@ -72,8 +91,7 @@ class ExpressionSublevel(Region):
         return out
 
     def _arrays(self):
-        fun = ca.Function("V", [self.x], [self.expr])
-        arrays = {"function": np.array(fun.serialize()), "lo": self.lo, "hi": self.hi}
+        arrays = {"function": np.array(serialized(self.x, self.expr)), "lo": self.lo, "hi": self.hi}
         if self.coords is not None:
             arrays["coords"] = self.coords
         return {"c": self.c, "formula": self.formula}, arrays

@@ -7,7 +7,9 @@
 Claim of `verified` at level c: with D the domain box and E the verified SEP ellipsoid (`sep_neighbourhood`),
 the verifier proved `V > c` on the faces of D and `grad V . f < 0` on `{x in D : V(x) <= c} \\ E`; then
 `{x in D : V(x) <= c}` lies in the region of attraction (`certificates/verifier.py`).  The set is returned as an
-`ExpressionSublevel` of kind `verified`.  D is the given box, or the case's evaluation window `[-w, w]^n`.
+`ExpressionSublevel` of kind `verified` with an "expression" proof record (`certificates.records`).  D is the given
+box, or the case's evaluation window `[-w, w]^n`.  On a system in linear coordinates (`linear_change`, x = T y)
+V and D are in y and the region maps states by `y = T^-1 x` (`coords = T`): it is the set in x.
 
 `refuted` comes with a counterexample state x: in D, outside E, `V(x) <= c` and `grad V(x) . f(x) >= 0`, both
 re-checked by interval evaluation at x (rigorous; a verifier counterexample that fails the re-check gives
@@ -29,6 +31,7 @@ import numpy as np
 
 from certroa.certificates.expression.candidate import ExpressionCandidate
 from certroa.certificates.expression.region import ExpressionSublevel
+from certroa.certificates.records import verifier_record
 from certroa.certificates.verifier import Verdict, verify_level
 from certroa.errors import ConfigError
 from certroa.settings.expression import ExpressionSettings
@@ -183,9 +186,16 @@ def verify_expression(system, V, level: float | None = None, domain=None, settin
                 "verdict": None if verdict is None else verdict.evidence(),
                 "counterexample": None if cex is None else cex.tolist(), "counterexample_level": cex_level,
                 "time_s": time.perf_counter() - t0, "cpu_s": time.process_time() - p0}
-    kind = "verified" if status == "verified" else "reference"
-    region = ExpressionSublevel(cand.expr, system.x_sym, c_out, lo, hi, cand.formula,
-                                name=name or f"{system.name}_expression", kind=kind, status=status, evidence=evidence)
+    lin = system.meta.get("linear_change")
+    coords = None if lin is None else np.asarray(lin["T"], float)
+    name = name or f"{system.name}_expression"
+    region = ExpressionSublevel(cand.expr, system.x_sym, c_out, lo, hi, cand.formula, name=name,
+                                status="inconclusive" if status == "verified" else status, evidence=evidence,
+                                coords=coords)
+    if status == "verified":
+        rec = verifier_record(verdict, region, kind="expression", formula=cand.formula)
+        region = ExpressionSublevel(cand.expr, system.x_sym, c_out, lo, hi, cand.formula, name=name, kind="verified",
+                                    status="verified", evidence=evidence, coords=coords, proof=rec)
     return VerifyResult(status, c_out, cex, cex_level, reason, (lo, hi), region, verdict, history,
                         evidence["time_s"], evidence["cpu_s"])
 

@@ -35,6 +35,10 @@ class NeuralCandidate(Candidate):
             raise ConfigError(f"bounds must be one of {_BOUNDS}, got {bounds!r}")
         self.net, self.n, self.chunk, self.bounds = net, net.n, int(chunk), bounds
 
+    def identity(self) -> dict:
+        """`{"type": "neural", "digest"}`: the digest of the weights, biases and eps (`NetworkArrays.digest`)."""
+        return {"type": "neural", "digest": self.net.digest()}
+
     def value(self, X: np.ndarray) -> np.ndarray:
         return self.net.value(np.asarray(X, float))
 

@@ -17,8 +17,8 @@ Steps.
 4. If `c*` still does not verify, bisect `c` in `(c_E, c*)` (`levels` steps) for the largest verified level,
    `c_E` the sampled min of V on the boundary of E (then `c_E` itself is tried if nothing above verified).
 5. The answer is a `NeuralSublevel` of kind `verified` only when a level verified under the production cell
-   test (`Verdict.proven`); otherwise a region of kind `reference`, status `refuted`/`inconclusive`, with the
-   same evidence.
+   test (`Verdict.proven`), with the verdict's proof record (`certificates.records`; its child is the exclusion's
+   record); otherwise a region of kind `reference`, status `refuted`/`inconclusive`, with the same evidence.
 
 The verifier proves `V > c` on the faces of the domain box D, so `{V <= c} ∩ D` is sound whatever c.  D is
 first a tight box around the sampled extent of `{V <= c}` (`level_box`, two margins) and `[-R, R]^n` only if
@@ -36,7 +36,6 @@ import sys
 import time
 
 import numpy as np
-import torch
 from tqdm.auto import tqdm
 
 from certroa.certificates.candidate import CellBounds
@@ -45,11 +44,13 @@ from certroa.certificates.neural.candidate import NeuralCandidate
 from certroa.certificates.neural.region import NeuralSublevel
 from certroa.certificates.neural.train import Trainer, falsify, sphere_samples
 from certroa.certificates.quadratic import certify_quadratic
+from certroa.certificates.records import verifier_record
 from certroa.certificates.sep_neighbourhood import lyapunov_matrix, sep_neighbourhood
 from certroa.certificates.verifier import verify_level
 from certroa.errors import ConfigError, VerificationError
 from certroa.regions import Ball, QuadraticSublevel
 from certroa.settings import CertificateSettings, NeuralSettings, VerifierSettings
+from certroa.threads import single_threaded
 
 CEX_PER_CELL = 16
 
@@ -189,14 +190,11 @@ def _cex_states(verdict, rng, per_cell: int) -> np.ndarray:
 def certify_neural(system, **kwargs) -> NeuralSublevel:
     """Train, verify and return the neural base ROA (see module docstring and `_certify` for the arguments).
 
-    numpy's BLAS is held to one thread meanwhile: the batches are many small matrix products, for which
-    extra BLAS threads only contend (5x slower measured on the shared 2-core machine).
+    torch and numpy's BLAS are held to one thread meanwhile, and the caller's thread counts restored after
+    (`certroa.threads.single_threaded`): the batches are many small matrix products, for which extra threads
+    only contend (5x slower measured on the shared 2-core machine).
     """
-    try:
-        from threadpoolctl import threadpool_limits
-    except ImportError:  # optional; only speed depends on it
-        return _certify(system, **kwargs)
-    with threadpool_limits(limits=1, user_api="blas"):
+    with single_threaded(blas=True):
         return _certify(system, **kwargs)
 
 
@@ -220,7 +218,6 @@ def _certify(system, *, settings: NeuralSettings | None = None, P=None, exclude=
         curve_path: where to save the training curve (`.npz`), or None.
         **overrides: any `NeuralSettings` field.
     """
-    torch.set_num_threads(1)
     s = (settings or NeuralSettings.from_system(system)).override(**overrides)
     if P is None:
         P = lyapunov_matrix(system.A, np.eye(system.n))
@@ -311,7 +308,9 @@ def _certify(system, *, settings: NeuralSettings | None = None, P=None, exclude=
     lo, hi = box if best is not None else (-s.R * np.ones(system.n), s.R * np.ones(system.n))
     evidence["domain_box"] = [np.asarray(lo).tolist(), np.asarray(hi).tolist()]
     if best is not None and best.proven:
-        return NeuralSublevel(net, best_c, lo, hi, name=f"{system.name}_neural", evidence=evidence)
+        rec = verifier_record(best, NeuralSublevel(net, best_c, lo, hi))
+        return NeuralSublevel(net, best_c, lo, hi, name=f"{system.name}_neural", kind="verified", status="verified",
+                              evidence=evidence, proof=rec)
     if best is not None:  # verified only by a test's cell-test strategy: its claim, proving nothing
         return NeuralSublevel(net, best_c, lo, hi, name=f"{system.name}_neural", kind="reference",
                               status="inconclusive", evidence={**evidence, "strategy": best.strategy})

@@ -16,6 +16,7 @@ from dataclasses import dataclass
 import numpy as np
 import torch
 
+from certroa.digest import digest
 from certroa.errors import ConfigError
 
 
@@ -41,6 +42,10 @@ class NetworkArrays:
         out.update({f"b{k}": b for k, b in enumerate(self.bs)})
         out["eps"] = np.array(self.eps)
         return out
+
+    def digest(self) -> str:
+        """Exact digest of the weights, biases and eps (`certroa.digest`: dtype, shape and bytes of each)."""
+        return digest(self.to_dict())
 
     @classmethod
     def from_dict(cls, arrays: dict[str, np.ndarray]) -> "NetworkArrays":

@@ -2,7 +2,8 @@
 
 D is the verifier's domain: it proved `V > c` on the boundary of D (or D contains the whole sublevel set),
 so the set is a union of components of `{V <= c}` and, with `Vdot < 0` proven on it, lies in the ROA.
-Weights are stored as plain arrays in the `.npz` file; `contains` is pure numpy.
+Weights are stored as plain arrays in the `.npz` file; `contains` is pure numpy.  Kind `verified` only with the
+proof record `certify_neural` makes (the default kind is `reference`).
 """
 
 from __future__ import annotations
@@ -25,15 +26,20 @@ class NeuralSublevel(Region):
 
     type_name = "neural_sublevel"
 
-    def __init__(self, net: NetworkArrays, c: float, lo, hi, name="neural", kind="verified", status="verified",
-                 evidence=None):
-        super().__init__(net.n, name, kind, status, evidence)
+    def __init__(self, net: NetworkArrays, c: float, lo, hi, name="neural", kind="reference", status="inconclusive",
+                 evidence=None, proof=None):
+        super().__init__(net.n, name, kind, status, evidence, proof)
         self.net, self.c = net, float(c)
         self.lo, self.hi = np.asarray(lo, float), np.asarray(hi, float)
 
     def bounding_box(self):
         """`(lo, hi)`: the domain box, which contains the region."""
         return self.lo.copy(), self.hi.copy()
+
+    def sublevel_set(self) -> dict:
+        """V (the weights' digest), c and the box D (`Region.sublevel_set`)."""
+        return {"candidate": {"type": "neural", "digest": self.net.digest()}, "level": self.c,
+                "domain": {"lo": self.lo.tolist(), "hi": self.hi.tolist()}, "coords": None}
 
     def value(self, X: np.ndarray) -> np.ndarray:
         return self.net.value(np.asarray(X, float))

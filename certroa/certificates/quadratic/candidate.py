@@ -32,6 +32,7 @@ import casadi as ca
 import numpy as np
 
 from certroa.certificates.candidate import Candidate, CellBounds
+from certroa.digest import array_digest
 from certroa.errors import ConfigError
 from certroa.systems.tape import Tape
 
@@ -65,6 +66,10 @@ class QuadraticCandidate(Candidate):
         self.r_err = (np.linalg.norm(self.P - self.R.T @ self.R, "fro")
                       + 8 * (self.n + 2) * np.finfo(float).eps * np.sum(np.abs(lam))) * (1 + 1e-9)
         self._tapes: dict[int, tuple] = {}
+
+    def identity(self) -> dict:
+        """`{"type": "quadratic", "digest": array_digest(P), "P": P}` (P itself: small, and `recheck` needs it)."""
+        return {"type": "quadratic", "digest": array_digest(self.P), "P": self.P.tolist()}
 
     def value(self, X):
         X = np.asarray(X, dtype=np.float64)

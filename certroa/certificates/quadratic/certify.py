@@ -1,7 +1,9 @@
 """Certificates as Regions: a proven quadratic level set -> `QuadraticSublevel` of kind `verified`.
 
-Only a verdict of the production cell test (`Verdict.proven`) makes a region of kind `verified`; a verdict of
-another strategy (the mutation tests' broken cell tests) makes a region of kind `reference` holding its claim.
+Only a verdict of the production cell test (`Verdict.proven`) makes a region of kind `verified`, with the proof
+record of the verdict (`certificates.records.verifier_record`, which refuses a region that is not the set the
+verdict proved, e.g. from a verdict on a box D that does not hold all of `{x^T P x <= c}`); a verdict of another
+strategy (the mutation tests' broken cell tests) makes a region of kind `reference` holding its claim.
 `certify_quadratic` runs `largest_level` (bisection with `verify_level`) for `V = x^T P x` with the verified
 SEP neighbourhood excluded, and returns `{x^T P x <= c}` carrying the evidence: method, level, the final
 verdict (cells examined/proven/dropped, depth, time), the bisection history, the exclusion used and timings.
@@ -17,6 +19,7 @@ import numpy as np
 from certroa.certificates.levels import largest_level
 from certroa.certificates.quadratic.candidate import QuadraticCandidate
 from certroa.certificates.quadratic.optimised import sampled_level
+from certroa.certificates.records import verifier_record
 from certroa.certificates.sep_neighbourhood import sep_neighbourhood
 from certroa.certificates.verifier import Verdict
 from certroa.errors import ConfigError, VerificationError
@@ -39,9 +42,9 @@ def level_inside(P: np.ndarray, exclude: QuadraticSublevel) -> float:
 
 def certificate_region(P: np.ndarray, verdict: Verdict, *, method: str, exclude=None, extra: dict | None = None,
                        name: str | None = None) -> QuadraticSublevel:
-    """`{x^T P x <= verdict.c}`: of kind verified for a production verdict (`verdict.proven`), of kind reference
-    (status inconclusive: nothing is proven) for a verified verdict of another cell test; raises unless the
-    verdict is `verified`."""
+    """`{x^T P x <= verdict.c}`: of kind verified for a production verdict (`verdict.proven`), with its proof record,
+    of kind reference (status inconclusive: nothing is proven) for a verified verdict of another cell test; raises
+    VerificationError unless the verdict is `verified` and about this P on a box holding all of the set."""
     if verdict is None or not verdict.verified:
         raise VerificationError(f"{method}: no verified level (verdict: "
                                 f"{None if verdict is None else verdict.status}); enlarge the verifier budget "
@@ -52,7 +55,9 @@ def certificate_region(P: np.ndarray, verdict: Verdict, *, method: str, exclude=
     if not verdict.proven:
         return QuadraticSublevel(P, verdict.c, name=name or method, kind="reference", status="inconclusive",
                                  evidence={**evidence, "strategy": verdict.strategy})
-    return QuadraticSublevel(P, verdict.c, name=name or method, kind="verified", status="verified", evidence=evidence)
+    region = QuadraticSublevel(P, verdict.c, name=name or method, evidence=evidence)
+    return QuadraticSublevel(P, verdict.c, name=name or method, kind="verified", status="verified", evidence=evidence,
+                             proof=verifier_record(verdict, region))
 
 
 def certify_quadratic(system, P, *, method: str = "quadratic", exclude=None, c_init: float | None = None,

@@ -156,7 +156,7 @@ def certify_sos(system, degree: int | None = None, settings: SOSSettings | None 
     if M is not None:
         ev["coordinates"] = {"x = M y, M": M.tolist(), "field_rel_error": vsys.meta["field_rel_error"]}
     return ExpressionSublevel(reg.expr, reg.x, reg.c, reg.lo, reg.hi, name=name, kind=reg.kind, status=reg.status,
-                              evidence=ev, coords=M)
+                              evidence=ev, coords=M, proof=reg.proof)
 
 
 def verification_frame(system, R: Recast):

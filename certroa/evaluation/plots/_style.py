@@ -1,16 +1,24 @@
-"""Shared figure conventions: Agg backend, one colour per method, region masks on a slice grid, saving."""
+"""Shared figure conventions: one colour per method, region masks on a slice grid, saving; no global state.
+
+Figures are made with matplotlib's object API (`matplotlib.figure.Figure`), never pyplot: importing or drawing
+switches no backend and registers no figure, so inline plots in a notebook keep working, and a figure is a file
+(saving a Figure needs no display).  The style (`STYLE`) is applied inside `matplotlib.rc_context` around each
+public plot function (`styled`), so the caller's rcParams are left as they were.
+"""
 
 from __future__ import annotations
 
+import functools
 from pathlib import Path
 
 import matplotlib
+import matplotlib.colors
+import matplotlib.lines
+import matplotlib.patches
+import numpy as np
+from matplotlib.figure import Figure
 
-matplotlib.use("Agg")  # figures are files; never need a display (CI, servers)
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-
-from certroa.evaluation.montecarlo import contains_batched  # noqa: E402
+from certroa.evaluation.montecarlo import contains_batched
 
 COLORS = {"lqr": "tab:orange", "quadratic": "tab:purple", "neural": "tab:blue", "proposed": "tab:green",
           "grid_simulation": "tab:brown", "truth": "0.55"}
@@ -18,7 +26,33 @@ LABELS = {"lqr": "LQR", "quadratic": "optimised quadratic", "neural": "neural (L
           "grid_simulation": "grid simulation", "truth": "true ROA (oracle)"}
 TRUTH_CMAP = matplotlib.colors.ListedColormap(["#f4d6d6", "#dcefdc"])  # unstable, stable
 
-plt.rcParams.update({"font.size": 10, "axes.titlesize": 10, "legend.fontsize": 8, "figure.dpi": 110})
+#: rcParams of certroa's figures, set only inside `styled` plot functions
+STYLE = {"font.size": 10, "axes.titlesize": 10, "legend.fontsize": 8, "figure.dpi": 110}
+
+
+def styled(fn):
+    """Run a plot function inside `matplotlib.rc_context(STYLE)` (the caller's rcParams are restored after)."""
+    @functools.wraps(fn)
+    def wrapper(*args, **kwargs):
+        with matplotlib.rc_context(STYLE):
+            return fn(*args, **kwargs)
+    return wrapper
+
+
+class _Figures:
+    """The two figure constructors the plot modules call, on the object API (a `Figure` no pyplot tracks)."""
+
+    @staticmethod
+    def subplots(*args, figsize=None, **kwargs):
+        fig = Figure(figsize=figsize)
+        return fig, fig.subplots(*args, **kwargs)
+
+    @staticmethod
+    def figure(figsize=None, **kwargs):
+        return Figure(figsize=figsize, **kwargs)
+
+
+plt = _Figures()  # the name the plot modules use; not pyplot
 
 
 def color(method: str) -> str:
@@ -54,5 +88,4 @@ def save(fig, path: str | Path) -> Path:
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(path, bbox_inches="tight", dpi=130)
-    plt.close(fig)
     return path

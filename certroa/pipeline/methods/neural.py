@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from certroa.certificates.neural import certify_neural
 from certroa.pipeline.methods.output import MethodOutput
+from certroa.pipeline.methods.trust import trusted
 
 
 def run_neural(system, config, context) -> MethodOutput:
@@ -12,7 +13,7 @@ def run_neural(system, config, context) -> MethodOutput:
     # warm start from a verified quadratic certificate of this run (paper: from the quadratic V); which one
     # is the setting `warm_start` (optimised by default)
     q = context["regions"].get(st.warm_start)
-    P = getattr(q, "P", None) if q is not None and q.kind == "verified" else None
+    P = getattr(q, "P", None) if q is not None and trusted(q, system) else None
     # the quadratic stage already proved the largest level of x^T P x: reuse it as the exclusion set
     # instead of letting certify_neural certify the same set a second time
     exclude = q if P is not None and st.exclusion == "quadratic" else None

@@ -11,6 +11,7 @@ from certroa.active import expand
 from certroa.certificates import sep_neighbourhood
 from certroa.evaluation import evaluate_region, slices_of
 from certroa.pipeline.methods.output import MethodOutput
+from certroa.pipeline.methods.trust import trusted
 
 #: verified cores the expansion may grow from, best first
 CORE_ORDER = ("neural", "quadratic", "lqr")
@@ -31,10 +32,10 @@ def _history_rows(history: list[dict]) -> list[dict]:
 
 
 def choose_core(system, regions: dict, seed: int = 0, samples: int = 5_000):
-    """The verified core the expansion grows from: the verified region (among `CORE_ORDER`) with the largest mean
-    slice ROA size (a quick Monte Carlo with `samples` per slice; evaluation only, no oracle call), else the
+    """The verified core the expansion grows from: the proven region (`trusted`, among `CORE_ORDER`) with the largest
+    mean slice ROA size (a quick Monte Carlo with `samples` per slice; evaluation only, no oracle call), else the
     foundation's verified SEP ellipsoid.  Returns `(name, region)`."""
-    cands = [(m, regions[m]) for m in CORE_ORDER if m in regions and regions[m].kind == "verified"]
+    cands = [(m, regions[m]) for m in CORE_ORDER if m in regions and trusted(regions[m], system)]
     if not cands:
         return "sep_neighbourhood", sep_neighbourhood(system)
     sizes = [evaluate_region(r, slices_of(system), samples, seed)["mean_pct"] for _, r in cands]
