@@ -24,6 +24,7 @@ from __future__ import annotations
 
 import json
 import tempfile
+from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -34,6 +35,7 @@ from certroa.certificates.neural import NeuralCandidate, NeuralSublevel
 from certroa.oracle import SimulationOracle
 from certroa.regions import Ball, QuadraticSublevel, Region, load_region
 from certroa.regions.proof import ProofRecord, register_kind, subject_digest
+from certroa.regions.proof_kinds import region_from_state
 from certroa.regions.trust import check
 
 #: a proof kind for tests only: a set the test knows to lie in the ROA by an argument of its own (`assume_verified`)
@@ -139,7 +141,13 @@ def lyapunov_function(region: Region):
 
 
 def recorded_exclusion(region: Region) -> Region | None:
-    """The exclusion set the region's verifier calls used, as recorded in its evidence (None if none is)."""
+    """The exclusion set the region's verifier calls used: from its proof record's claim (with the exclusion's
+    own record, so it can serve as `exclude` again), else as recorded in its evidence (None if none is)."""
+    rec = region.proof
+    if rec is not None and isinstance(rec.claim.get("exclusion"), Mapping) and rec.children:
+        E = region_from_state(rec.claim["exclusion"]["state"])
+        E.proof, E.kind, E.status = rec.children[0], "verified", "verified"
+        return E
     info = region.evidence.get("exclusion") or region.evidence.get("exclude") or {}
     if "P" in info and "c" in info:
         return QuadraticSublevel(np.asarray(info["P"], float), float(info["c"]))

@@ -5,7 +5,7 @@ import pytest
 
 from certroa.certificates import certify_quadratic, lqr_matrix, sep_neighbourhood
 from certroa.regions import Ball, QuadraticSublevel, Union
-from certroa.testing import boundary_samples, check_certifier, region_samples
+from certroa.testing import assume_verified, boundary_samples, check_certifier, region_samples
 
 # certifiers that run in seconds on every case; the neural certificate runs the same contract on its stored
 # certificates (tests/certificates/neural/test_neural_soundness.py), the optimised quadratic on Case I
@@ -36,7 +36,9 @@ def test_boundary_samples_are_inside_and_next_to_the_boundary():
 def test_the_contract_refutes_a_region_that_is_too_large(cases):
     system = cases["case1"]
     lqr = certify_quadratic(system, lqr_matrix(system), method="lqr", rel_tol=1.0, max_cells=100_000)
-    claimed = QuadraticSublevel(lqr.P, 40 * lqr.c, name="too_large", evidence={"exclusion": lqr.evidence["exclusion"]})
+    claimed = assume_verified(QuadraticSublevel(lqr.P, 40 * lqr.c, name="too_large",
+                                                evidence={"exclusion": lqr.evidence["exclusion"]}), system,
+                              "claimed by the test, 40 times the proven level")
     with pytest.raises(AssertionError, match="unstable|Vdot >= 0"):
         check_certifier(system, claimed, n=2_000, n_boundary=500)
 
@@ -47,7 +49,7 @@ def test_the_contract_refutes_a_false_decrease_claim(cases):
     from certroa.systems import generic
 
     system = generic(lambda x: [-x[0] + 10 * x[1], -2 * x[1]], n=2, name="non_normal")
-    region = QuadraticSublevel(np.eye(2), 0.5, name="unit_disk")
+    region = assume_verified(QuadraticSublevel(np.eye(2), 0.5, name="unit_disk"), system, "claimed by the test")
     with pytest.raises(AssertionError, match="decrease claim is false"):
         check_certifier(system, region, n=2_000, n_boundary=200, exclude=Ball(1e-3, 2))
 
@@ -60,6 +62,11 @@ def test_kind_and_status_rules(cases):
     wrong = Union([E, Ball(0.1, 2)], name="wrong", kind="reference", status="verified")
     with pytest.raises(AssertionError, match="kind 'reference' with status 'verified'"):
         check_certifier(system, wrong, n=500, n_boundary=100)
-    mutant = QuadraticSublevel(E.P, E.c, evidence={"verdict": {"strategy": "drop_hessian"}})
+    mutant = assume_verified(QuadraticSublevel(E.P, E.c, evidence={"verdict": {"strategy": "drop_hessian"}}), system,
+                             "claimed by the test")
     with pytest.raises(AssertionError, match="drop_hessian"):
         check_certifier(system, mutant, n=500, n_boundary=100)
+    moved = QuadraticSublevel(E.P, 100 * E.c, name="moved")  # labelled verified with the record of another set
+    moved.proof, moved.kind, moved.status = E.proof, "verified", "verified"
+    with pytest.raises(AssertionError, match="another set"):
+        check_certifier(system, moved, n=500, n_boundary=100)

@@ -97,10 +97,10 @@ def run(args) -> int:
 def output_paths(args) -> tuple[Path, Path | None]:
     """`(npz, png or None)` as they will be written (numpy appends `.npz`), checked before any work."""
     out = Path(args.out)
-    if out.suffix != ".npz":
-        out = out.with_name(out.name + ".npz")
     if out.is_dir():
         raise ConfigError(f"--out {args.out!r} is a directory; give a file name such as map.npz")
+    if out.suffix != ".npz":
+        out = out.with_name(out.name + ".npz")
     if args.png and not args.slice:
         raise ConfigError("--png draws a slice; use it with --slice")
     png = None if not args.png else (out.with_suffix(".png") if args.png is True else Path(args.png))

@@ -30,12 +30,13 @@ def _fail(path, msg: str):
     raise ConfigError(f"points file {str(path)!r}: {msg}")
 
 
-def _parse_text(path: Path, names: list[str] | None) -> np.ndarray:
+def _parse_text(path: Path) -> tuple[np.ndarray, list[str] | None]:
+    """`(rows (m, k), header names or None)`; ConfigError naming the first bad line."""
     try:
         text = path.read_text()
     except UnicodeDecodeError:
         _fail(path, f"not a text file; {_HINT}")
-    rows, header_seen = [], False
+    rows, header, header_line = [], None, 0
     for k, line in enumerate(text.splitlines(), 1):
         line = line.split("#", 1)[0].strip()
         if not line:
@@ -48,21 +49,21 @@ def _parse_text(path: Path, names: list[str] | None) -> np.ndarray:
             except ValueError:
                 values.append(None)
         if any(v is None for v in values):
-            if rows or header_seen:
+            if rows or header is not None:
                 bad = fields[[v is None for v in values].index(True)]
                 _fail(path, f"line {k}: {bad[:30]!r} is not a number")
             if not all(re.fullmatch(r"[A-Za-z_][\w.]*", f) for f in fields):
                 _fail(path, f"line {k}: a header row holds only state names, got {line[:60]!r}")
-            if names is not None and fields != list(names):
-                _fail(path, f"line {k}: the header names {fields} are not the states {list(names)}")
-            header_seen = True
+            header, header_line = fields, k
             continue
         if rows and len(values) != len(rows[0]):
             _fail(path, f"line {k}: {len(values)} values, the first row has {len(rows[0])} (ragged rows)")
         rows.append(values)
     if not rows:
         _fail(path, f"no states in the file; {_HINT}")
-    return np.array(rows, dtype=np.float64)
+    if header is not None and len(header) != len(rows[0]):
+        _fail(path, f"line {header_line}: the header has {len(header)} names, the rows {len(rows[0])} values")
+    return np.array(rows, dtype=np.float64), header
 
 
 def load_points(path: str | Path, n: int | None = None, names: list[str] | None = None) -> np.ndarray:
@@ -71,13 +72,11 @@ def load_points(path: str | Path, n: int | None = None, names: list[str] | None 
     Args:
         path: the file.
         n: the state dimension the rows must have (None: any, the same for every row).
-        names: the state names a text header must match (default: `x1..xn` when n is given).
+        names: the state names a text header may give besides `x1..xn` (e.g. the case's `state_names`).
     """
     path = Path(path)
     if not path.is_file():
         _fail(path, "does not exist" if not path.exists() else "is a directory, not a file")
-    if names is None and n is not None:
-        names = [f"x{i + 1}" for i in range(n)]
     suffix = path.suffix.lower()
     if suffix not in SUFFIXES:
         _fail(path, f"unknown file type {path.suffix!r}; {_HINT}")
@@ -102,8 +101,9 @@ def load_points(path: str | Path, n: int | None = None, names: list[str] | None 
                 loaded.close()
                 _fail(path, "is an .npz archive, not a .npy array; rename it to .npz (with the states as X)")
             X = loaded
+        header = None
     else:
-        X = _parse_text(path, names)
+        X, header = _parse_text(path)
     X = np.asarray(X)
     if X.dtype.kind not in "biuf":
         _fail(path, f"holds {X.dtype} values, not numbers")
@@ -112,6 +112,9 @@ def load_points(path: str | Path, n: int | None = None, names: list[str] | None 
         X = X[None, :]
     if X.ndim != 2 or X.shape[0] == 0 or (n is not None and X.shape[1] != n):
         _fail(path, f"expected an (m, {n if n is not None else 'n'}) array of states with m >= 1, got shape {X.shape}")
+    default = [f"x{i + 1}" for i in range(X.shape[1])]
+    if header is not None and header not in (default, list(names or default)):
+        _fail(path, f"the header names {header} are not the states {list(names or default)} (or {default})")
     bad = np.flatnonzero(~np.all(np.isfinite(X), axis=1))
     if bad.size:
         v = X[bad[0]][~np.isfinite(X[bad[0]])][0]

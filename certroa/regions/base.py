@@ -195,8 +195,11 @@ def load_region(path: str | Path) -> Region:
                               (" (it is a directory)" if path.is_dir() else ""))
     hint = "regions are written by `certroa run` (DIR/regions/*.npz), `certroa verify --out` or Region.save"
     try:
-        with np.load(path, allow_pickle=False) as z:
-            if not hasattr(z, "files") or "__meta__" not in z.files:
+        z = np.load(path, allow_pickle=False)
+        if not hasattr(z, "files"):  # a bare .npy array
+            raise ValueError("a bare array, no region description")
+        with z:
+            if "__meta__" not in z.files:
                 raise ValueError("no region description")
             meta = json.loads(str(z["__meta__"]))
             arrays = {k: z[k] for k in z.files if k != "__meta__"}

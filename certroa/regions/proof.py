@@ -158,6 +158,10 @@ class ProofRecord:
     def __hash__(self) -> int:
         return hash(self.digest())
 
+    def __reduce__(self):
+        # pickled as its dict (read-only mappings do not pickle): regions travel to oracle worker processes
+        return (ProofRecord.from_dict, (self.to_dict(),))
+
     def to_dict(self) -> dict:
         """Plain JSON-able dict (floats as floats: JSON's repr round-trips them exactly)."""
         return {"schema": self.schema, "kind": self.kind, "system": self.system, "subject": self.subject,

@@ -102,7 +102,7 @@ def require_verified(region, system, role: str = "region"):
     fix = ("use a region a certroa prover made for this system (sep_neighbourhood, certify_quadratic, "
            "certify_neural, certroa.verify), or re-prove a loaded one with `certroa recheck`")
     if region.kind != "verified" or region.status != "verified":
-        raise VerificationError(f"{role} {name!r} is not a proven set (kind {region.kind!r}, status "
+        raise VerificationError(f"{role} {name!r} is not a proven (verified) set (kind {region.kind!r}, status "
                                 f"{region.status!r}); {fix}")
     if system is not None and region.n != system.n:
         raise VerificationError(f"{role} {name!r} lives in R^{region.n}, the system {system.name!r} in R^{system.n}")

@@ -8,6 +8,7 @@ together, in one `CaseError`.
 from __future__ import annotations
 
 import hashlib
+import math
 import sys
 from importlib import resources
 from pathlib import Path
@@ -111,6 +112,8 @@ def number(table: dict, key: str, where: str, required: bool = True, default: fl
     v = table[key]
     if isinstance(v, bool) or not isinstance(v, (int, float)):
         raise CaseError(f"{where}: {key!r} must be a number, got {v!r}")
+    if not math.isfinite(v):
+        raise CaseError(f"{where}: {key!r} must be a finite number, got {v!r}")
     return float(v)
 
 

@@ -10,6 +10,7 @@ The origin must be the equilibrium of interest (shift coordinates before).
 
 from __future__ import annotations
 
+import math
 from typing import Callable
 
 import casadi as ca
@@ -35,14 +36,18 @@ def generic(field: Callable[[ca.SX], ca.SX], n: int, name: str = "generic",
 def from_equations(equations: list[str], params: dict[str, float] | None = None, name: str = "generic",
                    evaluation: EvaluationSettings | None = None, settings: dict | None = None) -> System:
     """System from strings such as `"x2"`, `"-sin(x1) - D*x2"` (states are x1..xn)."""
-    if not equations or not all(isinstance(e, str) for e in equations):
+    if not isinstance(equations, (list, tuple)) or not equations or not all(isinstance(e, str) for e in equations):
         raise CaseError(f"{name}: 'equations' must be a non-empty list of strings, one per state")
     n = len(equations)
+    if params is not None and not isinstance(params, dict):
+        raise CaseError(f"{name}: 'params' must be a table of numbers, e.g. params = {{ c = 0.5 }}")
     params = dict(params or {})
     states = {f"x{i + 1}" for i in range(n)}
     for k, v in params.items():
         if isinstance(v, bool) or not isinstance(v, (int, float)):
             raise CaseError(f"{name}: parameter {k!r} must be a number, got {v!r}")
+        if not math.isfinite(v):
+            raise CaseError(f"{name}: parameter {k!r} must be a finite number, got {v!r}")
         if not (isinstance(k, str) and k.isidentifier()) or k in RESERVED or k in states:
             raise CaseError(f"{name}: parameter name {k!r} is not allowed (a name, not x1..x{n}, "
                             f"pi or a function in {sorted(FUNCTIONS)})")

@@ -8,6 +8,7 @@ import certroa
 from certroa.active import ExpansionSettings, expand
 from certroa.active.loop import StopRule
 from certroa.regions import Ball
+from certroa.testing import assume_verified
 
 RADIUS = 0.6  # the fake oracle's true ROA: the disk ||x|| < 0.6
 
@@ -41,7 +42,8 @@ def _system():
 
 
 def _core():
-    return Ball(0.15, 2, kind="verified", status="verified", name="core")
+    # inside the fake oracle's disk by construction; labelled verified for Case I by the test's own argument
+    return assume_verified(Ball(0.15, 2, name="core"), _system(), "inside the fake oracle's disk ||x|| < 0.6")
 
 
 def test_stop_rule_counts_consecutive_calm_rounds_after_guard():

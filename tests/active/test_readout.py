@@ -11,7 +11,7 @@ BETA, GAMMA = 3.0, 0.9
 
 
 def _core():
-    return Ball(0.1, 2, kind="verified", status="verified", name="core")
+    return Ball(0.1, 2, name="core")  # the readout uses its membership only (trust is the expansion's check)
 
 
 def _posterior(with_island=False):

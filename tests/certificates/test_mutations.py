@@ -37,7 +37,7 @@ from certroa.certificates.verifier import classify_cells
 from certroa.errors import ConfigError
 from certroa.regions import Ball
 from certroa.systems import generic
-from certroa.testing import oracle_labels, region_samples, sampled_lie
+from certroa.testing import assume_verified, oracle_labels, region_samples, sampled_lie
 
 PROVEN = 3
 
@@ -114,7 +114,7 @@ def test_linf_radius_accepts_a_level_both_checks_refute():
     edges = np.linspace(lo0[0], hi0[0], k + 1)  # the verifier's initial grid (initial_split = k)
     p = edges[np.argmin(np.abs(edges - 0.72))]  # a grid vertex near the diagonal point at radius 1
     system = kink_system(p)
-    E = Ball(0.3, 2, name="sep ball", kind="verified", status="verified")  # f = -x on |x|_1 < 1.2: invariant
+    E = assume_verified(Ball(0.3, 2, name="sep ball"), system, "f = -x on |x|_1 < 1.2: the ball is invariant")
     s = dict(initial_split=k, use_lie_upper=False)  # the Lipschitz path only: the one the mutation changes
     broken = verify_level(system, cand, c, exclude=E, settings=VerifierSettings(**s), cell_test=LinfRadius())
     assert broken.status == "verified" and not broken.proven

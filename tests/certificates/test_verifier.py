@@ -6,7 +6,7 @@ import pytest
 
 import certroa
 from certroa.certificates import QuadraticCandidate, VerifierSettings, lqr_matrix, sep_neighbourhood, verify_level
-from certroa.errors import ConfigError
+from certroa.errors import ConfigError, VerificationError
 from certroa.regions import Ball
 from certroa.systems import generic
 
@@ -43,7 +43,7 @@ def test_without_exclusion_never_verified(case1):
 
 def test_exclusion_must_be_verified(case1):
     cand = QuadraticCandidate(lqr_matrix(case1))
-    with pytest.raises(ConfigError, match="verified"):
+    with pytest.raises(VerificationError, match="verified"):
         verify_level(case1, cand, 0.05, exclude=Ball(0.1, 2))  # kind 'reference'
 
 

@@ -114,6 +114,7 @@ def test_same_seed_same_results_other_seed_differs(tmp_path, run_dir):
     run_pipeline("case1", tmp_path / "b", cfg(figures=False), impls=fake_impls(), oracle=oracle())
     b = results.read(tmp_path / "b")
     a["settings"]["pipeline"]["figures"] = b["settings"]["pipeline"]["figures"]
+    a["settings"]["case_settings"]["pipeline"]["figures"] = b["settings"]["case_settings"]["pipeline"]["figures"]
     assert results.comparable(a) == results.comparable(b)
     run_pipeline("case1", tmp_path / "c", cfg(figures=False, seed=1), impls=fake_impls(), oracle=oracle())
     c = results.read(tmp_path / "c")

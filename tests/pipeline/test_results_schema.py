@@ -81,5 +81,5 @@ def test_load_region_round_trip(tmp_path, region):
 
 def test_load_region_bad_file(tmp_path):
     (tmp_path / "x.npz").write_bytes(b"not a zip")
-    with pytest.raises(RegionFileError, match="cannot read"):
+    with pytest.raises(RegionFileError, match="not a certroa region file"):
         certroa.load_region(tmp_path / "x.npz")

@@ -27,7 +27,8 @@ def _verifier_record(region, system=SYS_A, children=()):
     view = region.sublevel_set()
     exclusion = None if not children else {"type": "quadratic_sublevel", "subject": children[0].subject}
     claim = {"statement": "grad V . f < 0 on {V <= c} minus the exclusion", "level": float(region.c),
-             "candidate": view["candidate"], "domain": {"lo": [-9.0, -9.0], "hi": [9.0, 9.0], "contains_sublevel": True},
+             "candidate": view["candidate"],
+             "domain": {"lo": [-9.0, -9.0], "hi": [9.0, 9.0], "contains_sublevel": True},
              "exclusion": exclusion, "strategy": "production", "coordinates": None}
     return ProofRecord("verifier", system, subject_digest(region), claim, {"n_cells": 1234, "depth": 7}, children)
 

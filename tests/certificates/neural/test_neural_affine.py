@@ -59,7 +59,7 @@ def test_multiplier_bound_covers_the_part_to_prove(cases, rng):
     net = _net(n, widths=(8, 8))
     cand = NeuralCandidate(net)
     P = np.eye(n)
-    E = QuadraticSublevel(P, 0.04, kind="verified", status="verified")
+    E = QuadraticSublevel(P, 0.04)  # only its P and c enter the multiplier bound
     d = rng.standard_normal((60, n))
     d /= np.linalg.norm(d, axis=1, keepdims=True)
     centres = d * 0.2  # on the boundary of E

@@ -13,6 +13,7 @@ from certroa.certificates.neural.certify import resolve_exclusion
 from certroa.certificates.sep_neighbourhood import lyapunov_matrix
 from certroa.errors import ConfigError
 from certroa.regions import QuadraticSublevel
+from certroa.testing import recorded_exclusion
 
 DATA = Path(__file__).resolve().parents[2] / "data"
 
@@ -65,7 +66,8 @@ def test_certify_neural_default_path_excludes_the_quadratic_certificate_and_reve
     info = region.evidence["exclude"]
     assert info["how"] == "quadratic" and info["type"] == "quadratic_sublevel"
     assert region.kind == "verified", region.evidence["history"]
-    E = QuadraticSublevel(np.asarray(info["P"]), info["c"])
+    E = recorded_exclusion(region)  # from the region's proof record, with the exclusion's own record
+    assert np.array_equal(E.P, QuadraticSublevel(np.asarray(info["P"]), info["c"]).P) and E.c == info["c"]
     v = verify_level(system, NeuralCandidate(region.net), region.c, exclude=E, domain=(region.lo, region.hi),
                      settings=VerifierSettings(max_cells=1_000_000, roundoff=1e-9))
     assert v.verified, v.reason

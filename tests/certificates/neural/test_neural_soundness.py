@@ -1,7 +1,8 @@
 """The neural certificate against the certifier contract and against a deliberately broken network.
 
-The stored certificates under tests/data/ (made by make_test_data.py, small networks) are re-verified here
-by the shared verifier (nothing stored is trusted), then pass `certroa.testing.check_certifier`: 10^4 uniform
+The stored certificates under tests/data/ (made by make_test_data.py, small networks; stored as claims, kind
+reference) are re-verified here by the shared verifier (nothing stored is trusted), get the record of that
+verdict, then pass `certroa.testing.check_certifier`: 10^4 uniform
 states of each region and 2000 next to its boundary all labelled stable by the simulation oracle (whose early
 exit uses only the independent SEP neighbourhood), `Vdot < 0` at those outside the exclusion, round trip.
 """
@@ -12,9 +13,16 @@ import numpy as np
 import pytest
 
 import certroa
-from certroa.certificates import QuadraticCandidate, VerifierSettings, sep_neighbourhood, verify_level
+from certroa.certificates import (
+    QuadraticCandidate,
+    VerifierSettings,
+    certificate_region,
+    sep_neighbourhood,
+    verify_level,
+)
 from certroa.certificates.neural import NeuralCandidate, NeuralSublevel
 from certroa.certificates.neural.network import NetworkArrays
+from certroa.certificates.records import verifier_record
 from certroa.regions import QuadraticSublevel
 from certroa.testing import check_certifier
 
@@ -23,7 +31,8 @@ DATA = Path(__file__).resolve().parents[2] / "data"
 
 def _load(name) -> NeuralSublevel:
     region = certroa.load_region(DATA / f"neural_{name}.npz")
-    assert isinstance(region, NeuralSublevel) and region.kind == "verified"
+    # stored as a claim (kind reference): files made before proof records; the test re-verifies them
+    assert isinstance(region, NeuralSublevel) and region.kind == "reference"
     return region
 
 
@@ -33,11 +42,11 @@ def _exclusion(system, region):
     info = region.evidence.get("exclude") or {}
     if info.get("type") != "quadratic_sublevel":
         return sep_neighbourhood(system)
-    E = QuadraticSublevel(np.asarray(info["P"]), info["c"])
-    v = verify_level(system, QuadraticCandidate(E.P), E.c, exclude=sep_neighbourhood(system),
+    P = QuadraticSublevel(np.asarray(info["P"]), info["c"]).P
+    v = verify_level(system, QuadraticCandidate(P), float(info["c"]), exclude=sep_neighbourhood(system),
                      settings=VerifierSettings(max_cells=2_000_000))
     assert v.verified, f"stored exclusion does not verify: {v.reason}"
-    return E
+    return certificate_region(P, v, method="stored exclusion")
 
 
 # Every case with a stored verified neural certificate (make_test_data.py); case2 was verified with the quadratic
@@ -57,6 +66,8 @@ def test_stored_certificate_reverifies_and_passes_the_contract(cases, case, name
     verdict = verify_level(system, NeuralCandidate(region.net), region.c, exclude=E, domain=(region.lo, region.hi),
                            settings=VerifierSettings(max_cells=2_000_000, roundoff=1e-9))
     assert verdict.proven, verdict.reason
+    region = NeuralSublevel(region.net, region.c, region.lo, region.hi, name=region.name, kind="verified",
+                            status="verified", evidence=region.evidence, proof=verifier_record(verdict, region))
     report = check_certifier(system, region, n=10_000, seed=0, exclude=E)
     assert report.labels.shape == (12_000,) and report.lie is not None  # some lie inside E entirely
 
