@@ -15,7 +15,13 @@ import time
 import numpy as np
 
 import certroa
-from certroa.certificates import VerifierSettings, verify_level
+from certroa.certificates import (
+    QuadraticCandidate,
+    VerifierSettings,
+    certificate_region,
+    sep_neighbourhood,
+    verify_level,
+)
 from certroa.certificates.neural import NeuralCandidate
 from certroa.regions import QuadraticSublevel
 
@@ -35,7 +41,11 @@ def main() -> None:
     args = ap.parse_args()
     system, region = certroa.load_case(args.case), certroa.load_region(args.region)
     info = region.evidence["exclude"]
-    E = QuadraticSublevel(np.asarray(info["P"]), info["c"], kind="verified", status="verified")
+    # the exclusion must be a proven set (issue #14): the stored one is re-verified (not timed)
+    P = QuadraticSublevel(np.asarray(info["P"]), info["c"]).P
+    E = certificate_region(P, verify_level(system, QuadraticCandidate(P), float(info["c"]),
+                                           exclude=sep_neighbourhood(system),
+                                           settings=VerifierSettings(max_cells=args.max_cells)), method="exclusion")
     print(f"{args.case}, level {region.c:.4g}, domain half-width {float(np.max(region.hi)):.3g}, "
           f"max_cells {args.max_cells}\n")
     print("| bounds | status | cells | wall s | CPU s | cells / s |")

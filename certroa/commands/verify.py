@@ -4,6 +4,7 @@ verifier.  Exit code 0 verified, 1 refuted (a counterexample state is printed), 
 from __future__ import annotations
 
 import json
+from pathlib import Path
 
 
 def register(sub) -> None:
@@ -49,6 +50,10 @@ def run(args) -> int:
     from certroa.certificates.expression import ExpressionSettings, verify_expression
     from certroa.systems import load_case
 
+    if args.out and Path(args.out).is_dir():  # checked before any work
+        from certroa.errors import ConfigError
+
+        raise ConfigError(f"--out {args.out!r} is a directory; give a file name such as region.npz")
     system = load_case(args.case)
     s = ExpressionSettings()
     if args.max_cells is not None:
@@ -69,5 +74,5 @@ def run(args) -> int:
                   f"{np.array2string(res.counterexample, precision=6)}")
         print(f"  {len(res.history)} verifier call(s), {res.time_s:.1f} s")
     if args.out:
-        print(f"wrote {res.region.save(args.out)}")
+        print(f"wrote {res.region.save(args.out, system=system)}")
     return res.exit_code

@@ -78,3 +78,26 @@ def test_the_sep_neighbourhood_recheck_recomputes_the_taylor_bound(pendulum):
     bigger.proof = ProofRecord("sep_taylor", E.proof.system, subject_digest(bigger), claim, E.proof.details)
     bigger.kind = bigger.status = "verified"
     assert recheck(bigger, pendulum).status == "inconclusive"
+
+
+def test_proofs_in_linear_coordinates_are_recorded_for_the_x_system(pendulum, tmp_path):
+    from certroa.certificates import QuadraticCandidate, pulled_back_region, push_exclusion, verify_level
+    from certroa.certificates.expression import verify_expression
+    from certroa.systems import linear_change
+
+    T = np.array([[1.0, 0.3], [0.0, 1.0]])
+    ys = linear_change(pendulum, T)
+    Ey = push_exclusion(ys, sep_neighbourhood(pendulum))  # a linear_image record for the y-system
+    assert Ey.proof.kind == "linear_image" and check(Ey, ys).ok and not check(Ey, pendulum).ok
+    y = ys.x_sym
+    res = verify_expression(ys, y[0] ** 2 + y[1] ** 2 + 0.2 * y[0] * y[1], level=0.02, exclude=Ey)
+    region = res.region  # the set in x (coords = T), its record for the x-system
+    assert res.verified and region.kind == "verified" and np.array_equal(region.coords, T)
+    assert check(region, pendulum).ok and region.proof.claim["coordinates"]["system"] == ys.fingerprint
+    back = load_region(region.save(tmp_path / "e.npz", system=pendulum))
+    assert [k for k, _, _ in recheck(back, pendulum).steps] == ["sep_taylor", "linear_image", "expression"]
+    assert recheck(back, pendulum).status == "verified"
+    Py = T.T @ lqr_matrix(pendulum) @ T
+    q = pulled_back_region(ys, Py, verify_level(ys, QuadraticCandidate(Py), 0.05, exclude=Ey), method="pb",
+                           exclude=Ey)
+    assert q.kind == "verified" and check(q, pendulum).ok and recheck(q, pendulum).status == "verified"
