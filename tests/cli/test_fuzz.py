@@ -18,7 +18,7 @@ from certroa.cli import main
 from certroa.regions import Ball
 
 SEED = 20240614
-N_CASES, N_POINTS, N_REGIONS = 160, 110, 30
+N_CASES, N_POINTS, N_REGIONS = 160, 110, 36
 
 
 # -- a small TOML writer for the documents below (numbers, strings, bools, lists, tables, arrays of tables) ---------
@@ -244,9 +244,11 @@ def test_malformed_points_files(k, ball, tmp_path, capsys):
 def test_files_that_are_not_regions(k, tmp_path, capsys):
     rng = np.random.default_rng(SEED + 2000 + k)
     path = tmp_path / "r.npz"
-    op = k % 5
+    op = k % 6
     if op == 0:
         path.write_bytes(bytes(rng.integers(0, 256, 200).astype(np.uint8)))
+    elif op == 5:
+        np.savez(path, __meta__=np.array([{"type": "ball"}], dtype=object), allow_pickle=True)  # never unpickled
     elif op == 1:
         np.savez(path, X=rng.uniform(size=(3, 2)))  # an archive, but no region description
     elif op == 2:
