@@ -16,7 +16,7 @@ def _f(v, nd: int = 2) -> str:
 
 def _cell(doc, method, slice_name=None) -> str:
     m = doc["methods"][method]
-    if m["status"] == "failed":
+    if m["status"] in ("failed", "missing"):  # no region (missing: an interrupted run)
         return m["status"]
     v = m["mean_pct"] if slice_name is None else m["slices"].get(slice_name)
     p = paper_value(doc["case"], method, slice_name)
@@ -64,7 +64,7 @@ def _truth_table(doc) -> list[str]:
     for name, m in doc["methods"].items():
         wall = doc.get("timings", {}).get("methods", {}).get(name)
         q = m.get("queries")
-        if m["status"] == "failed":
+        if m["status"] in ("failed", "missing"):
             lines.append(f"| {NAMES.get(name, name)} | {m['status']} | — | — | — | — | — | — | — | {_f(wall, 1)} |")
             continue
         cov = fi = bcov = bfi = None

@@ -13,6 +13,7 @@ from certroa.errors import ConfigError
 from certroa.oracle import FunctionOracle, OracleSettings
 from certroa.pipeline import MethodOutput, PipelineConfig, results, run_pipeline
 from certroa.pipeline.provenance import DEPENDENCIES
+from certroa.pipeline.report import format_tables
 from certroa.regions import Ball
 
 
@@ -51,6 +52,7 @@ def test_ctrl_c_writes_the_finished_methods_and_resume_runs_the_rest(case1, tmp_
     assert doc["complete"] is False and calls == ["lqr", "quadratic"]
     assert doc["methods"]["lqr"]["status"] == "inconclusive" and doc["methods"]["lqr"]["mean_pct"] > 0
     assert [doc["methods"][m]["status"] for m in ("quadratic", "neural")] == ["missing", "missing"]
+    assert "| missing |" in format_tables(doc)  # `certroa report` reads a partial run too
     calls.clear()
     done = run_pipeline(case1, tmp_path, _cfg(case1), impls=_impls(calls), oracle=_oracle(), resume=True)
     assert calls == ["quadratic", "neural"] and done["complete"] is True  # lqr is not run again
