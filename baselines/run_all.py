@@ -2,9 +2,10 @@
 
     python -m baselines.run_all --cases case1 case2 [--smoke] [--truth-grid 101]
 
-Per case: one row per slice and a mean row; columns LQR, optimised quadratic, neural (Lipschitz), proposed, grid
+Per case: one row per slice and a mean row; columns LQR, optimised quadratic, neural (Taylor models), proposed, grid
 simulation (the paper's brute force at h = 0.05) and the oracle's ground truth, each certroa value followed by the
-paper's in parentheses.  A method whose stage is missing or fails shows its status instead.
+paper's in parentheses when the case file has a `[paper]` table.  A method whose stage is missing or fails
+shows its status instead.
 """
 
 from __future__ import annotations
@@ -13,7 +14,6 @@ import argparse
 import time
 
 from certroa.errors import CertroaError
-from certroa.evaluation.paper import paper_value
 
 NAMES = ("lqr", "quadratic", "neural", "proposed", "grid_simulation")
 
@@ -47,6 +47,9 @@ def run_case(case: str, seed: int = 0, smoke: bool = False, truth_grid: int = 10
 
 
 def format_case(case: str, rows: dict) -> str:
+    import certroa
+
+    paper = certroa.load_case(case).settings.paper  # the case file's [paper] table (empty for a user's case)
     slices = list(rows["truth"])
     head = "| slice | " + " | ".join(NAMES) + " | ground truth |"
     lines = [f"## {case}", "", head, "|" + "---|" * (len(NAMES) + 2)]
@@ -56,7 +59,7 @@ def format_case(case: str, rows: dict) -> str:
         if not isinstance(r, dict):
             return "n/a"
         v = r["slices"].get(s) if s else r["mean_pct"]
-        p = paper_value(case, name, s)
+        p = paper.value(name, s)
         return f"{v:.2f}" + ("" if p is None else f" ({p:.2f})")
 
     for s in slices + [None]:

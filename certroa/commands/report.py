@@ -19,12 +19,15 @@ def run(args) -> int:
     for doc in docs:
         print(format_tables(doc))
     if args.bars:
-        from certroa.evaluation.paper import PAPER_COLUMN_OF_METHOD, paper_value
         from certroa.evaluation.plots import plot_case_bars
+        from certroa.pipeline.report import paper_of
 
         values = {d["case"]: {m: e["mean_pct"] for m, e in d["methods"].items() if e["mean_pct"] is not None}
                   for d in docs}
-        paper = {d["case"]: {m: paper_value(d["case"], m) for m in PAPER_COLUMN_OF_METHOD} for d in docs}
+        statuses = {d["case"]: {m: e["status"] for m, e in d["methods"].items()} for d in docs}
+        paper = {d["case"]: {m: paper_of(d).value(m) for m in paper_of(d).methods} for d in docs}
         truth = {d["case"]: d["truth"]["mean_pct"] for d in docs if d.get("truth")}
-        print(f"wrote {plot_case_bars(values, args.bars, paper=paper, truth=truth or None)}")
+        columns = {m: paper_of(d).column(m) for d in docs for m in paper_of(d).methods}
+        plot_case_bars(values, args.bars, paper=paper, truth=truth or None, statuses=statuses, paper_labels=columns)
+        print(f"wrote {args.bars}")
     return 0

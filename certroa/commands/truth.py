@@ -99,20 +99,7 @@ def run(args) -> int:
 
 
 def _draw(tm, system, path: Path) -> None:
-    import matplotlib
+    from certroa.evaluation.plots import axis_labels, plot_truth_map
 
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    a, b = tm.pair
-    fig, ax = plt.subplots(figsize=(4.5, 4))
-    w, half = tm.window, (tm.axis[1] - tm.axis[0]) / 2
-    # labels[i, j] has x_a = axis[i] on the horizontal axis: transpose for imshow's [row=y, col=x].
-    ax.imshow(tm.labels.T, origin="lower", extent=(-w - half, w + half, -w - half, w + half), cmap="RdYlGn",
-              vmin=0, vmax=1, interpolation="nearest")
-    ax.set_xlabel(system.state_names[a])
-    ax.set_ylabel(system.state_names[b])
-    ax.set_title(f"{system.name} oracle truth ({tm.labels.mean() * 100:.1f}% stable)")
-    fig.tight_layout()
-    fig.savefig(path, dpi=120)
-    plt.close(fig)
+    plot_truth_map(tm, path, state_labels=axis_labels(system.state_names, system.state_units),
+                   title=f"{system.name}: oracle truth ({tm.labels.mean() * 100:.1f} % of the grid stable)")

@@ -1,22 +1,30 @@
-"""The figures of a run (`DIR/figures/*.png`), drawn from the method outputs, truth maps and the oracle.
+"""The figures of a run (`DIR/figures/*.png`), drawn from the method regions, truth maps and the oracle.
 
-* `roa_comparison.png` (paper Fig. roa_9bus): first slice, every method, a trajectory started just inside
-  and one just outside the proposed boundary (the direction is the one, of 24 in the slice, where the
-  oracle confirms inside stable / outside unstable with the boundary farthest out).
+* `roa_comparison.png` (paper Fig. roa_9bus): first slice, every method filled, the true ROA dashed, a
+  trajectory started just inside and one just outside the proposed boundary (the direction is the one, of 48 in
+  the slice, where the oracle confirms inside stable / outside unstable with the boundary farthest out).
 * `slices.png` (Cases II/III figures): all slices, every method over the true ROA.
 * `gp_std.png` (Fig. framework), `gp_section.png` (Fig. gp): from the expansion's GP posterior.
-* `coverage_vs_queries.png`: the expansion history; `case_bars.png` (Fig. topo_4mg): this case vs the paper.
+* `coverage_vs_queries.png`: the expansion history; `case_bars.png` (Fig. topo_4mg): this case (and the paper's
+  numbers when the case file has a `[paper]` table).
 
+Axes carry the case's state names and units; the proposed region's legend names the verified core it grew from;
+a certificate the verifier did not prove is hatched and named "NOT PROVEN"; smoke runs are watermarked.
+`figures_from_run(DIR)` draws the same figures again from a finished run (returns `{name: Figure}`).
 The trajectory states and line labels are evaluation-only oracle calls, not counted as any method's queries.
 """
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import numpy as np
 from scipy.integrate import solve_ivp
 
-from certroa.evaluation.paper import PAPER_COLUMN_OF_METHOD, paper_value
+from certroa.evaluation import Slice, TruthMap
 from certroa.evaluation.plots import (
+    LABELS,
+    axis_labels,
     boundary_point,
     plot_case_bars,
     plot_coverage_curve,
@@ -24,8 +32,13 @@ from certroa.evaluation.plots import (
     plot_gp_std,
     plot_roa_comparison,
     plot_slice_grid,
+    save,
+    watermark,
 )
 from certroa.evaluation.slices import slices_of
+from certroa.pipeline.report import paper_of
+
+QUERIES_FILE = "expansion/queries.npy"
 
 
 def simulate(system, x0: np.ndarray, t_end: float, points: int = 1500):
@@ -69,12 +82,25 @@ def pick_trajectories(system, region, sl, oracle, t_end: float = 30.0, direction
     return out, D[idx[j]]
 
 
-def draw_figures(system, doc: dict, outputs: dict, maps: dict, oracle, fig_dir, config) -> list:
-    """Draw every figure that the run's outputs allow; returns the paths written."""
-    fig_dir.mkdir(parents=True, exist_ok=True)
+def method_labels(doc: dict) -> dict:
+    """Legend text per method; the proposed region names the verified core it grew from."""
+    labels = {}
+    core = ((doc["methods"].get("proposed") or {}).get("summary") or {}).get("core")
+    if core:
+        labels["proposed"] = f"{LABELS['proposed']}, grown from the {LABELS.get(core, core)} core"
+    return labels
+
+
+def state_labels(doc: dict) -> list[str]:
+    """Axis texts with units (`results.json` `state_names`, `state_units`)."""
+    return axis_labels(doc["state_names"], doc.get("state_units"))
+
+
+def build_figures(system, doc: dict, regions: dict, maps: dict, oracle, *, posterior=None, queries=None,
+                  figure_grid: int = 161) -> dict:
+    """Every figure the run's outputs allow, as `{file stem: Figure}` (nothing saved)."""
     slices = slices_of(system)
-    regions = {name: o.region for name, o in outputs.items()}
-    names, k, paths = list(system.state_names), config.run.figure_grid, []
+    names, k, labels, figs = state_labels(doc), figure_grid, method_labels(doc), {}
     sl = slices[0]
     focus = regions.get("proposed") or next(iter(regions.values()), None)
     direction = None
@@ -83,19 +109,18 @@ def draw_figures(system, doc: dict, outputs: dict, maps: dict, oracle, fig_dir, 
         traj = None
         if picked is not None:
             traj, direction = picked
-        paths.append(plot_roa_comparison(regions, sl, fig_dir / "roa_comparison.png", truth=maps.get(sl.name),
-                                         trajectories=traj, k=k, state_names=names))
+        figs["roa_comparison"] = plot_roa_comparison(regions, sl, truth=maps.get(sl.name), trajectories=traj, k=k,
+                                                     state_labels=names, labels=labels)
     if len(slices) > 1 and regions:
-        paths.append(plot_slice_grid(regions, slices, fig_dir / "slices.png", truths=maps, k=min(k, 121),
-                                     state_names=names, title=f"{system.name}: ROA estimates on every slice"))
-    prop = outputs.get("proposed")
-    post = prop.artifacts.get("posterior") if prop is not None else None
-    if post is not None:
+        figs["slices"] = plot_slice_grid(regions, slices, truths=maps, k=min(k, 121), state_labels=names,
+                                         labels=labels, title=f"{system.name}: ROA estimates on every slice")
+    prop = doc["methods"].get("proposed") or {}
+    if posterior is not None:
         axis = sl.axis(k)
-        mu, sd = post.mean_std(sl.grid(axis))
-        paths.append(plot_gp_std(axis, sd.reshape(k, k), sl, fig_dir / "gp_std.png",
-                                 queries=prop.artifacts.get("queries"), regions={"proposed": prop.region}, k=k,
-                                 state_names=names))
+        _, sd = posterior.mean_std(sl.grid(axis))
+        figs["gp_std"] = plot_gp_std(axis, sd.reshape(k, k), sl, queries=queries,
+                                     regions={"proposed": regions["proposed"]} if "proposed" in regions else None,
+                                     k=k, state_labels=names, labels=labels)
         d = np.zeros(system.n)
         if direction is None:
             d[sl.pair[0]] = 1.0
@@ -103,25 +128,88 @@ def draw_figures(system, doc: dict, outputs: dict, maps: dict, oracle, fig_dir, 
             d[sl.pair[0]], d[sl.pair[1]] = direction
         s = np.linspace(-np.sqrt(2) * sl.window, np.sqrt(2) * sl.window, 201)
         X = s[:, None] * d[None, :]
-        mu, sd = post.mean_std(X)
-        lab = oracle.label(X).labels
-        st = config.settings.expansion
-        paths.append(plot_gp_section(s, mu, sd, fig_dir / "gp_section.png", beta=st.beta, gamma=st.gamma, labels=lab,
-                                     xlabel="s along the line x = s d through the SEP (the trajectory ray)"))
-    rows = [h for h in (prop.history or []) if h.get("mean_pct") is not None] if prop is not None else []
+        mu, sd = posterior.mean_std(X)
+        st = doc["settings"]["methods"].get("proposed") or {}
+        where = "the trajectory ray" if direction is not None else f"the {names[sl.pair[0]].split(' (')[0]} axis"
+        figs["gp_section"] = plot_gp_section(s, mu, sd, beta=st.get("beta", 3.0), gamma=st.get("gamma", 0.9),
+                                             oracle_labels=oracle.label(X).labels,
+                                             xlabel=f"s: the state x = s d on {where} through the SEP "
+                                                    "(||d|| = 1, state units)")
+    rows = [h for h in (prop.get("history") or []) if h.get("mean_pct") is not None]
+    paper = paper_of(doc)
+    statuses = {m: e["status"] for m, e in doc["methods"].items()}
     if rows:
-        q = [h["queries"] for h in rows]
-        v = [h["mean_pct"] for h in rows]
         refs = {m: doc["methods"][m]["mean_pct"] for m in regions if m != "proposed"}
-        pq = paper_value(doc["case"], "proposed")
-        from certroa.evaluation.paper import PAPER_QUERIES
-
-        paths.append(plot_coverage_curve({"proposed": (q, v)}, fig_dir / "coverage_vs_queries.png", references=refs,
-                                         truth_pct=(doc["truth"] or {}).get("mean_pct"),
-                                         paper=None if pq is None else (PAPER_QUERIES[doc["case"]], pq)))
+        pq = paper.value("proposed")
+        figs["coverage_vs_queries"] = plot_coverage_curve(
+            {"proposed": ([h["queries"] for h in rows], [h["mean_pct"] for h in rows])}, references=refs,
+            truth_pct=(doc["truth"] or {}).get("mean_pct"), labels=labels, statuses=statuses,
+            paper=None if pq is None or paper.queries is None else (paper.queries, pq))
     values = {doc["case"]: {m: e["mean_pct"] for m, e in doc["methods"].items() if e["mean_pct"] is not None}}
-    paper = {doc["case"]: {m: paper_value(doc["case"], m) for m in PAPER_COLUMN_OF_METHOD}}
-    truth = {doc["case"]: doc["truth"]["mean_pct"]} if doc.get("truth") else None
-    if values[doc["case"]]:
-        paths.append(plot_case_bars(values, fig_dir / "case_bars.png", paper=paper, truth=truth))
-    return paths
+    if values[doc["case"]] or any(s == "failed" for s in statuses.values()):
+        pub = {doc["case"]: {m: paper.value(m) for m in paper.methods}} if paper.present else None
+        figs["case_bars"] = plot_case_bars(values, paper=pub, statuses={doc["case"]: statuses}, labels=labels,
+                                           paper_labels={m: paper.column(m) for m in paper.methods},
+                                           truth={doc["case"]: doc["truth"]["mean_pct"]} if doc.get("truth") else None)
+    if doc.get("smoke"):
+        for fig in figs.values():
+            watermark(fig)
+    return figs
+
+
+def draw_figures(system, doc: dict, outputs: dict, maps: dict, oracle, fig_dir, config) -> list:
+    """Draw and save every figure of a run into `fig_dir`; returns the paths written."""
+    fig_dir = Path(fig_dir)
+    prop = outputs.get("proposed")
+    art = prop.artifacts if prop is not None else {}
+    figs = build_figures(system, doc, {name: o.region for name, o in outputs.items()}, maps, oracle,
+                         posterior=art.get("posterior"), queries=art.get("queries"),
+                         figure_grid=config.run.figure_grid)
+    return [save(fig, fig_dir / f"{name}.png") for name, fig in figs.items()]
+
+
+def figures_from_run(run_dir, system=None, oracle=None, figure_grid: int | None = None) -> dict:
+    """The figures of a finished run, drawn again from its files: `{file stem: Figure}`.
+
+    Args:
+        run_dir: the directory `certroa run` wrote (results.json, regions/, truth/, expansion/).
+        system: the System of the run (default: `load_case` of the case named in results.json).
+        oracle: the oracle for the trajectories and the labels along the GP section (default: the case's
+            `SimulationOracle`); evaluation-only calls.
+        figure_grid: raster points per axis (default: the run's).
+    """
+    from certroa.oracle import SimulationOracle
+    from certroa.pipeline import results
+    from certroa.regions import load_region
+    from certroa.systems import load_case
+
+    run_dir = Path(run_dir)
+    doc = results.read(run_dir)
+    system = system or load_case(doc["case"])
+    oracle = oracle or SimulationOracle(system)
+    regions = {m: load_region(run_dir / e["region"]) for m, e in doc["methods"].items() if e.get("region")}
+    maps = {}
+    for f in sorted((run_dir / "truth").glob("slice_*.npz")):
+        with np.load(f) as z:
+            sl = Slice(tuple(int(v) for v in z["pair"]), system.n, float(doc["settings"]["evaluation"]["window"]))
+            maps[sl.name] = TruthMap(sl, z["axis"], z["labels"])
+    qfile = run_dir / QUERIES_FILE
+    return build_figures(system, doc, regions, maps, oracle, posterior=getattr(regions.get("proposed"), "posterior",
+                                                                                   None),
+                         queries=np.load(qfile) if qfile.exists() else None,
+                         figure_grid=figure_grid or doc["settings"]["pipeline"].get("figure_grid", 161))
+
+
+def write_queries(outputs: dict, out_dir) -> Path | None:
+    """Save the expansion's oracle query states (`expansion/queries.npy`, `(q, n)`) for `figures_from_run`."""
+    q = (outputs.get("proposed").artifacts.get("queries") if outputs.get("proposed") else None)
+    if q is None:
+        return None
+    path = Path(out_dir) / QUERIES_FILE
+    path.parent.mkdir(parents=True, exist_ok=True)
+    np.save(path, np.asarray(q, float))
+    return path
+
+
+__all__ = ["build_figures", "draw_figures", "figures_from_run", "write_queries", "method_labels", "state_labels",
+           "pick_trajectories", "simulate"]

@@ -1,106 +1,255 @@
-"""`tables.md` of a run: the paper's tables (Table I layout for one slice, Tables III/V per slice) with a
-ground-truth column, and every method against the oracle's truth.  `certroa report DIR` prints them."""
+"""The tables of a run: `tables.md` (markdown), `tables.tex` (LaTeX, booktabs) and `tables.csv` (one tidy row per
+method and slice).  `certroa report DIR` prints the markdown again from `results.json`.
+
+Two tables:
+
+* ROA size per slice (the paper's Table I layout for one slice, Tables III/V for several): one column per
+  method and, with `--truth`, the oracle's ground truth.  The published value follows in parentheses only when
+  the case file has a `[paper]` table (the paper's three cases); a user's case has no paper column.
+* Every method: status, queries, sizes and wall time; with `--truth` also coverage of and false inclusion in
+  the true ROA (without it those columns are left out, never printed as dashes).
+
+Columns of the second table are a list of `Column` specs (`METHOD_COLUMNS`, `TRUTH_COLUMNS`): a new metric is
+one line there.  The proposed method is named with the verified core it grew from.
+"""
 
 from __future__ import annotations
 
+import csv
+import io
+from dataclasses import dataclass
 from pathlib import Path
+from typing import Callable
 
-from certroa.evaluation.paper import PAPER_QUERIES, paper_value
+from certroa.settings import PaperSettings
 
-NAMES = {"lqr": "LQR", "quadratic": "Quadratic (opt.)", "neural": "Neural (Lipschitz)", "proposed": "Proposed"}
+NAMES = {"lqr": "LQR (lyap, Q = I)", "quadratic": "Quadratic (optimised)", "neural": "Neural (Taylor models)",
+         "proposed": "Proposed"}
+UNPROVEN = ("refuted", "inconclusive")
+LQR_NOTE = ("LQR here is the Lyapunov function of the linearisation: V = x'Px with A'P + PA = -I "
+            "(`control.lyap`, Q = I), at the largest level the verifier proves; not the Riccati P of `control.lqr`.")
 
 
 def _f(v, nd: int = 2) -> str:
     return "—" if v is None else f"{v:.{nd}f}"
 
 
-def _cell(doc, method, slice_name=None) -> str:
+def paper_of(doc: dict) -> PaperSettings:
+    """The published numbers stored in a results doc (the case file's `[paper]` table; empty when none)."""
+    return PaperSettings.from_table(doc.get("paper") or {})
+
+
+def method_name(doc: dict, method: str) -> str:
+    """Display name; the proposed method with its core (`Proposed (from Neural (Taylor models))`)."""
+    name = NAMES.get(method, method)
+    core = ((doc["methods"].get(method) or {}).get("summary") or {}).get("core")
+    if method == "proposed" and core:
+        name += f", grown from {NAMES.get(core, core)}" if core in NAMES else f", grown from {core}"
+    return name
+
+
+@dataclass
+class Table:
+    title: str
+    note: str
+    header: list
+    rows: list
+
+
+def _mean_of(m: dict, key: str, pick):
+    vals = [pick(c) for c in (m.get("truth") or {}).get("slices", {}).values()]
+    vals = [v for v in vals if v is not None]
+    return None if not vals else (sum(vals) / len(vals) if key == "mean" else max(vals))
+
+
+@dataclass(frozen=True)
+class Column:
+    """A column of the method table: `value(doc, name, entry)` -> number or text (None prints as a dash)."""
+
+    head: str
+    value: Callable
+    digits: int = 2
+
+    def text(self, doc, name, m) -> str:
+        v = self.value(doc, name, m)
+        return v if isinstance(v, str) else _f(v, self.digits)
+
+
+def _wall(doc, name, m):
+    return doc.get("timings", {}).get("methods", {}).get(name)
+
+
+def _box(m, key):
+    return ((m.get("truth") or {}).get("box") or {}).get(key)
+
+
+METHOD_COLUMNS = [
+    Column("status", lambda d, n, m: m["status"]),
+    Column("queries", lambda d, n, m: "—" if m.get("queries") is None else str(m["queries"])),
+    Column("mean ROA size (%)", lambda d, n, m: m.get("mean_pct")),
+    Column("box size (%)", lambda d, n, m: m.get("box_pct")),
+]
+TRUTH_COLUMNS = [
+    Column("coverage of truth (%)", lambda d, n, m: _mean_of(m, "mean", lambda c: c["coverage_pct"])),
+    Column("worst false incl. (%)", lambda d, n, m: _mean_of(m, "max", lambda c: c["false_inclusion_pct"]), 3),
+    Column("box coverage (%)", lambda d, n, m: _box(m, "coverage_pct")),
+    Column("box false incl. (%)", lambda d, n, m: _box(m, "false_inclusion_pct"), 3),
+]
+TAIL_COLUMNS = [Column("wall (s)", _wall, 1)]
+
+
+def _cell(doc, paper, method, slice_name=None) -> str:
     m = doc["methods"][method]
     if m["status"] == "failed":
-        return m["status"]
+        return "failed"
     v = m["mean_pct"] if slice_name is None else m["slices"].get(slice_name)
-    p = paper_value(doc["case"], method, slice_name)
+    p = paper.value(method, slice_name)
     # a certificate the verifier did not prove is shown, but flagged: it is not a result
-    flag = "" if m["status"] in ("verified", "estimated") else "†"
+    flag = "†" if m["status"] in UNPROVEN else ""
     return _f(v) + flag + ("" if p is None else f" ({p:.2f})")
 
 
-def _size_table(doc) -> list[str]:
-    methods = list(doc["methods"])
-    truth = doc.get("truth")
+def size_table(doc: dict) -> Table:
+    """ROA size per slice and method (and the ground truth with `--truth`)."""
+    methods, truth, paper = list(doc["methods"]), doc.get("truth"), paper_of(doc)
     slices = doc["settings"]["evaluation"]["slices"]
     w, N = doc["settings"]["evaluation"]["window"], doc["settings"]["samples"]
-    lines = [f"### ROA size (% of the slice window [-{w:g}, {w:g}]^2, Monte Carlo, {N} samples per slice)", "",
-             "certroa's value, the paper's published value in parentheses; ground truth = oracle labels on a "
-             f"{truth['grid']} x {truth['grid']} grid." if truth else
-             "certroa's value, the paper's published value in parentheses (run with `--truth` for the ground truth).",
-             ""]
-    if len(slices) == 1:  # Table I layout: one row per method
-        lines += ["| Method | ROA size (%) | Status |", "|---|---|---|"]
-        for m in methods:
-            lines.append(f"| {NAMES.get(m, m)} | {_cell(doc, m, slices[0])} | {doc['methods'][m]['status']} |")
-        if truth:
-            lines.append(f"| **Ground truth (oracle)** | {_f(truth['slices'][slices[0]])} | reference |")
-        return lines
-    head = "| Slice | " + " | ".join(NAMES.get(m, m) + " (%)" for m in methods) + (" | Ground truth (%) |" if truth
-                                                                                     else " |")
-    lines += [head, "|" + "---|" * (len(methods) + 1 + bool(truth))]
-    for s in slices:
-        row = f"| ({s}) | " + " | ".join(_cell(doc, m, s) for m in methods)
-        lines.append(row + (f" | {_f(truth['slices'][s])} |" if truth else " |"))
-    row = "| **Mean** | " + " | ".join(_cell(doc, m) for m in methods)
-    lines.append(row + (f" | {_f(truth['mean_pct'])} |" if truth else " |"))
-    return lines
+    title = f"ROA size (% of the slice window [-{w:g}, {w:g}]^2, Monte Carlo, {N} samples per slice)"
+    notes = []
+    if paper.present:
+        cols = ", ".join(f"\"{paper.column(m)}\" for {NAMES.get(m, m)}" for m in paper.methods)
+        notes.append(f"In parentheses: the published value (paper columns {cols}); source: {paper.source}.")
+    notes.append(f"Ground truth = oracle labels on a {truth['grid']} x {truth['grid']} grid per slice." if truth
+                 else "Run with `--truth` for the ground truth and each method's coverage of it.")
+    head = ["Slice"] + [method_name(doc, m) + " (%)" for m in methods] + (["Ground truth (%)"] if truth else [])
+    rows = [[f"({s})"] + [_cell(doc, paper, m, s) for m in methods] + ([_f(truth["slices"][s])] if truth else [])
+            for s in slices]
+    if len(slices) > 1:
+        rows.append(["**Mean**"] + [_cell(doc, paper, m) for m in methods] + ([_f(truth["mean_pct"])] if truth else []))
+    return Table(title, " ".join(notes), head, rows)
 
 
-def _truth_table(doc) -> list[str]:
+def method_table(doc: dict) -> Table:
+    """Every method's status, queries, sizes, wall time; coverage and false inclusion only with the truth."""
     truth = doc.get("truth")
-    lines = ["### Every method against the oracle", "",
-             "coverage = % of the true ROA inside the region (mean over slices); false inclusion = % of the window "
-             "claimed but unstable (worst slice); box = uniform samples of the whole window hypercube.", "",
-             "| Method | status | queries | mean ROA size (%) | box size (%) | coverage of truth (%) | "
-             "worst false incl. (%) | box coverage (%) | box false incl. (%) | wall (s) |",
-             "|---|---|---|---|---|---|---|---|---|---|"]
-    for name, m in doc["methods"].items():
-        wall = doc.get("timings", {}).get("methods", {}).get(name)
-        q = m.get("queries")
-        if m["status"] == "failed":
-            lines.append(f"| {NAMES.get(name, name)} | {m['status']} | — | — | — | — | — | — | — | {_f(wall, 1)} |")
-            continue
-        cov = fi = bcov = bfi = None
-        if m.get("truth"):
-            sl = m["truth"]["slices"]
-            covs = [c["coverage_pct"] for c in sl.values() if c["coverage_pct"] is not None]
-            cov = sum(covs) / len(covs) if covs else None
-            fi = max((c["false_inclusion_pct"] for c in sl.values()), default=None)
-            if m["truth"].get("box"):
-                bcov, bfi = m["truth"]["box"]["coverage_pct"], m["truth"]["box"]["false_inclusion_pct"]
-        lines.append(f"| {NAMES.get(name, name)} | {m['status']} | {'—' if q is None else q} | {_f(m['mean_pct'])} | "
-                     f"{_f(m['box_pct'])} | {_f(cov)} | {_f(fi, 3)} | {_f(bcov)} | {_f(bfi, 3)} | {_f(wall, 1)} |")
+    cols = METHOD_COLUMNS + (TRUTH_COLUMNS if truth else []) + TAIL_COLUMNS
+    note = ("box = uniform samples of the whole window hypercube. " +
+            ("coverage = % of the true ROA inside the region (mean over slices); false inclusion = % of the window "
+             "claimed but unstable (worst slice)." if truth else
+             "Coverage of and false inclusion in the true ROA need the ground truth (`--truth`)."))
+    rows = [[method_name(doc, n)] + [c.text(doc, n, m) for c in cols] for n, m in doc["methods"].items()]
     if truth:
-        lines.append(f"| Ground truth (oracle) | reference | {truth['grid']}² per slice | {_f(truth['mean_pct'])} | "
-                     f"{_f(truth['box_pct'])} | 100 | 0 | 100 | 0 | — |")
-    return lines
+        ref = {"status": "reference", "queries": f"{truth['grid']}² per slice", "mean ROA size (%)": truth["mean_pct"],
+               "box size (%)": truth["box_pct"], "coverage of truth (%)": 100.0, "worst false incl. (%)": 0.0,
+               "box coverage (%)": 100.0, "box false incl. (%)": 0.0}
+        rows.append(["Ground truth (oracle)"] + [ref[c.head] if isinstance(ref.get(c.head), str) else
+                                                _f(ref.get(c.head), c.digits) for c in cols])
+    title = "Every method against the oracle" if truth else "Every method"
+    return Table(title, note, ["Method"] + [c.head for c in cols], rows)
+
+
+def _notes(doc: dict) -> list[str]:
+    out = []
+    if any(m["status"] in UNPROVEN for m in doc["methods"].values()):
+        out.append("† the verifier did not prove this certificate (status refuted or inconclusive): its set is shown "
+                   "for comparison only and is not a region of attraction.")
+    prop = doc["methods"].get("proposed") or {}
+    core = (prop.get("summary") or {}).get("core")
+    if core:
+        out.append(f"The proposed region (probabilistic GP readout) grew from the verified `{core}` region, the "
+                   "largest verified certificate of this run; with other `--methods` it grows from another core.")
+    if "lqr" in doc["methods"]:
+        out.append(LQR_NOTE)
+    paper = paper_of(doc)
+    if paper.present and paper.queries:
+        out.append(f"Paper query budget for this case: {paper.queries_note or paper.queries}.")
+    t = doc.get("timings", {})
+    if t.get("total_s") is not None:
+        stages = ", ".join(f"{k} {v:.1f} s" for k, v in t.get("stages", {}).items())
+        out.append(f"Wall time {t['total_s']:.1f} s ({stages}; methods as listed).")
+    return out
+
+
+def _heading(doc: dict) -> str:
+    smoke = " — SMOKE RUN (shrunk budgets; not for reporting)" if doc.get("smoke") else ""
+    return f"{doc['case']} (n = {doc['n']}), seed {doc['seed']}{smoke}"
+
+
+def _md(t: Table) -> list[str]:
+    return [f"### {t.title}", "", t.note, "", "| " + " | ".join(t.header) + " |", "|" + "---|" * len(t.header),
+            *["| " + " | ".join(r) + " |" for r in t.rows], ""]
 
 
 def format_tables(doc: dict) -> str:
     """Markdown tables of a results doc."""
-    head = [f"## {doc['case']} (n = {doc['n']}), seed {doc['seed']}" + (" — SMOKE RUN (shrunk budgets; not for "
-                                                                         "reporting)" if doc.get("smoke") else ""), ""]
-    q = PAPER_QUERIES.get(doc["case"])
-    tail = [""]
-    if any(m["status"] in ("refuted", "inconclusive") for m in doc["methods"].values()):
-        tail.append("† the verifier did not prove this certificate (status refuted or inconclusive): its set is shown "
-                    "for comparison only and is not a region of attraction.")
-    tail.append(f"Paper query budget for this case: {q}." if q else "")
-    t = doc.get("timings", {})
-    if t.get("total_s") is not None:
-        stages = ", ".join(f"{k} {v:.1f} s" for k, v in t.get("stages", {}).items())
-        tail.append(f"Wall time {t['total_s']:.1f} s ({stages}; methods as listed).")
-    return "\n".join(head + _size_table(doc) + [""] + _truth_table(doc) + tail).rstrip() + "\n"
+    lines = [f"## {_heading(doc)}", ""] + _md(size_table(doc)) + _md(method_table(doc)) + _notes(doc)
+    return "\n".join(lines).rstrip() + "\n"
+
+
+_TEX = {"\\": r"\textbackslash{}", "&": r"\&", "%": r"\%", "#": r"\#", "_": r"\_", "$": r"\$", "{": r"\{",
+        "}": r"\}", "~": r"$\sim$", "^": r"\^{}", "†": r"$^\dagger$", "²": r"$^2$", "—": "--", "`": ""}
+
+
+def _tex(s: str) -> str:
+    s = str(s).replace("**", "")
+    return "".join(_TEX.get(ch, ch) for ch in s)
+
+
+def format_latex(doc: dict) -> str:
+    """The two tables as LaTeX `table` environments (booktabs), with the notes as a caption."""
+    out = [f"% certroa tables: {_heading(doc)}", "% \\usepackage{booktabs}", ""]
+    for t in (size_table(doc), method_table(doc)):
+        caption = f"{_tex(doc['case'])}: {_tex(t.title)}. {_tex(t.note)}"
+        out += ["\\begin{table}[t]", "\\centering", f"\\caption{{{caption}}}",
+                "\\begin{tabular}{l" + "c" * (len(t.header) - 1) + "}", "\\toprule",
+                " & ".join(_tex(h) for h in t.header) + " \\\\", "\\midrule",
+                *[" & ".join(_tex(c) for c in r) + " \\\\" for r in t.rows], "\\bottomrule", "\\end{tabular}",
+                "\\end{table}", ""]
+    out += [f"% {_tex(n)}" for n in _notes(doc)]
+    return "\n".join(out) + "\n"
+
+
+CSV_FIELDS = ("case", "n", "seed", "smoke", "method", "status", "core", "slice", "roa_size_pct", "stderr_pct",
+              "paper_pct", "truth_pct", "coverage_pct", "false_inclusion_pct", "queries")
+
+
+def tidy_rows(doc: dict) -> list[dict]:
+    """One row per method and slice, plus a `mean` and a `box` row per method (numbers, not text)."""
+    paper, truth, rows = paper_of(doc), doc.get("truth") or {}, []
+    for name, m in doc["methods"].items():
+        base = {"case": doc["case"], "n": doc["n"], "seed": doc["seed"], "smoke": bool(doc.get("smoke")),
+                "method": name, "status": m["status"], "core": (m.get("summary") or {}).get("core"),
+                "queries": m.get("queries")}
+        tr = (m.get("truth") or {}).get("slices", {})
+        for s in doc["settings"]["evaluation"]["slices"]:
+            c = tr.get(s) or {}
+            rows.append({**base, "slice": s, "roa_size_pct": (m.get("slices") or {}).get(s),
+                         "stderr_pct": (m.get("slices_stderr") or {}).get(s), "paper_pct": paper.value(name, s),
+                         "truth_pct": (truth.get("slices") or {}).get(s), "coverage_pct": c.get("coverage_pct"),
+                         "false_inclusion_pct": c.get("false_inclusion_pct")})
+        rows.append({**base, "slice": "mean", "roa_size_pct": m.get("mean_pct"), "paper_pct": paper.value(name),
+                     "truth_pct": truth.get("mean_pct"),
+                     "coverage_pct": _mean_of(m, "mean", lambda c: c["coverage_pct"]),
+                     "false_inclusion_pct": _mean_of(m, "max", lambda c: c["false_inclusion_pct"])})
+        rows.append({**base, "slice": "box", "roa_size_pct": m.get("box_pct"), "stderr_pct": m.get("box_stderr"),
+                     "truth_pct": truth.get("box_pct"), "coverage_pct": _box(m, "coverage_pct"),
+                     "false_inclusion_pct": _box(m, "false_inclusion_pct")})
+    return rows
+
+
+def format_csv(doc: dict) -> str:
+    buf = io.StringIO()
+    w = csv.DictWriter(buf, fieldnames=CSV_FIELDS, lineterminator="\n")
+    w.writeheader()
+    for r in tidy_rows(doc):
+        w.writerow({k: "" if r.get(k) is None else r[k] for k in CSV_FIELDS})
+    return buf.getvalue()
 
 
 def write_tables(doc: dict, path) -> Path:
+    """Write `path` (markdown) and, next to it, the same tables as `.tex` and `.csv`; returns `path`."""
     path = Path(path)
     path.write_text(format_tables(doc))
+    path.with_suffix(".tex").write_text(format_latex(doc))
+    path.with_suffix(".csv").write_text(format_csv(doc))
     return path

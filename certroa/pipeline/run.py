@@ -27,7 +27,7 @@ from certroa.evaluation import TruthMap, compare_box, compare_slice, evaluate_re
 from certroa.oracle import SimulationOracle, truth_box, truth_slice
 from certroa.pipeline import results
 from certroa.pipeline.config import PipelineConfig
-from certroa.pipeline.figures import draw_figures
+from certroa.pipeline.figures import draw_figures, write_queries
 from certroa.pipeline.methods import METHOD_IMPLS
 from certroa.pipeline.report import write_tables
 from certroa.systems import load_case
@@ -109,6 +109,7 @@ def run_pipeline(case, out, config: PipelineConfig | None = None, impls: dict | 
 
     outputs, errors = _run_methods(system, config, impls, context, timings, out_dir)
     context["outputs"] = outputs
+    write_queries(outputs, out_dir)
 
     t0 = time.perf_counter()
     slices = slices_of(system)
@@ -144,8 +145,11 @@ def run_pipeline(case, out, config: PipelineConfig | None = None, impls: dict | 
                 "box": None if box is None else compare_box(o.region, *box).to_dict()}
         timings["stages"]["truth"] = time.perf_counter() - t0
 
+    paper = config.settings.paper
     doc = {"schema": results.SCHEMA, "case": system.name, "n": system.n, "state_names": list(system.state_names),
+           "state_units": list(getattr(system, "state_units", [""] * system.n)),
            "seed": int(config.run.seed), "smoke": bool(config.run.smoke),
+           "paper": paper.to_dict() if paper.present else None,
            "settings": {"pipeline": config.to_dict(), "samples": samples,
                         "evaluation": {"window": system.evaluation.window, "slices": [s.name for s in slices]},
                         "oracle": getattr(oracle, "settings_dict", dict)(),

@@ -12,9 +12,10 @@ from certroa.settings.expansion import ExpansionSettings
 from certroa.settings.expression import ExpressionSettings
 from certroa.settings.neural import NeuralSettings
 from certroa.settings.oracle import OracleSettings
+from certroa.settings.paper import PaperSettings
 from certroa.settings.pipeline import METHODS, PipelineSettings
 from certroa.settings.sos import SOSSettings
 
 __all__ = ["Settings", "ranged", "CaseSettings", "CertificateSettings", "VerifierSettings", "MAX_CELLS",
            "EvaluationSettings", "ExpansionSettings", "ExpressionSettings", "SOSSettings", "NeuralSettings",
-           "OracleSettings", "PipelineSettings", "METHODS"]
+           "OracleSettings", "PaperSettings", "PipelineSettings", "METHODS"]

@@ -16,6 +16,7 @@ from certroa.settings.expansion import ExpansionSettings
 from certroa.settings.expression import ExpressionSettings
 from certroa.settings.neural import NeuralSettings
 from certroa.settings.oracle import OracleSettings
+from certroa.settings.paper import PaperSettings
 from certroa.settings.pipeline import PipelineSettings
 from certroa.settings.sos import SOSSettings
 
@@ -32,6 +33,7 @@ class CaseSettings:
     sos: SOSSettings = field(default_factory=SOSSettings)
     expression: ExpressionSettings = field(default_factory=ExpressionSettings)
     pipeline: PipelineSettings = field(default_factory=PipelineSettings)
+    paper: PaperSettings = field(default_factory=PaperSettings)
 
     @classmethod
     def tables(cls) -> tuple[str, ...]:

@@ -129,7 +129,8 @@ def _build(doc: dict, default_name: str, settings: CaseSettings) -> System:
         units, lines, buses = parse_network(s, name)
         return network(units, lines, name=name, settings=settings, buses=buses)
     if kind == "generic":
-        check_keys(s, {"kind", "equations", "params"}, f"{name}: [system]")
+        check_keys(s, {"kind", "equations", "params", "state_names", "state_units"}, f"{name}: [system]")
         eqs = s.get("equations")
-        return from_equations(eqs, s.get("params"), name=name, settings=settings)
+        return from_equations(eqs, s.get("params"), name=name, settings=settings, state_names=s.get("state_names"),
+                              state_units=s.get("state_units"))
     raise CaseError(f"{name}: unknown system kind {kind!r}; use \"smib\", \"network\" or \"generic\"")

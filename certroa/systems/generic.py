@@ -21,20 +21,22 @@ from certroa.systems.system import EvaluationSettings, System, symbols
 
 def generic(field: Callable[[ca.SX], ca.SX], n: int, name: str = "generic",
             evaluation: EvaluationSettings | None = None, settings: dict | None = None,
-            state_names: list[str] | None = None) -> System:
-    """Wrap `field(x) -> (n, 1) SX` for an `(n, 1)` SX state as a System."""
+            state_names: list[str] | None = None, state_units: list[str] | None = None) -> System:
+    """Wrap `field(x) -> (n, 1) SX` for an `(n, 1)` SX state as a System (names and units label figures)."""
     x = symbols(n)
     f = field(x)
     if isinstance(f, (list, tuple)):
         f = ca.vertcat(*f)
     f = ca.SX(f)
     return System(x, f, name, state_names=state_names, evaluation=evaluation,
-                  meta={"kind": "generic"}, settings=settings)
+                  meta={"kind": "generic"}, settings=settings, state_units=state_units)
 
 
 def from_equations(equations: list[str], params: dict[str, float] | None = None, name: str = "generic",
-                   evaluation: EvaluationSettings | None = None, settings: dict | None = None) -> System:
-    """System from strings such as `"x2"`, `"-sin(x1) - D*x2"` (states are x1..xn)."""
+                   evaluation: EvaluationSettings | None = None, settings: dict | None = None,
+                   state_names: list[str] | None = None, state_units: list[str] | None = None) -> System:
+    """System from strings such as `"x2"`, `"-sin(x1) - D*x2"` (states are x1..xn; `state_names` and
+    `state_units` only label output, the equations always use x1..xn)."""
     if not equations or not all(isinstance(e, str) for e in equations):
         raise CaseError(f"{name}: 'equations' must be a non-empty list of strings, one per state")
     n = len(equations)
@@ -52,6 +54,10 @@ def from_equations(equations: list[str], params: dict[str, float] | None = None,
         return ca.vertcat(*[parse_formula(eq, ns, what=f"{name}: cannot parse equation {i + 1} {eq!r}")
                             for i, eq in enumerate(equations)])
 
-    sys_ = generic(field, n, name, evaluation, settings)
+    for key, labels in (("state_names", state_names), ("state_units", state_units)):
+        if labels is not None and (not isinstance(labels, list) or len(labels) != n
+                                   or not all(isinstance(v, str) for v in labels)):
+            raise CaseError(f"{name}: {key!r} must be a list of {n} strings, one per state")
+    sys_ = generic(field, n, name, evaluation, settings, state_names, state_units)
     sys_.meta.update({"equations": list(equations), "params": params})
     return sys_

@@ -228,14 +228,16 @@ def network(units: list[Unit], lines: list[Line], name: str = "network",
     dd_abs.append(_recover_last(units, dd) + sep[-1])
     nu_full = nu + [_recover_last(units, nu)]
     f = ca.vertcat(*nu, *_reduced_rhs(units, G, B, dd_abs, nu_full))
-    names = [f"x{i + 1} (dd{i + 1})" for i in range(N - 1)] + [f"x{N + i} (nu{i + 1})" for i in range(N - 1)]
+    names = [f"Δδ{i + 1}" for i in range(N - 1)] + [f"ν{i + 1}" for i in range(N - 1)]
+    state_units = ["rad"] * (N - 1) + ["rad/s"] * (N - 1)  # delta' = omega with t in s: omega in rad/s
     meta = {"kind": "network", "N": N,
             "units": [u.__dict__ for u in units], "lines": [ln.__dict__ for ln in lines],
             "sep_angles": sep.tolist(), "sep_label": "COI angles of the SEP (rad)",
             "Y": {"G": G.tolist(), "B": B.tolist()}}
     if buses is not None:
         meta["buses"] = [b.__dict__ for b in buses]
-    return System(x, f, name, state_names=names, evaluation=evaluation, meta=meta, settings=settings)
+    return System(x, f, name, state_names=names, evaluation=evaluation, meta=meta, settings=settings,
+                  state_units=state_units)
 
 
 def recover_full_state(system: System, X: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

@@ -36,5 +36,5 @@ def smib(M: float, D: float, Pm: float, Pmax: float, name: str = "smib",
     f = ca.vertcat(x[1], (Pm - Pmax * ca.sin(x[0] + delta_s) - D * x[1]) / M)
     meta = {"kind": "smib", "params": {"M": M, "D": D, "Pm": Pm, "Pmax": Pmax},
             "sep_angles": [delta_s], "sep_label": "delta_s (rad)"}
-    return System(x, f, name, state_names=["x1 (angle dev.)", "x2 (freq. dev.)"],
+    return System(x, f, name, state_names=["Δδ", "ω"], state_units=["rad", "rad/s"],
                   evaluation=evaluation, meta=meta, settings=settings)

@@ -27,7 +27,8 @@ class System:
         x: `(n, 1)` CasADi SX symbol of the state.
         f: `(n, 1)` SX expression of the vector field.
         name: case name used in results files.
-        state_names: one label per coordinate (default `x1..xn`).
+        state_names: one label per coordinate (default `x1..xn`), e.g. `"Δδ1"` (figures write `x1 = Δδ1 (rad)`).
+        state_units: the unit of each coordinate (default none), e.g. `"rad"`, `"rad/s"`.
         evaluation: the case's evaluation windows (default: `settings.evaluation`).
         meta: model description (kind, parameters, SEP in original angles...) for `certroa info`.
         settings: every stage's built settings (`CaseSettings`, from the case file's tables; default: the
@@ -36,13 +37,17 @@ class System:
 
     def __init__(self, x: ca.SX, f: ca.SX, name: str, state_names: list[str] | None = None,
                  evaluation: EvaluationSettings | None = None, meta: dict[str, Any] | None = None,
-                 settings: CaseSettings | None = None, check_equilibrium: bool = True):
+                 settings: CaseSettings | None = None, check_equilibrium: bool = True,
+                 state_units: list[str] | None = None):
         if f.shape != (x.numel(), 1):
             raise ModelError(f"vector field has shape {f.shape}, expected ({x.numel()}, 1)")
         self.x_sym, self.f_expr = x, f
         self.name = name
         self.n = int(x.numel())
-        self.state_names = state_names or [f"x{i + 1}" for i in range(self.n)]
+        self.state_names = list(state_names or [f"x{i + 1}" for i in range(self.n)])
+        self.state_units = list(state_units or [""] * self.n)
+        if len(self.state_names) != self.n or len(self.state_units) != self.n:
+            raise ModelError(f"{name}: give one state name and one unit per state ({self.n})")
         settings = settings or CaseSettings()
         n_slices = tuple((i, j) for i in range(self.n) for j in range(i + 1, self.n))
         self.evaluation = evaluation or settings.evaluation

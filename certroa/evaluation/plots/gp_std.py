@@ -1,30 +1,32 @@
-"""Fig. framework: the GP's predictive standard deviation on a slice, the oracle queries, and the boundaries."""
+"""Fig. framework: the GP's predictive standard deviation on a slice, the oracle queries, and the region edges."""
 
 from __future__ import annotations
 
-from certroa.evaluation.plots._style import draw_boundary, plt, region_mask, save
+from matplotlib.figure import Figure
+
+from certroa.evaluation.plots._style import OKABE_ITO, axis_labels, figure_and_axes, finish, styled
+from certroa.evaluation.plots.roa_comparison import draw_regions
 
 
-def plot_gp_std(axis, sigma, sl, path, queries=None, regions: dict | None = None, k: int = 201,
-                state_names: list[str] | None = None):
-    """Contour map of `sigma[a, b]` (`(k, k)` on `axis` x `axis`), with `queries` `(q, n)` as stars and
-    the boundaries of `regions` (`{method: Region}`); saved to `path`."""
-    names = state_names or [f"x{i + 1}" for i in range(sl.n)]
+@styled
+def plot_gp_std(axis, sigma, sl, path=None, *, queries=None, regions: dict | None = None, k: int = 201,
+                state_labels: list[str] | None = None, labels: dict | None = None, title: str | None = None,
+                ax=None) -> Figure:
+    """Filled contour map of `sigma[a, b]` (`(k, k)` on `axis` x `axis`, viridis), the `queries` `(q, n)` as
+    stars and the edges of `regions` (`{method: Region}`); returns the Figure."""
+    names = state_labels or axis_labels([f"x{i + 1}" for i in range(sl.n)])
     i, j = sl.pair
-    fig, ax = plt.subplots(figsize=(6.4, 5.4))
+    fig, ax = figure_and_axes(ax, (6.6, 5.6))
     cs = ax.contourf(axis, axis, sigma.T, levels=20, cmap="viridis")
     fig.colorbar(cs, ax=ax, label="GP predictive std  sigma(x)")
-    handles = []
-    for method, region in (regions or {}).items():
-        ax_, mask = region_mask(region, sl, k)
-        handles.append(draw_boundary(ax, ax_, mask, method, lw=2.0))
+    handles = draw_regions(ax, regions or {}, sl, k, labels, fill=False)
     if queries is not None and len(queries):
-        (h,) = ax.plot(queries[:, i], queries[:, j], "*", color="lime", mec="k", mew=0.5, ms=9,
-                       label=f"oracle queries ({len(queries)})")
+        (h,) = ax.plot(queries[:, i], queries[:, j], "*", color=OKABE_ITO["yellow"], mec="k", mew=0.5, ms=9,
+                       ls="none", label=f"oracle queries ({len(queries)})")
         handles.append(h)
     ax.set(xlim=(axis[0], axis[-1]), ylim=(axis[0], axis[-1]), xlabel=names[i], ylabel=names[j],
-           title="Probabilistic expansion: GP std and queries")
+           title=title or "Probabilistic expansion: GP std and oracle queries")
     ax.set_aspect("equal")
     if handles:
         ax.legend(handles=handles, loc="upper right", framealpha=0.9)
-    return save(fig, path)
+    return finish(fig, path)
