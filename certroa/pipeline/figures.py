@@ -130,8 +130,10 @@ def build_figures(system, doc: dict, regions: dict, maps: dict, oracle, *, poste
         X = s[:, None] * d[None, :]
         mu, sd = posterior.mean_std(X)
         st = doc["settings"]["methods"].get("proposed") or {}
+        readout = regions.get("proposed")
         where = "the trajectory ray" if direction is not None else f"the {names[sl.pair[0]].split(' (')[0]} axis"
-        figs["gp_section"] = plot_gp_section(s, mu, sd, beta=st.get("beta", 3.0), gamma=st.get("gamma", 0.9),
+        figs["gp_section"] = plot_gp_section(s, mu, sd, beta=getattr(readout, "beta", st.get("beta", 3.0)),
+                                             gamma=getattr(readout, "gamma", st.get("gamma", 0.9)),
                                              oracle_labels=oracle.label(X).labels,
                                              xlabel=f"s: the state x = s d on {where} through the SEP "
                                                     "(||d|| = 1, state units)")
