@@ -4,12 +4,14 @@
 import certroa.active.readout  # noqa: F401  (LCBReadout)
 import certroa.certificates.expression.region  # noqa: F401  (ExpressionSublevel)
 import certroa.certificates.neural.region  # noqa: F401  (NeuralSublevel)
+import certroa.export.importer  # noqa: F401  (ExportedRegion)
 from certroa.errors import CertroaError
+from certroa.export import load_export
 from certroa.regions import Region, load_region
 from certroa.systems import System, load_case
 from certroa.version import __version__
 
-__all__ = ["System", "load_case", "Region", "load_region", "CertroaError", "verify", "__version__"]
+__all__ = ["System", "load_case", "Region", "load_region", "load_export", "CertroaError", "verify", "__version__"]
 
 
 def verify(system, V, level=None, domain=None, settings=None, **kwargs):

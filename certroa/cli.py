@@ -1,24 +1,47 @@
-"""`certroa` command line: one sub-command per module in `certroa/commands/`.
-
-Each command module defines `register(subparsers)` that adds its parser and sets `func(args) -> int`; a new
-command is one module there and one entry in `COMMANDS`.
-"""
+"""The `certroa` command line (one module per sub-command in `certroa/commands/`, listed in `COMMANDS`)."""
 
 from __future__ import annotations
 
 import argparse
 import sys
 
-from certroa.commands import check, import_case, info, report, run, truth, validate, verify
+from certroa.commands import (
+    cases,
+    check,
+    export,
+    import_case,
+    info,
+    init,
+    report,
+    run,
+    truth,
+    validate,
+    verify,
+)
 from certroa.errors import CertroaError
 
-COMMANDS = (check, import_case, info, report, run, truth, validate, verify)
+COMMANDS = (cases, init, validate, info, run, report, check, truth, verify, export, import_case)
+
+DESCRIPTION = """\
+Certified and probabilistically expanded regions of attraction (ROA) of grid-forming inverter networks:
+Lyapunov certificates proven by a sound cell verifier, a GP-guided expansion that spends time-domain
+simulations (the oracle), and every estimate measured against the oracle's ground truth."""
+
+EPILOG = """\
+a first session:
+  certroa cases                           # the shipped cases
+  certroa init mygrid --kind network      # a commented case file of your own (mygrid.toml)
+  certroa validate mygrid.toml            # every mistake of the file at once
+  certroa run case1 --smoke --truth       # every method, tables and figures in runs/case1 (about a minute)
+
+`certroa COMMAND --help` explains a command with examples."""
 
 
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(prog="certroa", description=__doc__.splitlines()[0])
+    parser = argparse.ArgumentParser(prog="certroa", description=DESCRIPTION, epilog=EPILOG,
+                                     formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--version", action="version", version=f"certroa {certroa_version()}")
-    sub = parser.add_subparsers(dest="command", required=True)
+    sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
     for command in COMMANDS:
         command.register(sub)
     return parser

@@ -1,7 +1,7 @@
 """The import graph of the package: imports point down the layers only, no string imports, no private reach-ins.
 
 Layers (docs/architecture.md): 0 errors, digest, settings, systems, regions; 1 oracle, certificates; 2 active;
-3 evaluation, interop; 4 pipeline, cli, commands (and the package root, which registers every Region type);
+3 evaluation, interop, export; 4 pipeline, cli, commands (and the package root, which registers every Region type);
 `testing.py` may import anything.  Every `import` statement is read from the source with `ast`, function-level
 ones included.
 """
@@ -14,8 +14,8 @@ import pytest
 ROOT = Path(__file__).resolve().parents[1] / "certroa"
 LAYERS = {"errors": 0, "digest": 0, "version": 0, "settings": 0, "systems": 0, "regions": 0, "cases": 0,
           "oracle": 1, "certificates": 1,
-          "active": 2, "evaluation": 3, "interop": 3, "pipeline": 4, "cli": 4, "commands": 4, "__main__": 4,
-          "__init__": 4}
+          "active": 2, "evaluation": 3, "interop": 3, "export": 3,
+          "pipeline": 4, "cli": 4, "commands": 4, "__main__": 4, "__init__": 4}
 FREE = {"testing"}
 #: within layer 0, settings build from tables alone: they import no model, region or stage
 ONLY = {"settings": {"errors", "settings"}}

@@ -8,7 +8,18 @@ from pathlib import Path
 
 
 def register(sub) -> None:
-    p = sub.add_parser("check", help="check a saved region on states: claimed, and really stable (oracle)")
+    from certroa.commands import add_command
+
+    p = add_command(
+        sub, "check", "check a saved region on states: claimed, and really stable (oracle)",
+        "Say which of your states a saved region claims (inside it) and, by simulating the claimed states with "
+        "the case's oracle, which of them are really stable. The exit code is 1 when a claimed state is unstable "
+        "(a verified region must never do this), 0 otherwise; points come from .npy, .npz (key X) or CSV files "
+        "with one state per row.",
+        [("certroa check runs/case1/regions/proposed.npz --points states.csv",
+          "the case is read from the run directory's results.json"),
+         ("certroa check cert.npz --points X.npy --case mygrid.toml --out verdicts.csv",
+          "a region saved elsewhere, per-state verdicts written as CSV")])
     p.add_argument("region", help="region file written by `certroa run` (DIR/regions/<method>.npz) or Region.save")
     p.add_argument("--points", required=True, help="states: .npy, .npz (key X), or .csv/.txt (one state per row)")
     p.add_argument("--case", default=None, help="case whose oracle simulates the claimed states (default: the case "

@@ -15,8 +15,18 @@ from certroa.errors import CaseError
 
 
 def register(sub) -> None:
-    p = sub.add_parser("import", help="write a network case file from MATPOWER / pandapower data and GFM parameters",
-                       description=__doc__.splitlines()[0])
+    from certroa.commands import add_command
+
+    p = add_command(
+        sub, "import", "write a network case file from MATPOWER / pandapower data and GFM parameters",
+        "Turn standard power-flow data into a certroa network case: a MATPOWER .m file, a pandapower .json file "
+        "or pandapower:NAME, plus a small table of GFM parameters (bus, H, X_int and D or a uniform D/M per "
+        "generator). An AC power flow gives E and P, loads become impedances at the power-flow voltage, and the "
+        "file says beside every number where it came from. Needs `pip install 'certroa[network]'`.",
+        [("certroa import pandapower:case39 --gfm examples/networks/ieee39_gfm.toml --out ieee39.toml",
+          "the New England system with the shipped GFM table"),
+         ("certroa import grid.m --gfm gfm.csv --d-over-m 0.1 --slices auto --out grid.toml",
+          "a MATPOWER file, uniform damping, weak-mode slices")])
     p.add_argument("source", help="MATPOWER .m file, pandapower .json file, or pandapower:NAME")
     p.add_argument("--gfm", required=True, help="GFM parameter table (.toml or .csv): bus, H, X_int[, D] per generator")
     p.add_argument("--out", required=True, help="case file to write (.toml)")

@@ -4,10 +4,21 @@ from __future__ import annotations
 
 
 def register(sub) -> None:
-    p = sub.add_parser("report", help="print the tables of a run directory (written by `certroa run`)")
+    from certroa.commands import add_command
+
+    p = add_command(
+        sub, "report", "print the tables of finished runs; the cross-case bar chart",
+        "Print the tables of one or more run directories again from their results.json (ROA size per slice, "
+        "every method's status, sizes and, with the ground truth, coverage and false inclusion). With several "
+        "runs, --bars draws the mean ROA size of every method across them (paper Fig. topo_4mg); --figures "
+        "redraws a run's figures from its files.",
+        [("certroa report runs/case1", "the tables of one run"),
+         ("certroa report runs/case1 runs/case2 runs/case3 --bars bars.png", "the bar chart across the cases")])
     p.add_argument("dirs", nargs="+", metavar="DIR", help="run directories")
     p.add_argument("--bars", default=None, metavar="PNG",
                    help="also draw the bar chart of mean ROA size across the given runs (paper Fig. topo_4mg)")
+    p.add_argument("--figures", default=None, metavar="DIR",
+                   help="also redraw the figures of the (first) run into DIR (needs its case file; oracle calls)")
     p.set_defaults(func=run)
 
 
@@ -30,4 +41,12 @@ def run(args) -> int:
         columns = {m: paper_of(d).column(m) for d in docs for m in paper_of(d).methods}
         plot_case_bars(values, args.bars, paper=paper, truth=truth or None, statuses=statuses, paper_labels=columns)
         print(f"wrote {args.bars}")
+    if args.figures:
+        from pathlib import Path
+
+        from certroa.evaluation.plots import save
+        from certroa.pipeline.figures import figures_from_run
+
+        for name, fig in figures_from_run(args.dirs[0]).items():
+            print(f"wrote {save(fig, Path(args.figures) / f'{name}.png')}")
     return 0

@@ -12,21 +12,41 @@ from certroa.settings import METHODS
 
 
 def register(sub) -> None:
-    p = sub.add_parser("run", help="run every method on a case and write results.json, regions, tables, figures")
-    p.add_argument("case", help="case name (case1, case2, case3) or path to a TOML case file")
+    from certroa.commands import add_command
+
+    p = add_command(
+        sub, "run", "run every method on a case and write results.json, regions, tables, figures",
+        "Run every method on a case: the LQR and optimised quadratic certificates and the neural certificate, "
+        "each proven by the sound cell verifier, and the proposed GP expansion grown from the largest verified "
+        "one with oracle queries. Every region is measured on the paper's metric (Monte-Carlo share of each "
+        "2-D slice window) and on the whole window box; with --truth also against the oracle's ground truth "
+        "(coverage, false inclusion). Budgets come from the case file's tables (--show-settings prints them); "
+        "--smoke shrinks them all for a quick look.",
+        [("certroa run case1 --truth", "Case I with the ground truth, into runs/case1 (about a minute)"),
+         ("certroa run mygrid.toml --smoke --methods lqr,proposed --out runs/try",
+          "a quick look at your own case: two methods, shrunk budgets"),
+         ("certroa run case2 --budget 100 --show-settings", "print the settings this run would use, and stop")])
+    p.add_argument("case", help="case name (`certroa cases`) or path to a TOML case file")
     p.add_argument("--out", default=None, help="run directory (default: runs/<case>)")
-    p.add_argument("--seed", type=int, default=None, help="seed of every random step (default 0)")
+    p.add_argument("--seed", type=int, default=None, help="seed of every random step (default: the case's "
+                   "[pipeline] seed, 0)")
     p.add_argument("--budget", type=int, default=None, help="oracle query budget of the expansion "
                    "(default: the case's [expansion] budget)")
-    p.add_argument("--methods", default=None, help=f"comma-separated subset of {','.join(METHODS)} (default: all)")
+    p.add_argument("--methods", default=None, help=f"comma-separated subset of {','.join(METHODS)} "
+                   "(default: the case's [pipeline] methods, all)")
     p.add_argument("--truth", action="store_true", default=None,
                    help="label every slice grid and box samples with the oracle; report coverage and false inclusion")
     p.add_argument("--smoke", action="store_true", default=None,
                    help="shrink every budget so the run takes about a minute (also CERTROA_SMOKE=1)")
-    p.add_argument("--samples", type=int, default=None, help="Monte-Carlo samples per slice (default: the case's)")
-    p.add_argument("--truth-grid", type=int, default=None, help="ground-truth grid points per axis (default 101)")
+    p.add_argument("--samples", type=int, default=None, help="Monte-Carlo samples per slice (default: the "
+                   "case's [evaluation] samples)")
+    p.add_argument("--truth-grid", type=int, default=None, help="ground-truth grid points per axis "
+                   "(default: the case's [pipeline] truth_grid)")
     p.add_argument("--no-figures", action="store_true", help="skip the figures")
-    p.add_argument("--n-jobs", type=int, default=None, help="oracle worker processes (default 1)")
+    p.add_argument("--n-jobs", type=int, default=None, help="oracle worker processes (default: the case's "
+                   "[pipeline] n_jobs; -1 all cores)")
+    p.add_argument("--show-settings", action="store_true",
+                   help="print every setting this run would use (case file, smoke preset and flags) and exit")
     p.add_argument("--quiet", action="store_true", help="no progress bars")
     p.set_defaults(func=run)
 
@@ -46,7 +66,13 @@ def run(args) -> int:
                                   figures=False if args.no_figures else None, n_jobs=args.n_jobs,
                                   progress=False if args.quiet else None)
     out = args.out or os.path.join("runs", system.name)
+    if args.show_settings:
+        print(f"# settings of `certroa run {args.case}` with these flags (defaults marked)")
+        print(config.settings.describe(), end="")
+        return 0
     doc = run_pipeline(system, out, config)
     print(format_tables(doc))
-    print(f"wrote {out}/results.json, {out}/tables.md, {out}/regions/, {out}/figures/")
+    wrote = ["results.json", "tables.md", "tables.csv", "tables.tex", "regions/"]
+    wrote += ["figures/"] if config.run.figures else []
+    print("wrote " + ", ".join(f"{out}/{w}" for w in wrote))
     return 0

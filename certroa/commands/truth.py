@@ -24,8 +24,17 @@ from certroa.systems import load_case
 
 
 def register(sub) -> None:
-    p = sub.add_parser("truth", help="ground-truth oracle labels of a slice grid or of box samples")
-    p.add_argument("case", help="case name (case1, case2, case3) or path to a TOML case file")
+    from certroa.commands import add_command
+
+    p = add_command(
+        sub, "truth", "ground-truth oracle labels of a slice grid or of box samples",
+        "Label states with the oracle (time-domain simulation and the paper's rule: stable iff the trajectory "
+        "stays inside the rho_max ball and ends within eps_s of the SEP): a grid on a 2-D slice through the SEP "
+        "(--slice) or uniform samples of the whole window box (--box). The labels are written as .npz; --png also "
+        "draws the slice.",
+        [("certroa truth case2 --slice x1,x3 --grid 201 --out map.npz --png", "one slice of Case II, drawn"),
+         ("certroa truth case3 --box 100000 --out box.npz --n-jobs 2", "box samples on two worker processes")])
+    p.add_argument("case", help="case name (`certroa cases`) or path to a TOML case file")
     what = p.add_mutually_exclusive_group(required=True)
     what.add_argument("--slice", help="coordinate pair, e.g. x1,x3 (other coordinates at 0)")
     what.add_argument("--box", type=int, metavar="N", help="label N uniform samples of the window hypercube")
@@ -34,12 +43,13 @@ def register(sub) -> None:
     p.add_argument("--png", nargs="?", const=True, default=None, metavar="PATH",
                    help="also draw the slice (default path: OUT with .png)")
     p.add_argument("--window", type=float, default=None,
-                   help="half-width w of the window [-w, w] (default: the case file's [evaluation] window, 0.8)")
+                   help="half-width w of the window [-w, w] (default: the case's [evaluation] window)")
     p.add_argument("--seed", type=int, default=0, help="seed of the box samples (default 0)")
     p.add_argument("--n-jobs", type=int, default=1, help="local worker processes (-1: all cores)")
     p.add_argument("--chunk-size", type=int, default=8192, help="most initial states per work unit")
     p.add_argument("--dask", metavar="ADDRESS", default=None, help="run on the Dask scheduler at ADDRESS")
-    p.add_argument("--t-max", type=float, default=None, help="horizon in s (default: the decay-rate rule)")
+    p.add_argument("--t-max", type=float, default=None, help="horizon in s (default: the case's [oracle] "
+                   "t_max, else the decay-rate rule)")
     p.add_argument("--no-safe-region", action="store_true", help="simulate every state to T_max or divergence")
     p.set_defaults(func=run)
 

@@ -10,8 +10,16 @@ from certroa.systems import load_case
 
 
 def register(sub) -> None:
-    p = sub.add_parser("validate", help="check a case file (model and every settings table); list every mistake")
-    p.add_argument("case", help="case name (case1, case2, case3) or path to a TOML case file")
+    from certroa.commands import add_command
+
+    p = add_command(
+        sub, "validate", "check a case file (model and every settings table); list every mistake",
+        "Load a case file the way every command does: the model is built (the SEP found and checked to be "
+        "asymptotically stable) and every stage table is checked for unknown keys, types and ranges. All mistakes "
+        "are listed at once; the exit code is 2 when there is any, 0 when the file is valid.",
+        [("certroa validate mygrid.toml", "check your own case file"),
+         ("certroa validate case3", "a shipped case")])
+    p.add_argument("case", help="case name (`certroa cases`) or path to a TOML case file")
     p.set_defaults(func=run)
 
 

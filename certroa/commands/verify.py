@@ -7,9 +7,18 @@ import json
 
 
 def register(sub) -> None:
-    p = sub.add_parser("verify", help="prove (or refute) a user's Lyapunov function V at a level, or find the "
-                       "largest level it proves")
-    p.add_argument("case", help="case name (case1, case2, case3) or path to a TOML case file")
+    from certroa.commands import add_command
+
+    p = add_command(
+        sub, "verify", "prove (or refute) your Lyapunov function V at a level, or find the largest level",
+        "Check a Lyapunov function you write as a formula with certroa's sound cell verifier: it proves "
+        "grad V . f < 0 on the sublevel set {V <= c} inside the domain box (outside a verified SEP neighbourhood), "
+        "or finds a counterexample state. Without --level it searches the largest level it can prove. Exit code "
+        "0 verified, 1 refuted (the counterexample is printed), 3 inconclusive, 2 bad input.",
+        [("certroa verify case1 --V \"x1^2 + x1*x2 + 2*x2^2\"", "the largest level this V proves on Case I"),
+         ("certroa verify mygrid.toml --V \"x1^2 + x2^2 + x3^2 + x4^2\" --level 0.05 --out v.npz",
+          "one level, the region saved for `certroa check` / `certroa export`")])
+    p.add_argument("case", help="case name (`certroa cases`) or path to a TOML case file")
     p.add_argument("--V", required=True, dest="V", help="V as a formula over the states x1..xn, e.g. "
                    "\"x1^2 + x1*x2 + 2*x2^2\"")
     p.add_argument("--level", type=float, default=None, help="level c to prove (default: largest-level search)")

@@ -67,3 +67,36 @@ class CaseSettings:
     def to_dict(self) -> dict:
         """`{table: {field: value}}`, JSON-able."""
         return {name: getattr(self, name).to_dict() for name in self.tables()}
+
+    def describe(self, tables: tuple[str, ...] | None = None) -> str:
+        """The settings in force as TOML a case file could hold: every key of every table, a value that differs
+        from the class default marked `# default ...` (e.g. the case file's, or a flag's)."""
+        defaults, out = CaseSettings(), []
+        for name in tables or self.tables():
+            st, ref = getattr(self, name).to_dict(), getattr(defaults, name).to_dict()
+            if name == "paper":  # published numbers: summarised, not a setting
+                if st["methods"]:
+                    out += ["[paper]", f"source = {st['source']!r}", f"columns = {st['columns']!r}   # for "
+                            f"{st['methods']!r}, {len(st['slices'])} slice(s)", ""]
+                continue
+            out.append(f"[{name}]")
+            for key, value in st.items():
+                if name == "evaluation" and key == "slices":  # 0-based pairs -> the case file's names
+                    value = [f"x{a + 1},x{b + 1}" for a, b in value]
+                    ref[key] = value if not ref[key] else ref[key]
+                text = f"{key} = {_toml(value)}" if value is not None else f"# {key} = (not set)"
+                out.append(text if value == ref[key] else f"{text:<40} # default {_toml(ref[key])}")
+            out.append("")
+        return "\n".join(out).rstrip() + "\n"
+
+
+def _toml(v) -> str:
+    if v is None:
+        return "not set"
+    if isinstance(v, bool):
+        return "true" if v else "false"
+    if isinstance(v, str):
+        return f'"{v}"'
+    if isinstance(v, (list, tuple)):
+        return "[" + ", ".join(_toml(x) for x in v) + "]"
+    return repr(v)

@@ -55,6 +55,18 @@ def load_case(name_or_path: str | Path) -> System:
     return from_dict(doc, default_name=path.stem)
 
 
+def case_summary(name_or_path: str | Path) -> dict:
+    """`{name, kind, n, description, path}` of a case file, read without building the model (`certroa cases`)."""
+    path = resolve(name_or_path)
+    try:
+        doc = tomllib.loads(path.read_text())
+    except tomllib.TOMLDecodeError as exc:
+        raise CaseError(f"{path}: malformed TOML: {exc}") from None
+    s = doc.get("system")
+    return {"name": str(doc.get("name", path.stem)), "kind": s.get("kind") if isinstance(s, dict) else None,
+            "n": dimension(s), "description": str(doc.get("description", "")), "path": path}
+
+
 def number(table: dict, key: str, where: str, required: bool = True, default: float = 0.0) -> float:
     """`table[key]` as a float, or `default` when missing and not `required`; CaseError naming `where` otherwise."""
     if key not in table:
@@ -76,7 +88,7 @@ def check_keys(table: dict, allowed: set, where: str) -> None:
         raise CaseError(f"{where}: unknown key(s) {sorted(unknown)}; allowed: {sorted(allowed)}")
 
 
-def _dimension(s) -> int | None:
+def dimension(s) -> int | None:
     """The state dimension a `[system]` table will have, if it can be told before the model is built."""
     if not isinstance(s, dict):
         return None
@@ -101,7 +113,7 @@ def from_dict(doc: dict, default_name: str = "case") -> System:
         check_keys(doc, _TOP, "case file")
     except CaseError as exc:
         problems.append(str(exc))
-    settings = CaseSettings.from_doc(doc, problems=problems, n=_dimension(doc.get("system")))
+    settings = CaseSettings.from_doc(doc, problems=problems, n=dimension(doc.get("system")))
     try:
         system = _build(doc, default_name, settings)
     except CertroaError as exc:

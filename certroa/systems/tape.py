@@ -64,6 +64,14 @@ _UNARY_GENERIC = {
 }
 
 
+#: operation codes -> stable names (the instruction lists certroa exports, `certroa.export`)
+OP_NAMES = {ca.OP_INPUT: "input", ca.OP_OUTPUT: "output", ca.OP_CONST: "const", ca.OP_ADD: "add", ca.OP_SUB: "sub",
+            ca.OP_MUL: "mul", ca.OP_DIV: "div", ca.OP_POW: "pow", ca.OP_CONSTPOW: "constpow", ca.OP_NEG: "neg",
+            ca.OP_TWICE: "twice", ca.OP_ASSIGN: "assign", ca.OP_SQ: "sq", ca.OP_SIN: "sin", ca.OP_COS: "cos",
+            ca.OP_TAN: "tan", ca.OP_EXP: "exp", ca.OP_LOG: "log", ca.OP_SQRT: "sqrt", ca.OP_TANH: "tanh",
+            ca.OP_ATAN: "atan", ca.OP_FABS: "fabs", ca.OP_SIGN: "sign", ca.OP_INV: "inv"}
+
+
 class Tape:
     """Replayable instruction list of `fun(x) -> out` for a dense (n,) input and dense output.
 
@@ -116,6 +124,11 @@ class Tape:
             else:
                 w[outp[0]] = ops[op](w[inp[0]])
         return out
+
+    def instructions(self) -> list:
+        """The instruction list with operation names: `[[op, inputs, outputs, constant or None], ...]`."""
+        return [[OP_NAMES[op], [int(i) for i in inp], [int(o) for o in outp], float(c) if op == ca.OP_CONST else None]
+                for op, inp, outp, c in self.code]
 
     # -- backends --------------------------------------------------------------------------------
     def numpy(self, X: np.ndarray) -> np.ndarray:
