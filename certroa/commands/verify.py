@@ -15,12 +15,12 @@ def register(sub) -> None:
         "grad V . f < 0 on the sublevel set {V <= c} inside the domain box (outside a verified SEP neighbourhood), "
         "or finds a counterexample state. Without --level it searches the largest level it can prove. Exit code "
         "0 verified, 1 refuted (the counterexample is printed), 3 inconclusive, 2 bad input.",
-        [("certroa verify case1 --V \"x1^2 + x1*x2 + 2*x2^2\"", "the largest level this V proves on Case I"),
-         ("certroa verify mygrid.toml --V \"x1^2 + x2^2 + x3^2 + x4^2\" --level 0.05 --out v.npz",
+        [("certroa verify case1 --V \"x1**2 + x1*x2 + 2*x2**2\"", "the largest level this V proves on Case I"),
+         ("certroa verify mygrid.toml --V \"x1**2 + x2**2 + x3**2 + x4**2\" --level 0.05 --out v.npz",
           "one level, the region saved for `certroa check` / `certroa export`")])
     p.add_argument("case", help="case name (`certroa cases`) or path to a TOML case file")
     p.add_argument("--V", required=True, dest="V", help="V as a formula over the states x1..xn, e.g. "
-                   "\"x1^2 + x1*x2 + 2*x2^2\"")
+                   "\"x1**2 + x1*x2 + 2*x2**2\"")
     p.add_argument("--level", type=float, default=None, help="level c to prove (default: largest-level search)")
     p.add_argument("--domain", default=None, help="domain box D: a half-width W ([-W, W]^n), n half-widths "
                    "\"w1,...,wn\", or \"lo1,...,lon:hi1,...,hin\" (default: the case's evaluation window)")

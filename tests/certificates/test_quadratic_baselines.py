@@ -31,3 +31,39 @@ def test_errors_say_the_fix():
         lqr_matrix(s, variant="care")
     with pytest.raises(VerificationError, match="c_init"):  # a budget too small to prove anything
         certify_quadratic(s, lqr_matrix(s), rel_tol=1.0, max_cells=1)
+
+
+def test_lqr_variant_is_the_riccati_p_and_the_lyap_default_is_the_linearisations():
+    """"LQR" in the tables is control.lyap with Q = I; variant "lqr" is control.lqr's Riccati P with a stated B."""
+    import control
+
+    s = certroa.load_case("case1")
+    P = lqr_matrix(s)
+    assert np.allclose(s.A.T @ P + P @ s.A, -np.eye(2), atol=1e-10)
+    B = np.array([[0.0], [1.0]])
+    Pr = lqr_matrix(s, "lqr", B=B, Q=np.eye(2), R=np.eye(1))
+    assert np.allclose(Pr, control.care(s.A, B, np.eye(2))[0])
+    assert np.allclose(s.A.T @ Pr + Pr @ s.A - Pr @ B @ B.T @ Pr, -np.eye(2), atol=1e-9)  # Riccati, not Lyapunov
+    with pytest.raises(ConfigError, match="input matrix B"):
+        lqr_matrix(s, "lqr")
+    with pytest.raises(ConfigError, match="belong to variant 'lqr'"):
+        lqr_matrix(s, B=B)
+
+
+def test_the_riccati_p_is_proven_or_refuted_like_any_candidate():
+    """The documented outcome: along the open-loop system V = x^T P_riccati x increases in some directions at
+    the SEP (A^T P + P A indefinite), so the verifier proves nothing beyond the exclusion set around the SEP,
+    while the Lyapunov P of the same linearisation proves a level far outside it."""
+    from certroa.certificates import sep_neighbourhood
+    from certroa.certificates.quadratic.certify import level_inside
+
+    s = certroa.load_case("case1")
+    Pr = lqr_matrix(s, "lqr", B=np.array([[0.0], [1.0]]))
+    assert np.linalg.eigvalsh(s.A.T @ Pr + Pr @ s.A)[-1] > 0
+    E = sep_neighbourhood(s)
+    region = certify_quadratic(s, Pr, method="lqr (riccati)", max_cells=100_000)
+    assert region.kind == "verified" and region.c <= level_inside(Pr, E) * (1 + 1e-9)  # only a set the exclusion already covers
+    X = np.random.default_rng(0).uniform(-0.2, 0.2, (20_000, 2))
+    assert not np.any(region.contains(X) & ~E.contains(X))
+    lyap = certify_quadratic(s, lqr_matrix(s), method="lqr", rel_tol=0.3, max_cells=100_000)
+    assert lyap.c > 10 * level_inside(lyap.P, E)

@@ -2,7 +2,7 @@
 
     V = x[0]**2 + x[0]*x[1] + 2*x[1]**2          # SX expression of system.x_sym
     V = lambda x: ca.dot(x, ca.mtimes(P, x))      # callable of the (n, 1) SX state
-    V = "x1^2 + x1*x2 + 2*x2^2"                   # formula over the state names x1..xn (whitelist parser)
+    V = "x1**2 + x1*x2 + 2*x2**2"                 # formula over the state names x1..xn (whitelist parser)
 
 A formula string goes through the case file's whitelist parser, `certroa.systems.formula.parse_expression`
 (names `x1..xn` bound to the state components).  V must be a scalar, depend on the state only, and be twice
