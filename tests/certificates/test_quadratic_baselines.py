@@ -62,7 +62,8 @@ def test_the_riccati_p_is_proven_or_refuted_like_any_candidate():
     assert np.linalg.eigvalsh(s.A.T @ Pr + Pr @ s.A)[-1] > 0
     E = sep_neighbourhood(s)
     region = certify_quadratic(s, Pr, method="lqr (riccati)", max_cells=100_000)
-    assert region.kind == "verified" and region.c <= level_inside(Pr, E) * (1 + 1e-9)  # only a set the exclusion already covers
+    # verified, but only a set the exclusion already covers
+    assert region.kind == "verified" and region.c <= level_inside(Pr, E) * (1 + 1e-9)
     X = np.random.default_rng(0).uniform(-0.2, 0.2, (20_000, 2))
     assert not np.any(region.contains(X) & ~E.contains(X))
     lyap = certify_quadratic(s, lqr_matrix(s), method="lqr", rel_tol=0.3, max_cells=100_000)
