@@ -1,4 +1,4 @@
-"""2-D slice windows of a system's evaluation settings (paper Section IV; NOTES.md).
+"""2-D slice windows of a system's evaluation settings (paper Section IV; docs/model.md section 6).
 
 A slice `(i, j)` is the plane through the SEP spanned by coordinates i and j, with every other
 coordinate fixed at 0, cut to the square window `[-w, w]^2`.  Points of a slice are embedded in R^n

@@ -1,6 +1,6 @@
 """Ground-truth maps: oracle labels on a 2-D slice grid of the evaluation window, or on uniform box samples.
 
-A slice `(a, b)` fixes every other coordinate at 0 (the SEP, NOTES.md).  The window half-width `w` is the
+A slice `(a, b)` fixes every other coordinate at 0 (the SEP, docs/model.md section 6).  The window half-width `w` is the
 case file's `[evaluation] window` (default 0.8, the paper's Case II window, used for Case III too).
 """
 

@@ -1,4 +1,4 @@
-"""`EvaluationSettings`: where a case is evaluated (the `[evaluation]` table; paper Section IV, NOTES.md)."""
+"""`EvaluationSettings`: where a case is evaluated (the `[evaluation]` table; paper Section IV, docs/model.md)."""
 
 from __future__ import annotations
 

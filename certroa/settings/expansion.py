@@ -1,6 +1,6 @@
 """`ExpansionSettings`: every number of the probabilistic expansion (paper Sections III-C, III-D).
 
-Paper presets (NOTES.md): beta = 3, gamma = 0.9, N_a = 50, N_m = 40, q = 0.1, xi = 0.85,
+Paper presets (Section IV of the paper, docs/model.md): beta = 3, gamma = 0.9, N_a = 50, N_m = 40, q = 0.1, xi = 0.85,
 eps_sigma = 0.05, d_div = 0.15.  The paper leaves the rest open; certroa's choices are documented
 field by field below.  Lengths are in the SEP-shifted state units; `domain_scale` and `far_scale`
 are multiples of the case's evaluation window half-width `w` (`System.evaluation.window`).

@@ -1,6 +1,6 @@
 """`OracleSettings`: every number that changes an oracle label, with the paper preset and the T_max rule.
 
-Label (paper eq. oracle, NOTES.md):
+Label (paper eq. oracle, docs/model.md section 5):
 
     y = 1{ sup_{t <= T_max} ||x(t)||_2 < rho_max  and  ||x(T_max)||_2 < eps_s }.
 

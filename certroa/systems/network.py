@@ -4,7 +4,7 @@ Per unit i (paper eqs. swing1-Pe):   delta_i' = w_i,   M_i w_i' = P_i - Pe_i - D
     Pe_i = sum_j E_i E_j (G_ij cos d_ij + B_ij sin d_ij),   Y = G + jB the admittance at the unit nodes:
     the unit-to-unit lines (plus optional shunts), or, for a case with buses, the bus network of lines,
     transformers, loads and shunts Kron-reduced to the units' internal EMF nodes (`kron.py`,
-    docs/networks.md).  COI reduction (appendix, with the P_j^e correction of NOTES.md):
+    docs/networks.md).  COI reduction (the paper's appendix with P_j^e in the sum, docs/model.md):
     M_i nu_i' = (P_i - Pe_i - D_i nu_i) - (M_i / M_T) sum_j (P_j - Pe_j - D_j nu_j),  i < N,
     Dd_N = -sum_{i<N} M_i Dd_i / M_N,   nu_N = -sum_{i<N} M_i nu_i / M_N.
 State `x = [Dd_1..Dd_{N-1}, nu_1..nu_{N-1}]`, angles measured from the post-fault SEP.
@@ -105,7 +105,7 @@ def validate(units: list[Unit], lines: list[Line], name: str, buses: list[Bus] |
     ratios = np.array([u.D / u.M for u in units])
     if np.ptp(ratios) > 1e-9 * max(1.0, float(np.max(np.abs(ratios)))):
         raise ModelError(f"{name}: damping-to-inertia ratios D_i/M_i differ ({np.round(ratios, 6).tolist()}); the "
-                         "COI-reduced model is autonomous only for a uniform ratio (NOTES.md). Use equal D_i/M_i.")
+                         "COI-reduced model is autonomous only for a uniform ratio (docs/model.md section 2). Use equal D_i/M_i.")
 
 
 def _validate_buses(units: list[Unit], buses: list[Bus], name: str) -> list[int]:
@@ -176,7 +176,7 @@ def _recover_last(units, v):
 
 
 def find_sep(units, G, B, name: str, tol: float = 1e-12, max_iter: int = 100) -> np.ndarray:
-    """COI angles of the post-fault SEP (N,), by damped Newton from zero angles (NOTES.md)."""
+    """COI angles of the post-fault SEP (N,), by damped Newton from zero angles (docs/model.md section 2)."""
     N = len(units)
     th = ca.SX.sym("th", N - 1)
     full = [th[i] for i in range(N - 1)]
