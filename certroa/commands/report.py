@@ -18,7 +18,9 @@ def register(sub) -> None:
     p.add_argument("--bars", default=None, metavar="PNG",
                    help="also draw the bar chart of mean ROA size across the given runs (paper Fig. topo_4mg)")
     p.add_argument("--figures", default=None, metavar="DIR",
-                   help="also redraw the figures of the (first) run into DIR (needs its case file; oracle calls)")
+                   help="also redraw the figures of the (first) run into DIR (oracle calls for the trajectories)")
+    p.add_argument("--case", default=None, help="case file of the run for --figures (default: the case named in "
+                   "results.json, which must be a shipped case)")
     p.set_defaults(func=run)
 
 
@@ -46,7 +48,9 @@ def run(args) -> int:
 
         from certroa.evaluation.plots import save
         from certroa.pipeline.figures import figures_from_run
+        from certroa.systems import load_case
 
-        for name, fig in figures_from_run(args.dirs[0]).items():
+        system = load_case(args.case) if args.case else None
+        for name, fig in figures_from_run(args.dirs[0], system=system).items():
             print(f"wrote {save(fig, Path(args.figures) / f'{name}.png')}")
     return 0

@@ -4,6 +4,8 @@ Top level:
 
     schema     "certroa.results/1"
     case, n, state_names, seed, smoke
+    state_units  (optional) the unit of each state, e.g. "rad", "rad/s" (figures' axes)
+    paper        (optional) the case file's `[paper]` table (published values and their source), or null
     settings   every setting that changes an answer (evaluation, budget, per-stage settings, oracle, truth)
     methods    {method: MethodEntry}, see `METHOD_KEYS`
     truth      null, or {"slices": {name: pct}, "mean_pct", "box_pct", "grid", "box_samples", "oracle"}

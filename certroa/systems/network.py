@@ -105,7 +105,8 @@ def validate(units: list[Unit], lines: list[Line], name: str, buses: list[Bus] |
     ratios = np.array([u.D / u.M for u in units])
     if np.ptp(ratios) > 1e-9 * max(1.0, float(np.max(np.abs(ratios)))):
         raise ModelError(f"{name}: damping-to-inertia ratios D_i/M_i differ ({np.round(ratios, 6).tolist()}); the "
-                         "COI-reduced model is autonomous only for a uniform ratio (docs/model.md section 2). Use equal D_i/M_i.")
+                         "COI-reduced model is autonomous only for a uniform ratio (docs/model.md section 2). "
+                         "Use equal D_i/M_i.")
 
 
 def _validate_buses(units: list[Unit], buses: list[Bus], name: str) -> list[int]:
