@@ -11,10 +11,20 @@ from __future__ import annotations
 
 from pathlib import Path
 
+from certroa.commands import add_command  # noqa: E402
+
 
 def register(sub) -> None:
-    p = sub.add_parser("recheck", help="re-run the proof recorded in a region file: verified, refuted or "
-                       "inconclusive")
+    p = add_command(
+        sub, "recheck", "re-run the proof recorded in a region file: verified, refuted or inconclusive",
+        "Re-run, from its recorded claim, the proof a region file carries (the verifier call with the recorded "
+        "candidate, level, domain, exclusion and cell test, children first) on the case the region records (or "
+        "--case).  A file that was exported and imported again, or any region of kind reference with a proof "
+        "record, becomes verified only through this command.  Exit code 0 verified, 1 refuted, 3 inconclusive, "
+        "2 bad input.",
+        [("certroa recheck runs/case1/regions/lqr.npz", "re-prove a certificate of a finished run"),
+         ("certroa recheck imported.npz --case mygrid.toml --out proven.npz",
+          "re-prove an imported claim on your own case and keep the proven region")])
     p.add_argument("region", help="region file (DIR/regions/<method>.npz, `certroa verify --out`, Region.save)")
     p.add_argument("--case", default=None, help="the case the region was made for (default: the one it records)")
     p.add_argument("--out", default=None, help="write the rechecked region (.npz; kind verified when re-proven)")

@@ -30,7 +30,7 @@ from certroa.evaluation import TruthMap, compare_box, compare_slice, evaluate_re
 from certroa.oracle import SimulationOracle, truth_box, truth_slice
 from certroa.pipeline import results
 from certroa.pipeline.config import PipelineConfig
-from certroa.pipeline.figures import draw_figures
+from certroa.pipeline.figures import draw_figures, write_queries
 from certroa.pipeline.methods import METHOD_IMPLS, MethodOutput
 from certroa.pipeline.provenance import provenance
 from certroa.pipeline.report import write_tables
@@ -163,6 +163,8 @@ def run_pipeline(case, out, config: PipelineConfig | None = None, impls: dict | 
                         "evaluation": {"window": system.evaluation.window, "slices": [s.name for s in slices]},
                         "oracle": getattr(oracle, "settings_dict", dict)(), "methods": {},
                         "case_settings": config.settings.to_dict()},
+           "state_units": list(getattr(system, "state_units", [""] * system.n)),
+           "paper": config.settings.paper.to_dict() if config.settings.paper.present else None,
            "methods": methods, "truth": None, "timings": timings, "system": system.identity(), "complete": False,
            "provenance": provenance(command)}
     json_path = out_dir / "results.json"
@@ -187,6 +189,7 @@ def run_pipeline(case, out, config: PipelineConfig | None = None, impls: dict | 
                 timings["stages"]["evaluation"] += time.perf_counter() - t0
             results.write(doc, json_path)
         context["outputs"] = outputs
+        write_queries(outputs, out_dir)
         _finish(system, config, doc, outputs, oracle, out_dir, slices)
         doc["complete"] = True
     except KeyboardInterrupt:

@@ -103,6 +103,18 @@ def load_recorded(origin: dict) -> System:
     return system
 
 
+def case_summary(name_or_path: str | Path) -> dict:
+    """`{name, kind, n, description, path}` of a case file, read without building the model (`certroa cases`)."""
+    path = resolve(name_or_path)
+    try:
+        doc = tomllib.loads(path.read_text())
+    except tomllib.TOMLDecodeError as exc:
+        raise CaseError(f"{path}: malformed TOML: {exc}") from None
+    s = doc.get("system")
+    return {"name": str(doc.get("name", path.stem)), "kind": s.get("kind") if isinstance(s, dict) else None,
+            "n": dimension(s), "description": str(doc.get("description", "")), "path": path}
+
+
 def number(table: dict, key: str, where: str, required: bool = True, default: float = 0.0) -> float:
     """`table[key]` as a float, or `default` when missing and not `required`; CaseError naming `where` otherwise."""
     if key not in table:
@@ -126,7 +138,7 @@ def check_keys(table: dict, allowed: set, where: str) -> None:
         raise CaseError(f"{where}: unknown key(s) {sorted(unknown)}; allowed: {sorted(allowed)}")
 
 
-def _dimension(s) -> int | None:
+def dimension(s) -> int | None:
     """The state dimension a `[system]` table will have, if it can be told before the model is built."""
     if not isinstance(s, dict):
         return None
@@ -151,7 +163,7 @@ def from_dict(doc: dict, default_name: str = "case") -> System:
         check_keys(doc, _TOP, "case file")
     except CaseError as exc:
         problems.append(str(exc))
-    settings = CaseSettings.from_doc(doc, problems=problems, n=_dimension(doc.get("system")))
+    settings = CaseSettings.from_doc(doc, problems=problems, n=dimension(doc.get("system")))
     try:
         system = _build(doc, default_name, settings)
     except CertroaError as exc:
@@ -179,7 +191,8 @@ def _build(doc: dict, default_name: str, settings: CaseSettings) -> System:
         units, lines, buses = parse_network(s, name)
         return network(units, lines, name=name, settings=settings, buses=buses)
     if kind == "generic":
-        check_keys(s, {"kind", "equations", "params"}, f"{name}: [system]")
+        check_keys(s, {"kind", "equations", "params", "state_names", "state_units"}, f"{name}: [system]")
         eqs = s.get("equations")
-        return from_equations(eqs, s.get("params"), name=name, settings=settings)
+        return from_equations(eqs, s.get("params"), name=name, settings=settings, state_names=s.get("state_names"),
+                              state_units=s.get("state_units"))
     raise CaseError(f"{name}: unknown system kind {kind!r}; use \"smib\", \"network\" or \"generic\"")
