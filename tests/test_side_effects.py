@@ -62,8 +62,10 @@ def test_plots_touch_no_global_matplotlib_state(tmp_path):
         before = {{k: repr(v) for k, v in matplotlib.rcParams.items()}}
         import certroa.evaluation.plots as plots
         import certroa.pipeline.figures  # noqa: F401
-        path = plots.plot_case_bars({{"case1": {{"lqr": 1.0, "proposed": 2.0}}}}, {str(tmp_path / "bars.png")!r})
-        assert path.exists() and path.stat().st_size > 1000
+        from pathlib import Path
+        path = Path({str(tmp_path / "bars.png")!r})
+        fig = plots.plot_case_bars({{"case1": {{"lqr": 1.0, "proposed": 2.0}}}}, path)
+        assert fig.axes and path.exists() and path.stat().st_size > 1000
         import matplotlib.pyplot as plt
         assert matplotlib.get_backend() == "svg", matplotlib.get_backend()
         after = {{k: repr(v) for k, v in matplotlib.rcParams.items()}}

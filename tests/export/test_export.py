@@ -21,6 +21,8 @@ from certroa.cli import main
 from certroa.export import EXPORTERS, export_document, load_export, write_export
 from certroa.export import evaluator as evaluator_module
 from certroa.regions import Ball, Box, QuadraticSublevel, Union
+from certroa.systems.generic import generic
+from certroa.testing import assume_verified
 
 DATA = Path(__file__).resolve().parents[1] / "data"
 SCHEMA = Path(__file__).resolve().parents[2] / "docs" / "export.schema.json"
@@ -53,7 +55,9 @@ def regions() -> dict:
     return {
         "ball": Ball(0.6, 3, center=[0.1, -0.2, 0.0]),
         "box": Box([-0.5, -0.2, -0.9], [0.4, 0.7, 0.1]),
-        "quadratic_sublevel": QuadraticSublevel(P, 0.3, evidence={"method": "test", "exclusion": {"c": 0.01}}),
+        "quadratic_sublevel": assume_verified(QuadraticSublevel(P, 0.3, evidence={"method": "test",
+                                                                   "exclusion": {"c": 0.01}}),
+                                              generic(lambda x: -x, 3, name="decay"), "f = -x: every level set"),
         "neural_sublevel": neural,
         "expression_sublevel": expression_region(),
         "union": Union([Ball(0.3, 3), Union([Box([0, 0, 0], [0.5, 0.5, 0.5]), QuadraticSublevel(P, 0.1)])]),
@@ -132,8 +136,10 @@ def test_documents_follow_the_schema_and_state_the_claim(exported):
         doc = json.loads((d / f"{name}.json").read_text())
         jsonschema.validate(doc, schema)
     q = json.loads((d / "quadratic_sublevel.json").read_text())
-    assert q["claim"]["level"] == 0.3 and q["claim"]["exclusion"] == {"c": 0.01} and q["kind"] == "verified"
+    assert q["claim"]["level"] == 0.3 and q["claim"]["exclusion"] == {"c": 0.01}
     assert "the exclusion set E and its own proof" in q["claim"]["depends_on"]
+    b = json.loads((d / "box.json").read_text())  # a hand-made set without a proof record: no claim
+    assert b["kind"] == "reference" and b["claim"]["depends_on"] == []
     e = json.loads((d / "expression_sublevel.json").read_text())
     assert e["claim"]["domain"] == {"lo": [-0.7] * 3, "hi": [0.6, 0.7, 0.8]}
 
