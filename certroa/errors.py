@@ -33,3 +33,7 @@ class RegionFileError(CertroaError, OSError):
 
 class OracleError(CertroaError, RuntimeError):
     """An oracle failed to label a state (integration failure, external tool error)."""
+
+
+class DependencyError(CertroaError, ImportError):
+    """An optional dependency (an extra such as `certroa[andes]`) is not installed."""

@@ -56,6 +56,14 @@ def label_trajectory(t, X, s: OracleSettings, safe_region=None) -> tuple[int, st
     return (1, "converged", T, k) if nrm[k] < s.eps_s else (0, "horizon", T, k)
 
 
+def inherit_points(X, k: int, n_traj: int) -> np.ndarray:
+    """Up to `n_traj` states of a stable sampled trajectory `X (K, n)`, evenly spread over samples `1..k` (the
+    initial state, a query, is never inherited; eq. inherit)."""
+    Xs = np.asarray(X, np.float64)[1:k + 1]
+    pick = np.unique(np.round(np.linspace(0, len(Xs) - 1, min(n_traj, len(Xs)))).astype(int))
+    return Xs[pick]
+
+
 class FunctionOracle(Oracle):
     """Oracle backed by `fn(x0) -> (t, X)` or `fn(x0) -> label`.
 
@@ -90,10 +98,9 @@ class FunctionOracle(Oracle):
             if isinstance(out, tuple) and len(out) == 2:
                 lab, why, td, k = label_trajectory(out[0], out[1], self.settings, safe_region)
                 if lab == 1 and n_traj > 0 and k > 0:
-                    Xs = np.asarray(out[1], np.float64)[1:k + 1]
-                    pick = np.unique(np.round(np.linspace(0, len(Xs) - 1, min(n_traj, len(Xs)))).astype(int))
-                    inh.append(Xs[pick])
-                    frm.append(np.full(pick.size, r, np.int64))
+                    pts = inherit_points(out[1], k, n_traj)
+                    inh.append(pts)
+                    frm.append(np.full(len(pts), r, np.int64))
             elif isinstance(out, (bool, int, np.integer, np.bool_)) and int(out) in (0, 1):
                 lab, why, td = int(out), "external", np.nan
             else:
