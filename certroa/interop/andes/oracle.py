@@ -14,7 +14,8 @@ Two models:
   speeds (`simulate` module).  `REGCV1_TUNING` gives the inner-loop gains used unless `converter=` says
   otherwise: ANDES' own defaults (voltage PI 0.5 + 0.02/s, current PI 0.2 + 0.01/s, Tc = 10 ms) leave Case
   I's SEP linearly unstable (an eigenvalue at +0.69 1/s in certroa time).  With the tuning every paper case
-  is small-signal stable and its swing modes sit within 0.035 1/s of certroa's (`benchmarks/results/andes.md`).
+  is small-signal stable and its swing modes sit within 0.035 1/s of certroa's (the user case's are
+  damped at 0.036 instead of 0.05 1/s) (`benchmarks/results/andes.md`).
 
 A `safe_region` (a verified set) is proven on the reduced model only.  For GENCLS (the same model) the early
 exit on entering it is as sound as in `SimulationOracle`; for REGCV1 it is not, so by default
@@ -34,9 +35,11 @@ from certroa.oracle.settings import OracleSettings
 
 #: REGCV1 inner-loop gains of certroa's detailed-model build (ANDES names; the REGCV1 defaults otherwise:
 #: xs = 0.2 p.u., ra = 0).  Voltage PI: Kpv = 20 p.u. current per p.u. voltage, Kiv = 50 /s; current PI
-#: Kp = 1, Ki = 10 /s; converter-voltage lag Tc = 2 ms.  Chosen by an eigenvalue scan (benchmarks/andes_crosscheck.py
-#: --tuning) as the smallest round gains for which all three paper cases are small-signal stable with no mode
-#: slower than the swing modes.
+#: Kp = 1, Ki = 10 /s; converter-voltage lag Tc = 2 ms.  From an eigenvalue scan (`python
+#: benchmarks/andes_crosscheck.py tuning`): weaker voltage gains leave Case I unstable or its swing modes
+#: shifted by > 0.2 1/s; with ANDES' default current PI (0.2 + 0.01/s) an integrator mode decays at 0.0013 1/s,
+#: far slower than the swing modes (0.05 1/s), so T_max labels would be set by it; this tuning has no mode
+#: slower than 0.036 1/s on the paper cases and the user case.
 REGCV1_TUNING = {"Kpvd": 20.0, "Kpvq": 20.0, "Kivd": 50.0, "Kivq": 50.0,
                  "KpId": 1.0, "KpIq": 1.0, "KiId": 10.0, "KiIq": 10.0, "Tc": 0.002}
 

@@ -47,10 +47,14 @@ class AndesSimulator:
         fn: rated frequency of the ANDES devices (Hz), sets `kappa = sqrt(2 pi fn)`.
         segment: simulated certroa seconds between two `stop` checks.
         converter: REGCV1 parameter overrides (see `build.build_system`).
+        honest: Newton with a fresh Jacobian every iteration (ANDES `honest`); None: for REGCV1 only.  ANDES'
+            lazy Jacobian needs 7 iterations per REGCV1 step, and at 7 ANDES shrinks the step (to 0.95 h, then
+            regrows it): measured 3.2x the steps and 2.5x the CPU time of the honest runs, which keep h fixed;
+            for GENCLS the lazy Jacobian converges in under 7 and is 1.6x cheaper.
     """
 
     def __init__(self, system, copies: int = 32, unit: str = "GENCLS", h: float = 0.02, tol: float = 1e-9,
-                 fn: float = 60.0, segment: float = 5.0, converter: dict | None = None):
+                 fn: float = 60.0, segment: float = 5.0, converter: dict | None = None, honest: bool | None = None):
         if not (isinstance(copies, int) and copies >= 1):
             raise ConfigError(f"copies must be a positive integer, got {copies!r}")
         if not (h > 0 and tol > 0 and segment > 0 and fn > 0):
@@ -60,11 +64,13 @@ class AndesSimulator:
         self.scale = SwingScale(fn)
         self.grid = grid_data(system)
         self.converter = dict(converter or {})
+        self.honest = (unit == "REGCV1") if honest is None else bool(honest)
         self._ss = None
 
     def settings_dict(self) -> dict:
         return {"simulator": "andes", "unit": self.unit, "h": self.h, "tol": self.tol, "fn": self.scale.fn,
-                "copies": self.copies, "converter": self.converter, "method": "trapezoid, fixed step"}
+                "copies": self.copies, "converter": self.converter, "method": "trapezoid, fixed step",
+                "honest_newton": self.honest}
 
     def __getstate__(self):
         state = dict(self.__dict__)
@@ -80,6 +86,7 @@ class AndesSimulator:
             tds.config.tol = self.tol
             tds.config.tstep = self.h / self.scale.kappa
             tds.config.fixt, tds.config.shrinkt = 1, 1
+            tds.config.honest = int(self.honest)
         return self._ss
 
     def eigenvalues(self, x=None) -> np.ndarray:
