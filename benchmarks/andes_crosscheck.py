@@ -190,16 +190,20 @@ def clopper_pearson_upper(k: int, n: int, conf: float = 0.95) -> float:
 def regions(a) -> None:
     rows = []
     names = a.cases.split(",")
+    converter = {**REGCV1_TUNING, **json.loads(a.converter)}
+    tag = "_".join(names) + ("_" + a.tag if a.tag else "")
     for name in names:
         system = certroa.load_case(name)
         grid = grid_data(system)
         i_sep = sep_currents(grid)
         for kind, region, box in regions_of(name, system):
+            if kind not in a.kinds.split(","):
+                continue
             assert region.kind == "verified" and region.status == "verified", (name, kind, region.status)
             rng = np.random.default_rng(a.seed)
             X, acc = sample_region(region, box, a.samples, rng)
             red = SimulationOracle(system).label(X)  # the reduced model: a verified region must be all stable
-            ora = AndesOracle(system, unit="REGCV1", copies=a.copies)
+            ora = AndesOracle(system, unit="REGCV1", copies=a.copies, converter=converter)
             (lab, why, peak), wall, cpu = timed(lambda o=ora, X=X: label_detailed(o, X))
             sized = i_sep >= 0.1
             ratio = (peak[:, sized] / i_sep[sized]).max(axis=1)
@@ -216,8 +220,7 @@ def regions(a) -> None:
                    "norm_all_median": float(np.median(np.linalg.norm(X, axis=1)))}
             print({k_: v for k_, v in row.items() if k_ != "unstable_states"}, flush=True)
             rows.append(row)
-            save(f"regions_{'_'.join(names)}", {**header(), "converter": REGCV1_TUNING, "copies": a.copies,
-                                                "rows": rows})
+            save(f"regions_{tag}", {**header(), "converter": converter, "copies": a.copies, "rows": rows})
 
 
 # -- REGCV1 tuning scan -----------------------------------------------------------------------------------
@@ -253,6 +256,9 @@ def main() -> None:
     ap.add_argument("--samples", type=int, default=1000, help="regions: uniform samples per region")
     ap.add_argument("--cases", default="case1,case2,case3", help="regions: which cases")
     ap.add_argument("--copies", type=int, default=64, help="states per ANDES run")
+    ap.add_argument("--converter", default="{}", help='regions: REGCV1 overrides of REGCV1_TUNING, JSON ({"Tc": 0.01})')
+    ap.add_argument("--kinds", default="neural,lqr", help="regions: which regions")
+    ap.add_argument("--tag", default="", help="regions: suffix of the JSON file name")
     ap.add_argument("--seed", type=int, default=0)
     a = ap.parse_args()
     torch.set_num_threads(1)

@@ -8,7 +8,7 @@ from conftest import CASES, load
 
 from certroa.errors import DependencyError, ModelError
 from certroa.interop.andes import SwingScale, grid_data, machine_states, reduced_states
-from certroa.systems.network import Line, Unit, admittance
+from certroa.systems.network import Line, Unit, admittance, recover_full_state
 
 
 def _andes_rhs(grid, scale, delta, dw):
@@ -33,7 +33,7 @@ def test_andes_equations_are_certroas_on_the_mapped_clock(name, fn):
     system, scale = load(name), SwingScale(fn)
     grid = grid_data(system)
     X = np.random.default_rng(1).uniform(-0.7, 0.7, (8, system.n))
-    delta, dw = machine_states(system, grid, scale, X)
+    delta, dw = machine_states(grid, scale, X)
     if grid.kind == "network":
         delta, dw = delta + 0.3, dw - 0.01  # any common angle and speed: the COI frame removes them
     e = 1e-6
@@ -49,11 +49,14 @@ def test_machine_states_round_trip(name):
     system, scale = load(name), SwingScale()
     grid = grid_data(system)
     X = np.random.default_rng(2).uniform(-1, 1, (16, system.n))
-    delta, dw = machine_states(system, grid, scale, X)
+    delta, dw = machine_states(grid, scale, X)
     np.testing.assert_allclose(reduced_states(grid, scale, delta, dw), X, atol=1e-13)
-    if grid.kind == "network":  # COI angle and speed of the ANDES start are zero
+    if grid.kind == "network":  # COI angle and speed of the ANDES start are zero; unit N as certroa recovers it
         np.testing.assert_allclose(delta @ grid.M, 0, atol=1e-12)
         np.testing.assert_allclose(dw @ grid.M, 0, atol=1e-12)
+        dd, nu = recover_full_state(system, X)
+        np.testing.assert_allclose(delta, grid.sep + dd, atol=1e-14)
+        np.testing.assert_allclose(dw * scale.kappa, nu, atol=1e-14)
 
 
 def test_grid_data_of_the_paper_cases():

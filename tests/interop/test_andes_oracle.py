@@ -75,3 +75,15 @@ def test_andes_oracle_plugs_into_expand(andes_systems):
     res = expand(s, sep_neighbourhood(s), AndesOracle(s, copies=4), st)
     assert res.queries == 4
     assert sum(len(r["labels"]) for r in res.history) == 4
+
+
+def test_worker_processes_give_the_same_labels(andes_systems):
+    # each worker rebuilds its ANDES system (the codegen lock serialises a first-use code generation)
+    s = andes_systems["case2"]
+    X = np.random.default_rng(9).uniform(-0.8, 0.8, (4, s.n))
+    st = OracleSettings(rho_max=5.0, eps_s=0.2, t_max=10.0)
+    serial = AndesOracle(s, st, copies=2).label(X)
+    with AndesOracle(s, st, copies=2, n_jobs=2) as pooled:
+        par = pooled.label(X)
+    np.testing.assert_array_equal(par.labels, serial.labels)
+    np.testing.assert_array_equal(par.t_decide, serial.t_decide)

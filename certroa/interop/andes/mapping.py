@@ -11,7 +11,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from certroa.errors import ModelError
-from certroa.systems.network import Line, Unit, admittance, recover_full_state
+from certroa.systems.network import Line, Unit, admittance
 
 
 @dataclass(frozen=True)
@@ -97,13 +97,17 @@ def grid_data(system) -> GridData:
                      "field has no power-system data")
 
 
-def machine_states(system, grid: GridData, scale: SwingScale, X) -> tuple[np.ndarray, np.ndarray]:
+def machine_states(grid: GridData, scale: SwingScale, X) -> tuple[np.ndarray, np.ndarray]:
     """ANDES initial angles `delta (m, N)` (rad) and speed deviations `omega - 1 (m, N)` (p.u.) of reduced
-    states `X (m, n)`: the COI angle reference is 0 and the COI speed deviation is 0."""
+    states `X (m, n)`: the COI angle reference is 0 and the COI speed deviation is 0.  Unit N is recovered
+    from the COI constraints as in `certroa.systems.network.recover_full_state` (eq. coi_recover)."""
     X = np.atleast_2d(np.asarray(X, float))
     if grid.kind == "smib":
         return grid.sep + X[:, :1], X[:, 1:2] / scale.kappa
-    dd, nu = recover_full_state(system, X)
+    N, M = grid.N, grid.M
+    dd, nu = X[:, :N - 1], X[:, N - 1:]
+    dd = np.column_stack([dd, -(dd @ M[:-1]) / M[-1]])
+    nu = np.column_stack([nu, -(nu @ M[:-1]) / M[-1]])
     return grid.sep + dd, nu / scale.kappa
 
 

@@ -59,7 +59,7 @@ class AndesSimulator:
             raise ConfigError(f"copies must be a positive integer, got {copies!r}")
         if not (h > 0 and tol > 0 and segment > 0 and fn > 0):
             raise ConfigError(f"need h, tol, segment, fn > 0; got h={h}, tol={tol}, segment={segment}, fn={fn}")
-        self.system, self.copies, self.unit = system, copies, unit
+        self.n, self.copies, self.unit = system.n, copies, unit  # no System kept: it does not pickle
         self.h, self.tol, self.segment = float(h), float(tol), float(segment)
         self.scale = SwingScale(fn)
         self.grid = grid_data(system)
@@ -94,7 +94,7 @@ class AndesSimulator:
         reduced state `x` (default the SEP) of copy 0, every ANDES state included: for a network the common
         angle (0) and the common speed (`-D/M`) on top of certroa's `2(N-1)` modes; for REGCV1 the inner loops."""
         ss = self.ss
-        X = np.zeros((self.copies, self.system.n))
+        X = np.zeros((self.copies, self.n))
         if x is not None:
             X[0] = x
         with quiet():
@@ -124,7 +124,9 @@ class AndesSimulator:
         m = X0.shape[0]
         if m > self.copies:
             raise ConfigError(f"{m} states for a batch of {self.copies} copies")
-        pad = np.zeros((self.copies, self.system.n))
+        if not t_end > 0:
+            raise ConfigError(f"t_end must be positive, got {t_end}")
+        pad = np.zeros((self.copies, self.n))
         pad[:m] = X0
         ss, k = self.ss, self.scale.kappa
         with quiet():
@@ -147,7 +149,7 @@ class AndesSimulator:
 
     def _set_initial(self, ss, X):
         dyn = getattr(ss, self.unit)
-        delta, dw = machine_states(self.system, self.grid, self.scale, X)
+        delta, dw = machine_states(self.grid, self.scale, X)
         ss.TDS.reinit()
         dae = ss.dae
         dae.x[dyn.delta.a] = delta.ravel()
