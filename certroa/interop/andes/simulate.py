@@ -128,23 +128,37 @@ class AndesSimulator:
             raise ConfigError(f"t_end must be positive, got {t_end}")
         pad = np.zeros((self.copies, self.n))
         pad[:m] = X0
-        ss, k = self.ss, self.scale.kappa
+        ss = self.ss
         with quiet():
             self._set_initial(ss, pad)
+            cols = self._columns(ss, algebraic)
+            x0, y0 = self._x0
+            t, parts = [np.zeros(1)], [np.concatenate([x0[cols["x"]], y0[cols["y"]]])[None]]
+            X = [self._reduced(parts[0], m)]
             decided = np.zeros(m, bool)
             T = 0.0
             while T < t_end * (1 - 1e-12):
                 T = min(T + self.segment, t_end)
-                ss.TDS.config.tf = T / k
+                ss.TDS.config.tf = T / self.scale.kappa
                 ok = ss.TDS.run(no_summary=True)
-                t, X, alg = self._collect(ss, m, algebraic)
+                tk, part = self._take(ss, cols, t[-1][-1])
+                ss.dae.ts.reset()  # keep only this run's columns: all of ANDES' y every step is ~1 GB per 100 s
+                t.append(tk)
+                parts.append(part)
+                X.append(self._reduced(part, m))
                 if not ok:
                     raise OracleError(f"ANDES time-domain simulation ({self.unit}) failed at t = "
-                                      f"{float(ss.dae.t) * k:.4g} certroa s: {ss.TDS.err_msg or 'no convergence'}")
+                                      f"{float(ss.dae.t) * self.scale.kappa:.4g} certroa s: "
+                                      f"{ss.TDS.err_msg or 'no convergence'}")
                 if stop is not None:
-                    decided |= np.array([stop(X[r]) for r in range(m)])
+                    Xs = np.concatenate(X, axis=1)
+                    decided |= np.array([stop(Xs[r]) for r in range(m)])
                     if decided.all():
                         break
+        t, X, part = np.concatenate(t), np.concatenate(X, axis=1), np.concatenate(parts)
+        N, nx = self.grid.N, cols["x"].size
+        alg = {name: part[:, nx + j * self.copies * N: nx + (j + 1) * self.copies * N]
+               .reshape(len(t), self.copies, N)[:, :m].transpose(1, 0, 2) for j, name in enumerate(algebraic)}
         return t, X, alg
 
     def _set_initial(self, ss, X):
@@ -176,24 +190,26 @@ class AndesSimulator:
         raise OracleError(f"ANDES ({self.unit}): no fast-subsystem equilibrium at the given angles and speeds "
                           f"(residual {np.max(np.abs(r)):.3g} after {max_iter} Newton steps)")
 
-    def _collect(self, ss, m, algebraic):
-        """Samples so far, with the initial state prepended (ANDES stores steps after t = 0 only)."""
+    def _columns(self, ss, algebraic) -> dict:
+        """Addresses kept from ANDES' time series: every unit's angle and speed, then the `algebraic` names."""
         dyn = getattr(ss, self.unit)
+        x = np.concatenate([np.asarray(dyn.delta.a), np.asarray(getattr(dyn, _SPEED[self.unit]).a)])
+        y = np.concatenate([np.asarray(getattr(dyn, name).a) for name in algebraic]) if algebraic else np.zeros(0, int)
+        return {"x": x, "y": y.astype(int)}
+
+    def _take(self, ss, cols, t_last: float):
+        """This run's samples `(t (k,), columns (k, c))`, dropping the round-off step (~1e-15 s) ANDES takes when
+        a segment's last step lands just short of tf."""
         ts = ss.dae.ts
-        x0, y0 = self._x0
-        xs = np.vstack([x0[None], np.asarray(ts.x).reshape(-1, x0.size)])
-        t = np.concatenate([[0.0], np.asarray(ts.t, float)]) * self.scale.kappa
-        # ANDES ends a segment with a round-off step (~1e-15 s) when t lands just short of tf: drop those samples
-        keep = np.concatenate([[True], np.diff(t) > 1e-6 * self.h])
-        t, xs = t[keep], xs[keep]
-        N = self.grid.N
-        delta = xs[:, dyn.delta.a].reshape(len(t), self.copies, N)[:, :m]
-        dw = xs[:, getattr(dyn, _SPEED[self.unit]).a].reshape(len(t), self.copies, N)[:, :m]
-        dw = dw - _SPEED_OFFSET[self.unit]
-        X = np.stack([reduced_states(self.grid, self.scale, delta[:, r], dw[:, r]) for r in range(m)])
-        alg = {}
-        if algebraic:
-            ys = np.vstack([y0[None], np.asarray(ts.y).reshape(-1, y0.size)])[keep]
-            for name in algebraic:
-                alg[name] = ys[:, getattr(dyn, name).a].reshape(len(t), self.copies, N)[:, :m].transpose(1, 0, 2)
-        return t, X, alg
+        t = np.asarray(ts.t, float).ravel() * self.scale.kappa
+        xs = np.asarray(ts.x).reshape(len(t), -1)[:, cols["x"]]
+        ys = np.asarray(ts.y).reshape(len(t), -1)[:, cols["y"]]
+        keep = np.diff(np.concatenate([[t_last], t])) > 1e-6 * self.h
+        return t[keep], np.hstack([xs, ys])[keep]
+
+    def _reduced(self, part, m):
+        """Reduced states `(m, k, n)` of the first `m` copies from kept columns `(k, c)`."""
+        N, C = self.grid.N, self.copies
+        delta = part[:, :C * N].reshape(-1, C, N)[:, :m]
+        dw = part[:, C * N:2 * C * N].reshape(-1, C, N)[:, :m] - _SPEED_OFFSET[self.unit]
+        return np.stack([reduced_states(self.grid, self.scale, delta[:, r], dw[:, r]) for r in range(m)])
