@@ -62,7 +62,7 @@ def timed(fn):
 
 def run_case(name: str, degrees, baselines: bool, n_battery: int, max_gram: int) -> dict:
     system = certroa.load_case(name)
-    cs = CertificateSettings.for_system(system)
+    cs = CertificateSettings.from_system(system)
     out = {"case": name, "n": system.n, "methods": {}}
     if baselines:
         P = lqr_matrix(system)

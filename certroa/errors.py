@@ -56,3 +56,6 @@ class OracleError(CertroaError, RuntimeError):
     """An oracle failed to label a state (integration failure, external tool error)."""
 
     exit_code = 3
+
+class DependencyError(CertroaError, ImportError):
+    """An optional dependency (an extra such as `certroa[andes]`) is not installed (bad setup: exit 2)."""
