@@ -4,9 +4,9 @@
         UGFS search -> N_b queries (budget permitting) -> oracle labels + inherited points -> refit
     until `max J < eps_sigma` for Q_s consecutive rounds (eq. stop) or the query budget is spent.
 
-First-fit guard (issue 6, pitfall 5): the stop rule only counts after `min_rounds` rounds with queries;
-while fewer have run, a round whose candidate set H is empty queries the best probes with `J > 0`
-(`mu > 1/2`) instead.  The length-scale upper bound of the refit is the other half of the guard.
+First-fit guard (a first fit with a huge length scale makes every J tiny): the stop rule only counts after
+`min_rounds` rounds with queries; while fewer have run, a round whose candidate set H is empty queries the best
+probes with `J > 0` (`mu > 1/2`) instead.  The length-scale upper bound of the refit is the other half of the guard.
 
 `oracle` is anything with `.label(X, safe_region=..., n_traj=...)` returning `labels (m,)`,
 `inherited (k, n)` and `queries` (certroa's `SimulationOracle` or `FunctionOracle`).
@@ -23,10 +23,11 @@ import torch
 from certroa.active.dataset import CORE, FAR, QUERY, LabelledData
 from certroa.active.initial_data import core_samples, far_field
 from certroa.active.readout import LCBReadout, certify_slice
-from certroa.active.settings import ExpansionSettings
 from certroa.active.surrogate import GPSurrogate
 from certroa.active.ugfs import frontier_search
-from certroa.errors import ConfigError
+from certroa.errors import ConfigError, VerificationError
+from certroa.regions.trust import require_verified
+from certroa.settings import ExpansionSettings
 
 
 @dataclass
@@ -112,17 +113,19 @@ def expand(system, core, oracle, settings: ExpansionSettings | None = None, prog
 
     Args:
         system: the `System` (window, slices and `n` are taken from it).
-        core: verified core `Omega_base`; positives of D_0 are drawn from it, and it is passed to the oracle
-            as `safe_region` (early stable exit).
+        core: verified core `Omega_base` (a proven set of this system: `certroa.regions.trust.require_verified`);
+            positives of D_0 are drawn from it, and it is passed to the oracle as `safe_region` (early stable exit).
         oracle: see module docstring.
         settings: `ExpansionSettings` (default: `ExpansionSettings.from_system(system)`).
         progress: optional callable receiving each history row.
     """
     st = settings or ExpansionSettings.from_system(system)
-    if core.kind != "verified":
-        raise ConfigError(f"the expansion grows a verified core; got a region of kind {core.kind!r}")
     if core.n != system.n:
         raise ConfigError(f"core lives in R^{core.n}, system in R^{system.n}")
+    try:  # the core is the oracle's safe region and the readout's anchor: a proven set of this system
+        require_verified(core, system, role="the expansion's core")
+    except VerificationError as exc:
+        raise ConfigError(str(exc)) from None
     t0 = time.perf_counter()
     torch.manual_seed(st.seed)
     rng = np.random.default_rng(st.seed)

@@ -93,7 +93,7 @@ class TruthComparison:
     n_points: int
     n_false: int
 
-    def as_dict(self) -> dict:
+    def to_dict(self) -> dict:
         return {"truth_pct": self.truth_pct, "claimed_pct": self.claimed_pct, "coverage_pct": self.coverage_pct,
                 "false_inclusion_pct": self.false_inclusion_pct, "n_points": self.n_points, "n_false": self.n_false}
 
@@ -121,8 +121,3 @@ def compare_slice(region, truth: TruthMap) -> TruthComparison:
 def compare_box(region, X: np.ndarray, labels: np.ndarray) -> TruthComparison:
     """Region against oracle labels of `(m, n)` box samples `X`."""
     return compare_labels(contains_batched(region, X), labels)
-
-
-def label_points(oracle, X: np.ndarray, **kwargs) -> np.ndarray:
-    """`(m,)` int8 oracle labels of `(m, n)` states, through the Oracle contract `label(X).labels`."""
-    return np.asarray(oracle.label(np.asarray(X, dtype=np.float64), **kwargs).labels, dtype=np.int8)

@@ -8,7 +8,8 @@ from certroa.oracle.base import Oracle
 from certroa.oracle.field import BatchField
 from certroa.oracle.integrator import integrate
 from certroa.oracle.result import OracleResult
-from certroa.oracle.settings import OracleSettings
+from certroa.settings import OracleSettings
+from certroa.threads import single_threaded
 
 
 class SimulationOracle(Oracle):
@@ -17,7 +18,7 @@ class SimulationOracle(Oracle):
     Args:
         system: the `System`; its `[oracle]` case-file table, if any, gives default settings.
         settings: `OracleSettings` (None: the case table, else the paper preset); `t_max` None is resolved
-            by the decay-rate rule of `certroa.oracle.settings`.
+            by the decay-rate rule of `certroa.settings.oracle`.
         executor, n_jobs, chunk_size: see `Oracle`.  Each step has a fixed cost (one traced-graph call and
             the numpy bookkeeping), so big chunks pay.  Measured CPU time, Case II slice states: 8192 states
             in chunks of 512 / 2048 / 8192 take 6.7 / 2.5 / 1.5 s; 32768 states in 8192 / 32768 take 6.0 / 6.8 s.
@@ -32,8 +33,9 @@ class SimulationOracle(Oracle):
                  chunk_size: int = 8192):
         super().__init__(system.n, executor=executor, n_jobs=n_jobs, chunk_size=chunk_size)
         self.system_name = system.name
+        self._system = system  # the safe region's record must be for it (`Oracle.proof_system`); not pickled
         if settings is None:
-            self.settings = OracleSettings.for_system(system)
+            self.settings = OracleSettings.from_system(system)
         else:
             self.settings = settings.resolved(system)
         self.field = BatchField(system, backend=self.settings.backend)
@@ -43,4 +45,5 @@ class SimulationOracle(Oracle):
                 "system": self.system_name}
 
     def _label_chunk(self, X: np.ndarray, safe_region, n_traj: int) -> OracleResult:
-        return integrate(self.field, X, self.settings, safe_region=safe_region, n_traj=n_traj)
+        with single_threaded():  # many small batches; the caller's torch thread count is restored after
+            return integrate(self.field, X, self.settings, safe_region=safe_region, n_traj=n_traj)

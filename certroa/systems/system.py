@@ -6,7 +6,6 @@ f, its Jacobian Df and its second derivatives D2f are all replays of that one gr
 
 from __future__ import annotations
 
-from dataclasses import dataclass
 from functools import cached_property
 from typing import Any
 
@@ -14,57 +13,50 @@ import casadi as ca
 import numpy as np
 
 from certroa.errors import ModelError
+from certroa.settings import CaseSettings, EvaluationSettings
 from certroa.systems.tape import Tape
 
 
-@dataclass(frozen=True)
-class EvaluationSettings:
-    """Where a case is evaluated (paper Section IV; NOTES.md).
-
-    Attributes:
-        window: half-width w of every 2-D slice window `[-w, w]^2` and of the box `[-w, w]^n`.
-        samples: Monte-Carlo samples per slice window.
-        slices: coordinate pairs `(i, j)` (0-based) that make up the slice tables.
-    """
-
-    window: float = 0.8
-    samples: int = 100_000
-    slices: tuple[tuple[int, int], ...] = ()
-
-    @staticmethod
-    def slice_name(pair: tuple[int, int]) -> str:
-        return f"x{pair[0] + 1},x{pair[1] + 1}"
-
-
 class System:
-    """Autonomous system `x' = f(x)`, `x` in R^n, `f(0) = 0`, in SEP-shifted coordinates.
+    """Autonomous system `x' = f(x)`, `x` in R^n, in SEP-shifted coordinates.
+
+    The equilibrium is at the origin only up to round-off (`|f(0)| < 1e-9` is checked here, cheaply); proofs use
+    the proven enclosure `equilibrium_box` of the true zero x* instead of `f(0) = 0`.
 
     Args:
         x: `(n, 1)` CasADi SX symbol of the state.
         f: `(n, 1)` SX expression of the vector field.
         name: case name used in results files.
-        state_names: one label per coordinate (default `x1..xn`).
-        evaluation: the case's evaluation windows.
+        state_names: one label per coordinate (default `x1..xn`), e.g. `"Δδ1"` (figures write `x1 = Δδ1 (rad)`).
+        state_units: the unit of each coordinate (default none), e.g. `"rad"`, `"rad/s"`.
+        evaluation: the case's evaluation windows (default: `settings.evaluation`).
         meta: model description (kind, parameters, SEP in original angles...) for `certroa info`.
-        settings: per-stage settings tables from the case file (`oracle`, `neural`, ...), validated
-            by the stage that reads them.
+        settings: every stage's built settings (`CaseSettings`, from the case file's tables; default: the
+            defaults); `settings.evaluation` is the same object as `evaluation`.
     """
 
     def __init__(self, x: ca.SX, f: ca.SX, name: str, state_names: list[str] | None = None,
                  evaluation: EvaluationSettings | None = None, meta: dict[str, Any] | None = None,
-                 settings: dict[str, dict] | None = None, check_equilibrium: bool = True):
+                 settings: CaseSettings | None = None, check_equilibrium: bool = True,
+                 state_units: list[str] | None = None):
         if f.shape != (x.numel(), 1):
             raise ModelError(f"vector field has shape {f.shape}, expected ({x.numel()}, 1)")
         self.x_sym, self.f_expr = x, f
         self.name = name
         self.n = int(x.numel())
-        self.state_names = state_names or [f"x{i + 1}" for i in range(self.n)]
+        self.state_names = list(state_names or [f"x{i + 1}" for i in range(self.n)])
+        self.state_units = list(state_units or [""] * self.n)
+        if len(self.state_names) != self.n or len(self.state_units) != self.n:
+            raise ModelError(f"{name}: give one state name and one unit per state ({self.n})")
+        settings = settings or CaseSettings()
         n_slices = tuple((i, j) for i in range(self.n) for j in range(i + 1, self.n))
-        self.evaluation = evaluation or EvaluationSettings(slices=n_slices)
+        self.evaluation = evaluation or settings.evaluation
         if not self.evaluation.slices:
             self.evaluation = EvaluationSettings(self.evaluation.window, self.evaluation.samples, n_slices)
         self.meta = dict(meta or {})
-        self.settings = dict(settings or {})
+        self.settings = settings.replace(evaluation=self.evaluation)
+        #: the case file this system was read from: `{"path", "sha256", "text"}` (set by `load_case`), or None
+        self.case_source: dict | None = None
         if check_equilibrium:
             self._check_sep()
 
@@ -137,12 +129,46 @@ class System:
     # -- linearisation -----------------------------------------------------------------------
     @cached_property
     def A(self) -> np.ndarray:
-        """Jacobian at the SEP, `(n, n)`."""
+        """Float64 Jacobian at the origin, `(n, n)`: round-off included, so rigorous bounds that use it as the
+        linear part enclose `Df - A` (`systems.bounds.offset_norm`) instead of assuming `A = Df(0)` exactly."""
         return self.jacobian(np.zeros((1, self.n)))[0]
 
     @cached_property
     def eigenvalues(self) -> np.ndarray:
         return np.linalg.eigvals(self.A)
+
+    @cached_property
+    def fingerprint(self) -> str:
+        """sha256 hex of the graph of f (constants exact) and the model parameters (`systems.fingerprint`)."""
+        from certroa.systems.fingerprint import system_fingerprint
+
+        return system_fingerprint(self)
+
+    def identity(self) -> dict:
+        """What results and region files record about this system: `{"fingerprint", "name", "n", "case"}`, `case`
+        the case file's `{"path", "sha256", "text"}` (None for a system built in code)."""
+        return {"fingerprint": self.fingerprint, "name": self.name, "n": self.n,
+                "case": None if self.case_source is None else dict(self.case_source)}
+
+    # -- the proven equilibrium ----------------------------------------------------------------
+    @cached_property
+    def _equilibrium(self):
+        from certroa.systems.equilibrium import enclose_equilibrium
+
+        return enclose_equilibrium(self)
+
+    @property
+    def equilibrium_box(self) -> tuple[np.ndarray, np.ndarray]:
+        """`(lo, hi)` `(n,)` each: a box around the origin proven to hold exactly one zero x* of f (interval
+        Krawczyk test, `systems.equilibrium`), computed on first use.  Raises ModelError when there is none
+        within 1e-6 of the origin (the cheap `|f(0)| < 1e-9` check at construction does not prove one)."""
+        e = self._equilibrium
+        return e.lo.copy(), e.hi.copy()
+
+    @property
+    def equilibrium_radius(self) -> float:
+        """Upper bound of `||x*||_2` over `equilibrium_box` (ModelError when no equilibrium is proven)."""
+        return self._equilibrium.radius
 
     @property
     def slowest_decay_rate(self) -> float:

@@ -26,6 +26,7 @@ def numpy_ops() -> dict[int, Callable]:
         ca.OP_LOG: np.log, ca.OP_SQRT: np.sqrt, ca.OP_TANH: np.tanh, ca.OP_ATAN: np.arctan,
         ca.OP_FABS: np.abs, ca.OP_POW: np.power, ca.OP_CONSTPOW: np.power,
         ca.OP_SIGN: np.sign,  # the derivative of fabs
+        ca.OP_INV: np.reciprocal,  # CasADi's 1/x
     }
 
 
@@ -36,16 +37,17 @@ def torch_ops() -> dict[int, Callable]:
         ca.OP_SIN: torch.sin, ca.OP_COS: torch.cos, ca.OP_TAN: torch.tan, ca.OP_EXP: torch.exp,
         ca.OP_LOG: torch.log, ca.OP_SQRT: torch.sqrt, ca.OP_TANH: torch.tanh, ca.OP_ATAN: torch.atan,
         ca.OP_FABS: torch.abs, ca.OP_POW: torch.pow, ca.OP_CONSTPOW: torch.pow,
-        ca.OP_SIGN: torch.sign,
+        ca.OP_SIGN: torch.sign, ca.OP_INV: torch.reciprocal,
     }
 
 
 def interval_ops() -> dict[int, Callable]:
     return {
-        ca.OP_SIN: Interval.sin, ca.OP_COS: Interval.cos, ca.OP_EXP: Interval.exp, ca.OP_LOG: Interval.log,
+        ca.OP_SIN: Interval.sin, ca.OP_COS: Interval.cos, ca.OP_TAN: Interval.tan, ca.OP_EXP: Interval.exp,
+        ca.OP_LOG: Interval.log,
         ca.OP_SQRT: Interval.sqrt, ca.OP_TANH: Interval.tanh, ca.OP_ATAN: Interval.atan,
         ca.OP_FABS: Interval.fabs, ca.OP_POW: Interval.pow, ca.OP_CONSTPOW: Interval.pow,
-        ca.OP_SIGN: Interval.sign,
+        ca.OP_SIGN: Interval.sign, ca.OP_INV: Interval.reciprocal,
     }
 
 
@@ -60,6 +62,14 @@ _UNARY_GENERIC = {
     ca.OP_TWICE: lambda a: a + a,
     ca.OP_ASSIGN: lambda a: a,
 }
+
+
+#: operation codes -> stable names (the instruction lists certroa exports, `certroa.export`)
+OP_NAMES = {ca.OP_INPUT: "input", ca.OP_OUTPUT: "output", ca.OP_CONST: "const", ca.OP_ADD: "add", ca.OP_SUB: "sub",
+            ca.OP_MUL: "mul", ca.OP_DIV: "div", ca.OP_POW: "pow", ca.OP_CONSTPOW: "constpow", ca.OP_NEG: "neg",
+            ca.OP_TWICE: "twice", ca.OP_ASSIGN: "assign", ca.OP_SQ: "sq", ca.OP_SIN: "sin", ca.OP_COS: "cos",
+            ca.OP_TAN: "tan", ca.OP_EXP: "exp", ca.OP_LOG: "log", ca.OP_SQRT: "sqrt", ca.OP_TANH: "tanh",
+            ca.OP_ATAN: "atan", ca.OP_FABS: "fabs", ca.OP_SIGN: "sign", ca.OP_INV: "inv"}
 
 
 class Tape:
@@ -114,6 +124,11 @@ class Tape:
             else:
                 w[outp[0]] = ops[op](w[inp[0]])
         return out
+
+    def instructions(self) -> list:
+        """The instruction list with operation names: `[[op, inputs, outputs, constant or None], ...]`."""
+        return [[OP_NAMES[op], [int(i) for i in inp], [int(o) for o in outp], float(c) if op == ca.OP_CONST else None]
+                for op, inp, outp, c in self.code]
 
     # -- backends --------------------------------------------------------------------------------
     def numpy(self, X: np.ndarray) -> np.ndarray:

@@ -16,7 +16,9 @@ for every x of the box (rigorous, float round-off included).  Operations, `s_u =
 * smooth scalar phi(u) (tanh, sech^2): phi(c) + phi'(c) g . d, remainder |phi'(c)| e + sup|phi''| rho^2 / 2,
   `rho = s_u + e_u`, sup over the range `[c - rho, c + rho]` (Taylor with Lagrange remainder);
 * the field: `f(z) + Df(z) d` with remainder `|D2f|_box w w / 2` (intervals of the CasADi graph) or, when f is not
-  twice differentiable, `|Df_box - Df(z)| w` (mean value with the Clarke Jacobian).
+  twice differentiable, `|Df_box - Df(z)| w` (mean value with the Clarke Jacobian).  Every term is enclosed per
+  cell around its own centre z, so nothing here assumes f(0) = 0 (the equilibrium enters only through the
+  exclusion set, built around `System.equilibrium_box`).
 
 Through the network `a_k = tanh(z_k)`, `J_k = sech^2(z_k) (W_k J_{k-1})` (the Jacobian, each entry an affine form),
 then `r = phi - phi(0)`, `V = |r|^2 + eps |x|^2`, `grad V = 2 J^T r + 2 eps x`, `Vdot = grad V . f`, and
@@ -36,7 +38,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from certroa.certificates.neural.bounds import _tanh_dd, forward, multiplier_candidates
+from certroa.certificates.neural.bounds import forward, multiplier_candidates, tanh_dd
 from certroa.certificates.neural.network import NetworkArrays
 from certroa.systems.interval import Interval
 
@@ -161,9 +163,9 @@ def _range(u: Aff, w: np.ndarray) -> Interval:
 
 
 def tanh(u: Aff, w: np.ndarray) -> Aff:
-    """tanh(u): phi' = 1 - t^2, |phi''| = |tanh''| bounded on the range (`bounds._tanh_dd`)."""
+    """tanh(u): phi' = 1 - t^2, |phi''| = |tanh''| bounded on the range (`bounds.tanh_dd`)."""
     t = np.tanh(u.c)
-    curv = _tanh_dd(_range(u, w).tanh()).mag
+    curv = tanh_dd(_range(u, w).tanh()).mag
     return _apply(u, w, t, 1.0 - t * t, curv)
 
 
