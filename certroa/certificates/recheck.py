@@ -14,6 +14,7 @@ proves it again, child first, with the numbers the claim records:
 * sep_taylor: the Taylor bound is recomputed for the region's P at the recorded radius (`taylor_margin`,
   `radius_bound`, `inscribed_level`): the radius must be within r* and the region's level within the inscribed one.
 * union: every member; linear_image: the source set, then the pushed ellipsoid recomputed exactly.
+* flow: the core K, then every box re-integrated round by round (`certificates/flow/recheck.py`).
 
 Status: verified when every step is re-proven; refuted when the verifier finds a counterexample or the record does
 not hold for this set; inconclusive otherwise (budget, another kind without a recheck - `register_recheck` adds
@@ -134,3 +135,4 @@ def same(a, b) -> bool:
 
 # the built-in kinds' rechecks (each registers itself); imported last: they use the names above
 from certroa.certificates import recheck_kinds  # noqa: E402, F401
+from certroa.certificates.flow import recheck as _flow_recheck  # noqa: E402, F401

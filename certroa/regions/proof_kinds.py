@@ -16,7 +16,11 @@
     linear_image            a proven set of the x-system mapped to y (`x = T y`, `quadratic/coordinates.py`):
                             claim T, T_inv, source {type, subject, state}, source_system; child: the source's
                             record, about the rebuilt source, for `source_system`.
-    flow                    claim keys and validator registered by the flow certificate (default until then).
+    flow                    boxes proven by validated integration into a core K (`certificates/flow/record.py`):
+                            claim step, order, degree, settings, core {type, subject}, targets, chain_target,
+                            n_boxes; one child: K's record, about the region's core.  The region is a
+                            `flow_certified` with as many boxes; box targets index the targets; a box that entered
+                            the chain (boxes of earlier rounds) has depth >= 1; corners finite with lo <= hi.
 """
 
 from __future__ import annotations
@@ -143,10 +147,38 @@ def linear_image(record, region, fingerprint) -> None:
         raise Refused("a linear_image record proves an ellipsoid")
 
 
+def flow(record, region, fingerprint) -> None:
+    claim, kids = record.claim, record.children
+    if len(kids) != 1 or kids[0].subject != claim["core"]["subject"]:
+        raise Refused("a flow record needs the record of its core K (one child, about the core)")
+    if claim["degree"] not in (1, 2) or not 1 <= claim["order"] <= 8 or claim["degree"] > claim["order"]:
+        raise Refused(f"a flow record states order 1..8 and degree 1 or 2 <= order, got {claim['order']!r}, "
+                      f"{claim['degree']!r}")
+    core = None
+    if region is not None:
+        core = getattr(region, "core", None)
+        if region.type_name != "flow_certified" or core is None:
+            raise Refused(f"a flow record proves a flow_certified region; {region.name!r} is a {region.type_name}")
+    check_record(kids[0], core, fingerprint)
+    if region is None:
+        return
+    b = region.boxes
+    if b["lo"].shape[0] != claim["n_boxes"]:
+        raise Refused(f"the record proves {claim['n_boxes']} boxes, the region has {b['lo'].shape[0]}")
+    target, chain = np.asarray(b["target"]), claim["chain_target"]
+    if target.size and (target.min() < 0 or target.max() >= len(claim["targets"])):
+        raise Refused("a box names a target the record does not list")
+    if chain is not None and np.any(np.asarray(b["depth"])[target == chain] < 1):
+        raise Refused("a box of the first round cannot have entered boxes of an earlier round")
+    if not (np.all(np.isfinite(b["lo"])) and np.all(np.isfinite(b["hi"])) and np.all(b["lo"] <= b["hi"])):
+        raise Refused("box corners must be finite with lo <= hi")
+
+
 _VERIFIER_KEYS = {"candidate", "level", "domain", "exclusion", "strategy", "coordinates"}
 register_kind("verifier", _VERIFIER_KEYS, verifier)
 register_kind("expression", _VERIFIER_KEYS | {"formula"}, verifier)
 register_kind("sep_taylor", {"level", "radius", "equilibrium_box", "B2"}, sep_taylor)
 register_kind("union", (), union)
 register_kind("linear_image", {"T", "T_inv", "source", "source_system"}, linear_image)
-register_kind("flow")
+register_kind("flow", {"step", "order", "degree", "settings", "core", "targets", "chain_target", "n_boxes"},
+              flow)

@@ -10,6 +10,7 @@ from certroa.settings.certificate import MAX_CELLS, CertificateSettings, Verifie
 from certroa.settings.evaluation import EvaluationSettings
 from certroa.settings.expansion import ExpansionSettings
 from certroa.settings.expression import ExpressionSettings
+from certroa.settings.flow import FlowSettings
 from certroa.settings.neural import NeuralSettings
 from certroa.settings.oracle import OracleSettings
 from certroa.settings.paper import PaperSettings
@@ -17,5 +18,6 @@ from certroa.settings.pipeline import METHODS, PipelineSettings
 from certroa.settings.sos import SOSSettings
 
 __all__ = ["Settings", "ranged", "CaseSettings", "CertificateSettings", "VerifierSettings", "MAX_CELLS",
-           "EvaluationSettings", "ExpansionSettings", "ExpressionSettings", "SOSSettings", "NeuralSettings",
+           "EvaluationSettings", "ExpansionSettings", "ExpressionSettings", "FlowSettings", "SOSSettings",
+           "NeuralSettings",
            "OracleSettings", "PaperSettings", "PipelineSettings", "METHODS"]

@@ -14,6 +14,7 @@ from certroa.settings.certificate import CertificateSettings
 from certroa.settings.evaluation import EvaluationSettings
 from certroa.settings.expansion import ExpansionSettings
 from certroa.settings.expression import ExpressionSettings
+from certroa.settings.flow import FlowSettings
 from certroa.settings.neural import NeuralSettings
 from certroa.settings.oracle import OracleSettings
 from certroa.settings.paper import PaperSettings
@@ -32,6 +33,7 @@ class CaseSettings:
     expansion: ExpansionSettings = field(default_factory=ExpansionSettings)
     sos: SOSSettings = field(default_factory=SOSSettings)
     expression: ExpressionSettings = field(default_factory=ExpressionSettings)
+    flow: FlowSettings = field(default_factory=FlowSettings)
     pipeline: PipelineSettings = field(default_factory=PipelineSettings)
     paper: PaperSettings = field(default_factory=PaperSettings)
 

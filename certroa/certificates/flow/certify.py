@@ -20,12 +20,13 @@ import numpy as np
 from certroa.certificates.flow import cells as cl
 from certroa.certificates.flow.integrate import REASONS, integrate
 from certroa.certificates.flow.probe import Probe
+from certroa.certificates.flow.record import flow_record
 from certroa.certificates.flow.region import FlowCertified
-from certroa.certificates.flow.settings import FlowSettings
 from certroa.certificates.flow.step import TaylorStep
 from certroa.certificates.flow.step2 import make_step
 from certroa.certificates.flow.targets import BoxTarget, TargetSet, require_verified, targets_of
 from certroa.errors import ConfigError
+from certroa.settings.flow import FlowSettings
 
 
 def _slices(system, slices) -> list[tuple[int, int]]:
@@ -90,7 +91,7 @@ def certify_flow(system, K, settings: FlowSettings | None = None, *, slices="all
         system: the `System`.
         K: a verified region (`require_verified`): the SEP ellipsoid, a quadratic / neural certificate, a union,
             or an earlier `FlowCertified`.
-        settings: `FlowSettings` (default `FlowSettings.for_system`: dimension-aware, the case file's `[flow]`
+        settings: `FlowSettings` (default `FlowSettings.from_system`: dimension-aware, the case file's `[flow]`
             table on top); None fields are resolved per system (`FlowSettings.resolve`).
         slices: "all" (the case's evaluation slices), None, or a list of 0-based coordinate pairs: a quadtree on
             each plane, boxes of half-width `off_plane` in the other coordinates.
@@ -102,11 +103,12 @@ def certify_flow(system, K, settings: FlowSettings | None = None, *, slices="all
             a mutated one.
 
     Returns:
-        `FlowCertified` of kind `verified`: K united with the proven boxes, with evidence.
+        `FlowCertified` of kind `verified`: K united with the proven boxes, with evidence and the `flow` proof
+        record (`record.py`; its child is K's record).
     """
     require_verified(K, system)
     if settings is None:
-        settings = FlowSettings.for_system(system)
+        settings = FlowSettings.from_system(system)
     settings = settings.resolve(system)
     n = system.n
     w = settings.window
@@ -183,7 +185,8 @@ def certify_flow(system, K, settings: FlowSettings | None = None, *, slices="all
             failed = np.ones(pending.m, bool)
             failed[todo[ok]] = False
             stretch = pending.hi - pending.lo                      # cells not integrated: their own edges
-            stretch[todo] = res["stretch"]
+            if todo.size:
+                stretch[todo] = res["stretch"]
             kids, owner = _split(pending, failed, stretch, max_depth, settings.split_rule)
             ktime = probe(kids)
             kreach = np.isfinite(ktime)
@@ -204,4 +207,6 @@ def certify_flow(system, K, settings: FlowSettings | None = None, *, slices="all
                 "points": 0 if points is None else int(np.asarray(points).shape[0]), "box": bool(box),
                 "stats": stats, "history": history, "families": list(cl.FAMILIES),
                 "step": type(step).__name__, "tape_backend": getattr(step.tapes, "backend", None)}
-    return FlowCertified(K, boxes, name=name, evidence=evidence)
+    bare = FlowCertified(K, boxes, name=name, evidence=evidence)
+    rec = flow_record(system, bare, K, settings, step, len(core), stats)
+    return FlowCertified(K, boxes, name, "verified", "verified", evidence, rec)

@@ -26,10 +26,10 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from certroa.certificates.flow.lohner import LohnerSet
-from certroa.certificates.flow.settings import FlowSettings
 from certroa.certificates.flow.step import TaylorStep
 from certroa.certificates.flow.targets import TargetSet
 from certroa.errors import ConfigError
+from certroa.settings.flow import FlowSettings
 from certroa.systems.interval import Interval
 
 REASONS = ("active", "entered", "width", "domain", "stalled", "steps", "time")

@@ -21,7 +21,7 @@ class Probe:
 
     def __init__(self, system, K, t_max: float, domain: float):
         from certroa.oracle import SimulationOracle
-        from certroa.oracle.settings import OracleSettings
+        from certroa.settings import OracleSettings
 
         self.K, self.t_max = K, float(t_max)
         s = OracleSettings(rho_max=float(domain), eps_s=min(0.05, 0.5 * float(domain)), t_max=self.t_max,

@@ -4,7 +4,11 @@ One membership rule everywhere, on a slice plane or off it: `x` is in the region
 proven box (`BoxIndex`).  Slice boxes have an off-plane half-width > 0, so every proven box has volume in R^n.
 Per-box evidence is kept as arrays (saved in the `.npz`): `lo`, `hi` `(P, n)`, `t_entry` (s), `width` (largest
 edge of the final enclosure's hull), `target` (index into `evidence["targets"]`), `family` (0 slice, 1 point,
-2 window box), `depth`.
+2 window box), `depth` (= the round it was proven in: a box that entered earlier proven boxes, `target` = the
+chain index, entered boxes of smaller depth only).
+
+Kind `verified` only with the `flow` proof record `certify_flow` makes (`record.py`; its child is K's record);
+a set built by hand, or loaded without a record, is of kind `reference` like every other region.
 """
 
 from __future__ import annotations
@@ -19,7 +23,7 @@ BOX_FIELDS = ("lo", "hi", "t_entry", "width", "target", "family", "depth")
 
 @register
 class FlowCertified(Region):
-    """`K ∪ (proven boxes)`; kind `verified` (only `certify_flow` builds one from proven boxes).
+    """`K ∪ (proven boxes)`; kind `verified` only with the record `certify_flow` makes (module docstring).
 
     Args:
         core: the verified region K the boxes flow into.
@@ -28,9 +32,9 @@ class FlowCertified(Region):
 
     type_name = "flow_certified"
 
-    def __init__(self, core: Region, boxes: dict, name: str = "flow", kind: str = "verified",
-                 status: str = "verified", evidence: dict | None = None):
-        super().__init__(core.n, name, kind, status, evidence)
+    def __init__(self, core: Region, boxes: dict, name: str = "flow", kind: str = "reference",
+                 status: str = "inconclusive", evidence: dict | None = None, proof=None):
+        super().__init__(core.n, name, kind, status, evidence, proof)
         self.core = core
         n = core.n
         self.boxes = {k: np.asarray(boxes[k]) for k in BOX_FIELDS}

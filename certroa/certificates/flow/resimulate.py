@@ -35,9 +35,9 @@ def resimulate(system, X, K, horizon: float | None = None, rho_max: float = 5.0,
                rtol: float = 1e-12, atol: float = 1e-14) -> Resimulation:
     """High-precision re-simulation of the states X `(m, n)` (module docstring)."""
     if horizon is None:
-        from certroa.oracle.settings import OracleSettings
+        from certroa.settings import OracleSettings
 
-        horizon = 10.0 * float(OracleSettings.for_system(system).t_max)
+        horizon = 10.0 * float(OracleSettings.from_system(system).t_max)
     X = np.atleast_2d(np.asarray(X, float))
     m = X.shape[0]
     verdict = np.full(m, "undecided", dtype=object)

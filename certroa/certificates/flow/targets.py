@@ -1,9 +1,9 @@
 """Targets K of the flow certificate: proven sets in the ROA, and the rigorous test "the enclosure lies in K".
 
-Only regions the verifier produced count: every trust decision goes through `require_verified` (today: kind and
-status `verified`, matching dimension, recursively for unions; after the proof record of issue #14 lands, the
-record's check).  Entry tests, each in the coordinates the proof of K was made in (all of certroa's verified
-regions are stated in the system's own SEP-shifted coordinates):
+Only regions a certroa prover produced count: every trust decision goes through `require_verified`, which is
+`certroa.regions.trust.require_verified` (the proof record of the set and system, never the label alone).  Entry
+tests, each in the coordinates the proof of K was made in (all of certroa's verified regions are stated in the
+system's own SEP-shifted coordinates):
 
 * ellipsoid `{(x - z)^T P (x - z) <= c}` (`QuadraticSublevel`, `Ball`): with the float Cholesky factor R of P and
   `eps >= ||P - R^T R||_2` (enclosed), `(x - z)^T P (x - z) <= |R (x - z)|^2 + eps |x - z|^2`, and
@@ -21,25 +21,16 @@ import numpy as np
 from certroa.certificates.flow import rigorous as rg
 from certroa.certificates.flow.box_index import BoxIndex
 from certroa.certificates.flow.lohner import LohnerSet
-from certroa.errors import ConfigError, VerificationError
+from certroa.errors import ConfigError
 from certroa.regions import Ball, Box, QuadraticSublevel, Region, Union
+from certroa.regions.trust import require_verified as trusted
 from certroa.systems.interval import Interval, _up
 
 
 def require_verified(region: Region, system) -> Region:
-    """`region` if it may serve as a target K for `system`, else `VerificationError`.
-
-    The one place that decides trust (the lead swaps its body for the proof-record check of issue #14)."""
-    if not isinstance(region, Region):
-        raise ConfigError(f"a flow target must be a certroa Region, got {type(region).__name__}")
-    if region.kind != "verified" or region.status != "verified":
-        raise VerificationError(f"region {region.name!r} is {region.kind}/{region.status}: only regions a verifier "
-                                "proved (kind and status 'verified') can be flow targets")
-    if region.n != system.n:
-        raise ConfigError(f"region {region.name!r} lives in R^{region.n}, the system in R^{system.n}")
-    for member in getattr(region, "members", ()):
-        require_verified(member, system)
-    return region
+    """`region` if it may serve as a target K for `system`, else `VerificationError`: the proof-record check of
+    `certroa.regions.trust` (kind verified, a record of this very set and system, every child accepted)."""
+    return trusted(region, system, role="flow target K")
 
 
 class EllipsoidTarget:

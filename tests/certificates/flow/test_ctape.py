@@ -8,6 +8,7 @@ from fractions import Fraction
 import casadi as ca
 import numpy as np
 import pytest
+from proven import proven
 
 import certroa
 from certroa.certificates.flow import FlowSettings, TargetSet, TaylorStep, TaylorTapes, ctape, integrate, targets_of
@@ -168,7 +169,7 @@ def test_compile_once_into_the_cache(monkeypatch, tmp_path):
 def test_integration_backends_agree():
     """A validated flow of Case I boxes with either backend: the same stops, hulls equal to 1e-12."""
     system = certroa.load_case("case1")
-    K = certroa.load_region("tests/data/neural_case1_R1.npz")
+    K = proven("case1", "neural_case1_R1")
     c = np.random.default_rng(4).uniform(-0.8, 0.8, (16, 2))
     s = FlowSettings(t_max=10.0).resolve(system)
     outs = [integrate(TaylorStep(TaylorTapes(system, 4, b)), TargetSet(targets_of(K, system)), c - 0.01, c + 0.01,

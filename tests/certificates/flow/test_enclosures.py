@@ -24,7 +24,7 @@ from certroa.certificates.flow import (
     make_step,
     targets_of,
 )
-from certroa.regions import Ball
+from certroa.certificates.flow.targets import EllipsoidTarget
 from certroa.systems import generic
 
 
@@ -100,12 +100,13 @@ def test_order_one_for_lipschitz_field():
     with pytest.raises(certroa.errors.ModelError, match="order=1"):
         TaylorTapes(system, 3)
     # V = |x|^2: Vdot = -2|x|^2 + 0.6 x1|x2| - 0.4 x2|x1| <= -|x|^2, so every ball around 0 is in the ROA
-    K = Ball(0.2, 2, kind="verified", status="verified", name="ball")
+    # (proven by hand above, not by a certroa prover: the entry test is used directly, without the trust check)
+    K = TargetSet([EllipsoidTarget(np.eye(2), 0.2**2, name="ball")])
     # order 1 has no linear part (S = I): the enclosure translates but never contracts, so only boxes that the
     # flow carries into K before their enclosure outgrows it are proven
     settings = FlowSettings(order=1, h0=0.01, h_max=0.02, t_max=2.0).resolve(system)
     lo, hi = np.array([[0.17, 0.05], [0.5, -0.3]]), np.array([[0.19, 0.07], [0.52, -0.28]])
-    out = integrate(TaylorStep(TaylorTapes(system, 1)), TargetSet(targets_of(K, system)), lo, hi, settings,
+    out = integrate(TaylorStep(TaylorTapes(system, 1)), K, lo, hi, settings,
                     trace=True)
     pts, owner = sample_points(lo, hi, 20, np.random.default_rng(0))
     assert check_trace(system, lo, hi, out, pts, owner)["end_checks"] > 100

@@ -3,6 +3,7 @@ bound without vertices, the neural set's domain box), one time per box, per-box 
 
 import numpy as np
 import pytest
+from proven import proven
 
 import certroa
 from certroa.certificates.flow import FlowSettings, LohnerSet, TargetSet, TaylorStep, TaylorTapes, integrate
@@ -75,12 +76,11 @@ def test_ellipsoid_bound_is_rigorous_and_tight():
 def test_neural_entry_needs_the_domain_box():
     """`{x in D : V <= c}`: a set with V <= c but outside D is not inside K."""
     system = certroa.load_case("case1")
-    K = certroa.load_region("tests/data/neural_case1_R1.npz")
+    K = proven("case1", "neural_case1_R1")
     tgt = NeuralTarget(K)
     inside = LohnerSet.from_boxes(np.array([[0.0, 0.0]]), np.array([[0.02, 0.02]]))
     assert tgt.inside(inside, inside.hull())[0]
-    shrunk = certroa.certificates.neural.region.NeuralSublevel(K.net, K.c, K.lo, np.array([0.01, 1.0]),
-                                                                kind="verified", status="verified")
+    shrunk = certroa.certificates.neural.region.NeuralSublevel(K.net, K.c, K.lo, np.array([0.01, 1.0]))
     assert not NeuralTarget(shrunk).inside(inside, inside.hull())[0]
     assert len(targets_of(K, system)) == 1
 
@@ -89,7 +89,7 @@ def test_one_time_per_box():
     """Each box has ONE entry time: the two halves of a box enter K at different times (each is a separately
     proven sub-box), while the whole box, whose enclosure never lies in K at one common time, is not proven."""
     system = certroa.load_case("case1")
-    K = certroa.load_region("tests/data/neural_case1_R1.npz")
+    K = proven("case1", "neural_case1_R1")
     step = TaylorStep(TaylorTapes(system, 4))
     T = TargetSet(targets_of(K, system))
     lo = np.array([[0.5, -0.62], [0.6, -0.62], [0.5, -0.62]])
@@ -102,7 +102,7 @@ def test_one_time_per_box():
 
 def test_per_box_results_do_not_depend_on_the_batch():
     system = certroa.load_case("case1")
-    K = certroa.load_region("tests/data/neural_case1_R1.npz")
+    K = proven("case1", "neural_case1_R1")
     step = TaylorStep(TaylorTapes(system, 4))
     T = TargetSet(targets_of(K, system))
     s = FlowSettings(t_max=10.0).resolve(system)
@@ -117,7 +117,7 @@ def test_per_box_results_do_not_depend_on_the_batch():
 
 def test_resimulate_reports_outcomes():
     system = certroa.load_case("case1")
-    K = certroa.load_region("tests/data/neural_case1_R1.npz")
+    K = proven("case1", "neural_case1_R1")
     res = resimulate(system, np.array([[0.3, 0.2], [0.95, 0.95]]), K, horizon=200.0)
     assert list(res.verdict) == ["stable", "unstable"]
     assert res.entered_K[0] and res.summary()["states"] == 2

@@ -3,6 +3,7 @@ across chunking, chaining, and agreement with the oracle (no proven box contains
 
 import numpy as np
 import pytest
+from proven import proven
 
 import certroa
 from certroa.certificates.flow import FlowCertified, FlowSettings, certify_flow
@@ -20,7 +21,7 @@ def case1():
 
 @pytest.fixture(scope="module")
 def neural_k():
-    return certroa.load_region("tests/data/neural_case1_R1.npz")
+    return proven("case1", "neural_case1_R1")
 
 
 @pytest.fixture(scope="module")
@@ -49,8 +50,8 @@ def test_one_contains_rule_on_and_off_plane(region):
 
 def test_off_plane_width_gives_volume():
     system = certroa.load_case("case2")
-    K = certroa.load_region("tests/data/neural_case2.npz")
-    s = FlowSettings(window=0.1, grid=2, max_depth=0, off_plane=2e-3, t_max=5.0, max_boxes=4)
+    K = proven("case2")
+    s = FlowSettings(window=0.1, grid=2, max_depth=1, off_plane=2e-3, max_boxes=20, width_limit=0.5)
     R = certify_flow(system, K, s, slices=[(0, 2)], progress=False)
     lo, hi = R.boxes["lo"], R.boxes["hi"]
     assert R.n_boxes > 0 and np.all(hi - lo > 0)          # every proven box has volume in R^4
@@ -80,7 +81,7 @@ def test_result_independent_of_chunking_and_executor(case1, neural_k, region):
 
 def test_only_verified_targets(case1):
     fake = QuadraticSublevel(np.eye(2), 0.5, kind="reference", status="inconclusive")
-    with pytest.raises(VerificationError, match="only regions a verifier"):
+    with pytest.raises(VerificationError, match="not a proven"):
         certify_flow(case1, fake, SETTINGS, progress=False)
 
 

@@ -1,0 +1,134 @@
+"""`FlowSettings` (the `[flow]` table): every number that changes what the flow certifier proves.
+
+Budgets are counts (boxes, steps, rounds) and simulated seconds, never wall-clock seconds, so a certificate does
+not depend on the machine.  Fields left None are resolved per system by `FlowSettings.resolve` (scale-free, no
+case is special): the horizon from the oracle's rule, the width and domain limits from the evaluation window,
+and the subdivision budget (`max_depth`, `max_boxes`) from the state dimension n (`DEFAULTS_BY_DIMENSION`).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, replace
+from typing import ClassVar, Literal
+
+from certroa.settings.base import Settings, ranged
+
+# per state dimension n (the largest key <= n applies): the slice quadtree depth and the total box budget, sized
+# for about 2 / 5 / 10 CPU minutes at n = 2 / 4 / 6 (benchmarks/results/flow.md); the cost of a box-step grows
+# with n (about 15 / 30 / 55 us at n = 2 / 4 / 6 here) and so does the flow time
+DEFAULTS_BY_DIMENSION = {
+    1: {"max_depth": 7, "max_boxes": 60_000},
+    3: {"max_depth": 6, "max_boxes": 80_000},
+    5: {"max_depth": 5, "max_boxes": 150_000},
+}
+WIDTH_PER_WINDOW = 0.625    # width_limit = 0.5 for a window of 0.8
+DOMAIN_PER_WINDOW = 6.25    # domain = 5.0 there (the oracle's default divergence radius)
+
+
+@dataclass(frozen=True)
+class FlowSettings(Settings):
+    """Settings of the validated integrator and of the subdivision.
+
+    Integrator (one validated Taylor step, `certificates/flow/step.py`, `step2.py`):
+        order: Taylor order p (1 for fields that are only Lipschitz; 2-6 otherwise).
+        degree: degree of the set's dependence on the initial state that is carried exactly: 2 (the
+            second-order step `step2.py`; needs order >= 2) or 1 (the first-order doubleton `step.py`); None
+            (default) resolves to 2 for order >= 2 and 1 for order 1 (the resolved value is stored).
+        h0: first step size tried (s); h_max, h_min: step-size limits (a box whose a-priori enclosure fails
+            below h_min stops with reason `stalled`).
+        rel_tol, abs_tol: target radius of the Taylor remainder per step, `rel_tol * width + abs_tol`
+            (width = largest edge of the enclosure's box hull); steps adapt to it, per box.
+        apriori_iters: Picard iterations tried before the step is halved; apriori_inflate: relative
+            inflation of the first guess of the a-priori box.
+        backend: interval evaluation of the Taylor tapes: "auto" (compiled C when a compiler works, else
+            numpy), "c" or "numpy" (`ctape.py`; the same rules, enclosures equal up to a few ulps).
+    Stops (per box; None: resolved per system by `resolve`):
+        t_max: simulated seconds (None: the oracle's horizon, `OracleSettings.from_system`, set by the slowest
+            decay rate); max_steps: steps per box; width_limit: largest edge of the enclosure's box hull (None:
+            `WIDTH_PER_WINDOW * window`); domain: the enclosure must stay in `[-domain, domain]^n` (None:
+            `DOMAIN_PER_WINDOW * window`).
+    Subdivision (`certificates/flow/certify.py`):
+        window: half-width of the slice windows and of the window box (None: the case's evaluation window).
+        grid: initial cells per axis of each slice plane (and of the window box); max_depth: halvings of each
+            axis below that (None: by dimension, `DEFAULTS_BY_DIMENSION`); split_rule: how a failed cell is
+            split: "all" (every splittable axis at once, a quadtree on a plane, a 2^n-tree on the window box)
+            or "stretch" (bisect the splittable axis whose image under the flow's linear part was longest: a
+            k-d tree, two children; it pays on window boxes in high n, where "all" makes 2^n children);
+            off_plane: half-width of slice boxes in the other coordinates (> 0: proven sets have volume in n-D).
+        point_width, point_depth: half-width of the first box around a requested point, and how many halvings
+            are tried after it fails.
+        box_grid, box_depth: initial cells per axis and levels of the 2^n-tree on the window box.
+        max_boxes: boxes integrated in all, over every round (None: by dimension); chunk: boxes per integrator
+            call (results do not depend on it).
+        chain: use boxes proven in earlier rounds as targets.
+        probe: skip cells whose centre's float trajectory (`probe.py`) does not reach K within t_max (steers
+            work only; False integrates every cell).
+    """
+
+    table: ClassVar[str] = "flow"
+
+    order: int = ranged(4, ge=1, le=8)
+    degree: int | None = ranged(None, ge=1, le=2)
+    h0: float = ranged(0.05, gt=0)
+    h_max: float = ranged(0.5, gt=0)
+    h_min: float = ranged(1e-5, gt=0)
+    rel_tol: float = ranged(1e-4, ge=0)
+    abs_tol: float = ranged(1e-10, gt=0)
+    apriori_iters: int = ranged(3, ge=1)
+    apriori_inflate: float = ranged(0.1, gt=0)
+    backend: Literal["auto", "c", "numpy"] = "auto"
+    t_max: float | None = ranged(None, gt=0)
+    max_steps: int = ranged(4000, ge=1)
+    width_limit: float | None = ranged(None, gt=0)
+    domain: float | None = ranged(None, gt=0)
+    window: float | None = ranged(None, gt=0)
+    grid: int = ranged(8, ge=1)
+    max_depth: int | None = ranged(None, ge=0)
+    split_rule: Literal["all", "stretch"] = "all"
+    off_plane: float = ranged(1e-3, gt=0)
+    point_width: float = ranged(0.02, gt=0)
+    point_depth: int = ranged(3, ge=0)
+    box_grid: int = ranged(4, ge=1)
+    box_depth: int = ranged(2, ge=0)
+    max_boxes: int | None = ranged(None, ge=1)
+    chunk: int = ranged(2048, ge=1)
+    chain: bool = True
+    probe: bool = True
+
+    def __post_init__(self):
+        super().__post_init__()
+        if self.degree is None:  # frozen: resolved once, here
+            object.__setattr__(self, "degree", 2 if self.order >= 2 else 1)
+
+    def _relations(self) -> list[str]:
+        out = []
+        if self.degree == 2 and self.order < 2:
+            out.append(f"degree 2 needs order >= 2, got order {self.order} (set degree = 1 or a higher order)")
+        if not self.h_min <= self.h0 <= self.h_max:
+            out.append(f"need h_min <= h0 <= h_max, got {self.h_min}, {self.h0}, {self.h_max}")
+        return out
+
+    @property
+    def resolved(self) -> bool:
+        return None not in (self.t_max, self.width_limit, self.domain, self.window, self.max_depth, self.max_boxes)
+
+    def resolve(self, system) -> "FlowSettings":
+        """A copy with every None that depends on the system filled in (class docstring)."""
+        from certroa.settings.oracle import OracleSettings
+
+        n = int(system.n)
+        dims = sorted(DEFAULTS_BY_DIMENSION)
+        by_n = DEFAULTS_BY_DIMENSION[max([d for d in dims if d <= n], default=dims[0])]
+        w = float(self.window if self.window is not None else system.evaluation.window)
+        t_max = self.t_max if self.t_max is not None else float(OracleSettings.from_system(system).t_max)
+        return replace(self, window=w, t_max=t_max,
+                       width_limit=self.width_limit if self.width_limit is not None else WIDTH_PER_WINDOW * w,
+                       domain=self.domain if self.domain is not None else DOMAIN_PER_WINDOW * w,
+                       max_depth=self.max_depth if self.max_depth is not None else by_n["max_depth"],
+                       max_boxes=self.max_boxes if self.max_boxes is not None else by_n["max_boxes"])
+
+    def replace(self, **changes) -> "FlowSettings":
+        """A checked copy with `changes`; a new order without a degree resolves the degree anew."""
+        if "order" in changes and "degree" not in changes:
+            changes["degree"] = None
+        return replace(self, **changes)
