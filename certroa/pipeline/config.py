@@ -25,6 +25,7 @@ SMOKE_STAGES = {
     "expansion": {"iterations": 5, "n_init_probes": 300, "fit_iters": 20, "batch": 5, "history_every": 3,
                   "n_traj": 40, "budget": 30},
     "certificate": {"max_cells": 100_000, "rel_tol": 0.25, "sdp_rounds": 2, "bracket_samples": 5_000},
+    "flow": {"max_depth": 3, "max_boxes": 3_000},
 }
 
 __all__ = ["PipelineConfig", "METHODS", "SMOKE", "SMOKE_STAGES"]

@@ -24,7 +24,7 @@ from typing import Callable
 from certroa.settings import PaperSettings
 
 NAMES = {"lqr": "LQR (lyap, Q = I)", "quadratic": "Quadratic (optimised)", "neural": "Neural (Taylor models)",
-         "proposed": "Proposed"}
+         "flow": "Flow (validated integration)", "proposed": "Proposed"}
 UNPROVEN = ("refuted", "inconclusive")
 LQR_NOTE = ("LQR here is the Lyapunov function of the linearisation: V = x'Px with A'P + PA = -I "
             "(`control.lyap`, Q = I), at the largest level the verifier proves; not the Riccati P of `control.lqr`.")
@@ -158,6 +158,10 @@ def _notes(doc: dict) -> list[str]:
     if core:
         out.append(f"The proposed region (probabilistic GP readout) grew from the verified `{core}` region, the "
                    "largest verified certificate of this run; with other `--methods` it grows from another core.")
+    share = (prop.get("summary") or {}).get("proven_by_flow")
+    if share:
+        out.append(share["statement"][0].upper() + share["statement"][1:] + " (the rest of it is estimated, not "
+                   "proven).")
     if "lqr" in doc["methods"]:
         out.append(LQR_NOTE)
     paper = paper_of(doc)

@@ -5,9 +5,11 @@
 Writes into the run directory (docs/outputs.md): `results.json` (schema `certroa.results`), `regions/<method>.npz`
 (loadable by `certroa.load_region`), `truth/*.npz` (with `truth=True`), `tables.md`, `figures/*.png`.
 
-Stages run in this order: the oracle is built; the certificates (`lqr`, `quadratic`, `neural`); the expansion
-(`proposed`, grown from the best verified certificate); Monte-Carlo evaluation on the shared per-slice samples;
-the ground truth (slice grids + box samples) and each method's coverage and false inclusion; tables; figures.
+Stages run in this order: the oracle is built; the certificates (`lqr`, `quadratic`, `neural`, then `flow` into
+their union when asked); the expansion (`proposed`, grown from the best verified certificate; with `flow`, the share
+of its readout that the flow region proves is stated in its summary, `proven_by_flow`); Monte-Carlo evaluation on
+the shared per-slice samples; the ground truth (slice grids + box samples) and each method's coverage and false
+inclusion; tables; figures.
 A method that fails is recorded (`failed`, with the error) and the run goes on.  Each method is evaluated as soon
 as it finishes and results.json is rewritten then (the methods still to run marked `missing`), and on Ctrl-C;
 `resume=True` continues such a run.  Every region file records the system (`Region.save(system=)`), and
@@ -31,7 +33,7 @@ from certroa.oracle import SimulationOracle, truth_box, truth_slice
 from certroa.pipeline import results
 from certroa.pipeline.config import PipelineConfig
 from certroa.pipeline.figures import draw_figures, write_queries
-from certroa.pipeline.methods import METHOD_IMPLS, MethodOutput
+from certroa.pipeline.methods import METHOD_IMPLS, MethodOutput, proven_share
 from certroa.pipeline.provenance import provenance
 from certroa.pipeline.report import write_tables
 from certroa.regions import load_region, trust
@@ -188,6 +190,7 @@ def run_pipeline(case, out, config: PipelineConfig | None = None, impls: dict | 
                     methods[name] = _entry(system, name, o, config, out_dir, slices, samples)
                 timings["stages"]["evaluation"] += time.perf_counter() - t0
             results.write(doc, json_path)
+        _flow_share(methods, outputs, config, slices, samples)
         context["outputs"] = outputs
         write_queries(outputs, out_dir)
         _finish(system, config, doc, outputs, oracle, out_dir, slices)
@@ -200,6 +203,15 @@ def run_pipeline(case, out, config: PipelineConfig | None = None, impls: dict | 
     write_tables(doc, out_dir / "tables.md")
     results.write(doc, json_path)
     return doc
+
+
+def _flow_share(methods: dict, outputs: dict, config, slices, samples: int) -> None:
+    """The proposed readout's statement "share of the probabilistic region proven by flow" (both methods run)."""
+    if not {"proposed", "flow"} <= set(outputs) or methods["flow"]["status"] != "verified":
+        return
+    share = proven_share(outputs["proposed"].region, outputs["flow"].region, slices, samples, config.run.seed,
+                         box=config.run.box_samples)
+    methods["proposed"]["summary"] = {**(methods["proposed"].get("summary") or {}), "proven_by_flow": share}
 
 
 def _finish(system, config, doc, outputs, oracle, out_dir, slices) -> None:

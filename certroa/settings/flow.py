@@ -58,6 +58,9 @@ class FlowSettings(Settings):
         point_width, point_depth: half-width of the first box around a requested point, and how many halvings
             are tried after it fails.
         box_grid, box_depth: initial cells per axis and levels of the 2^n-tree on the window box.
+        window_box: `certroa run`'s flow method also runs that 2^n-tree (off by default: `box_grid^n` roots,
+            2^n children per split, costly at n >= 4; the slice boxes alone prove little volume, see
+            benchmarks/results/flow.md).
         max_boxes: boxes integrated in all, over every round (None: by dimension); chunk: boxes per integrator
             call (results do not depend on it).
         chain: use boxes proven in earlier rounds as targets.
@@ -90,6 +93,7 @@ class FlowSettings(Settings):
     point_depth: int = ranged(3, ge=0)
     box_grid: int = ranged(4, ge=1)
     box_depth: int = ranged(2, ge=0)
+    window_box: bool = False
     max_boxes: int | None = ranged(None, ge=1)
     chunk: int = ranged(2048, ge=1)
     chain: bool = True

@@ -11,7 +11,9 @@ from typing import ClassVar
 
 from certroa.settings.base import Settings, ranged
 
-METHODS = ("lqr", "quadratic", "neural", "proposed")
+METHODS = ("lqr", "quadratic", "neural", "flow", "proposed")
+#: the methods of a run when none are named (`flow` is opt-in: benchmarks/results/flow.md has its run times)
+DEFAULT_METHODS = ("lqr", "quadratic", "neural", "proposed")
 
 
 @dataclass(frozen=True)
@@ -21,7 +23,8 @@ class PipelineSettings(Settings):
     Attributes:
         seed: seeds every stage (neural initial weights and samples, expansion, Monte-Carlo samples); it replaces
             the `seed` of every stage's settings in a run.
-        methods: methods to run, a subset of `METHODS` (order of the tables); in a case file a list or `"lqr,neural"`.
+        methods: methods to run, a subset of `METHODS` (order of the tables); in a case file a list or `"lqr,neural"`
+            (default `DEFAULT_METHODS`; `flow` is opt-in).
         truth: also label the slice grids and box samples with the oracle and compare every method.
         smoke: shrink every budget (`certroa.pipeline.config.SMOKE`) so the run takes about a minute.
         samples: Monte-Carlo samples per slice window (None: the case's `[evaluation] samples`, the paper's counts).
@@ -38,7 +41,7 @@ class PipelineSettings(Settings):
     table: ClassVar[str] = "pipeline"
 
     seed: int = 0
-    methods: tuple[str, ...] = METHODS
+    methods: tuple[str, ...] = DEFAULT_METHODS
     truth: bool = False
     smoke: bool = False
     samples: int | None = ranged(None, ge=1)

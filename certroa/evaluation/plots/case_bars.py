@@ -7,7 +7,7 @@ from matplotlib.figure import Figure
 
 from certroa.evaluation.plots._style import UNPROVEN, color, figure_and_axes, finish, label, styled
 
-ORDER = ("lqr", "quadratic", "neural", "proposed")
+ORDER = ("lqr", "quadratic", "neural", "flow", "proposed")
 
 
 @styled

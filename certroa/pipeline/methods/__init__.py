@@ -3,18 +3,21 @@
     lqr        quadratic V from the linearisation, largest verified level   (certroa.certificates)
     quadratic  optimised quadratic V (SDP), largest verified level          (certroa.certificates)
     neural     neural Lyapunov V, verified base ROA                         (certroa.certificates.neural)
+    flow       boxes proven by validated integration into the union K of the above (certroa.certificates.flow)
     proposed   GP + UGFS expansion of the best verified certificate, LCB readout (certroa.active)
 
 Every adapter has the signature `run(system, config, context) -> MethodOutput`.  A new method is one module
 here and one line in `METHOD_IMPLS`.
 """
 
+from certroa.pipeline.methods.flow import proven_share, run_flow
 from certroa.pipeline.methods.neural import run_neural
 from certroa.pipeline.methods.output import MethodOutput
 from certroa.pipeline.methods.proposed import CORE_ORDER, choose_core, run_proposed
 from certroa.pipeline.methods.quadratic import run_lqr, run_quadratic
 
-METHOD_IMPLS = {"lqr": run_lqr, "quadratic": run_quadratic, "neural": run_neural, "proposed": run_proposed}
+METHOD_IMPLS = {"lqr": run_lqr, "quadratic": run_quadratic, "neural": run_neural, "flow": run_flow,
+                "proposed": run_proposed}
 
 __all__ = ["METHOD_IMPLS", "MethodOutput", "CORE_ORDER", "choose_core", "run_lqr", "run_quadratic", "run_neural",
-           "run_proposed"]
+           "run_flow", "run_proposed", "proven_share"]
