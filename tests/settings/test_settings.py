@@ -17,11 +17,13 @@ from certroa.settings import (
     NeuralSettings,
     OracleSettings,
     PipelineSettings,
+    FlowSettings,
     VerifierSettings,
 )
 
 BAD = Path(__file__).with_name("bad_case.toml")
-STAGES = [ExpansionSettings, NeuralSettings, OracleSettings, CertificateSettings, PipelineSettings, VerifierSettings]
+STAGES = [ExpansionSettings, NeuralSettings, OracleSettings, CertificateSettings, PipelineSettings, VerifierSettings,
+          FlowSettings]
 
 
 @pytest.mark.parametrize("cls", STAGES, ids=lambda c: c.__name__)
@@ -128,3 +130,21 @@ def test_info_reports_the_mistakes_too(capsys):
     assert main(["info", str(BAD)]) == 2
     assert "6 mistakes" in capsys.readouterr().err
 
+
+
+def test_flow_settings_collect_mistakes_and_resolve_by_dimension():
+    with pytest.raises(ConfigError) as info:
+        FlowSettings.from_table({"order": 0, "off_plane": 0.0, "split_rule": "random", "grid_size": 4})
+    problems = info.value.problems
+    assert len(problems) == 4 and any("grid_size" in p for p in problems)
+    with pytest.raises(ConfigError, match="degree 2 needs order >= 2"):
+        FlowSettings(order=1, degree=2)
+    assert FlowSettings(order=1).degree == 1 and FlowSettings().degree == 2
+    from certroa.settings.flow import DEFAULTS_BY_DIMENSION
+
+    two, six = certroa.load_case("case1"), certroa.load_case("case3")
+    a, b = FlowSettings().resolve(two), FlowSettings().resolve(six)
+    assert a.resolved and (a.max_depth, a.max_boxes) == tuple(DEFAULTS_BY_DIMENSION[1].values())
+    assert (b.max_depth, b.max_boxes) == tuple(DEFAULTS_BY_DIMENSION[5].values())
+    assert a.width_limit == 0.625 * two.evaluation.window  # scale-free: from the window, not from the case
+    assert FlowSettings(max_boxes=7).resolve(six).max_boxes == 7
