@@ -14,10 +14,10 @@ from certroa.settings import (
     CaseSettings,
     CertificateSettings,
     ExpansionSettings,
+    FlowSettings,
     NeuralSettings,
     OracleSettings,
     PipelineSettings,
-    FlowSettings,
     VerifierSettings,
 )
 
