@@ -1,12 +1,14 @@
 """Flow certificate benchmark: coverage of the oracle's truth, false inclusion, box metrics, boxes per second.
 
-    nice python benchmarks/flow.py case1 --K tests/data/neural_case1_R1.npz --md
-    nice python benchmarks/flow.py case2 --K tests/data/neural_case2_R08.npz,/tmp/K_quad_case2.npz --md
+    certroa run case2 --methods lqr,quadratic,neural --out /tmp/run2 --no-figures     # the verified regions K
+    nice python benchmarks/flow.py case2 --K run:/tmp/run2 --md
     nice python benchmarks/flow.py pendulum --K sep --md
-    nice python benchmarks/flow.py case2 --K ... --points 500 --soundness 10000 --md
+    nice python benchmarks/flow.py case2 --K run:/tmp/run2 --points 500 --soundness 10000 --md
 
-`--K`: comma-separated verified regions (files, or `sep` for the SEP ellipsoid), united.  Settings: the defaults
-of `FlowSettings` (dimension-aware, `FlowSettings.for_system`) with `--set key=value` overrides.  Reported:
+`--K`: `run:DIR` (the union of the trusted regions of a `certroa run` directory, as the pipeline's flow method
+takes it), or comma-separated region files with their proof records (or `sep`, the SEP ellipsoid), united.
+Settings: the case's `[flow]` settings (`FlowSettings.from_system`; None fields resolved by dimension) with
+`--set key=value` overrides.  Reported:
 
 * slice metric: for every slice, the truth map (oracle, `--grid` x `--grid`, cached in `--truth-dir`), the
   verified region's coverage of the true ROA, K's own coverage and the number of grid states claimed that the
@@ -44,6 +46,7 @@ from certroa.evaluation import Slice, compare_labels, compare_slice
 from certroa.evaluation.truth import TruthMap
 from certroa.oracle import SimulationOracle, truth_slice
 from certroa.oracle.truth import box_samples
+from certroa.pipeline.methods.flow import flow_core
 from certroa.regions import Union
 from certroa.systems import EvaluationSettings, generic
 
@@ -56,10 +59,13 @@ def load_system(name: str):
 
 
 def load_K(system, spec: str):
+    if spec.startswith("run:"):
+        regions = {p.stem: certroa.load_region(p) for p in sorted(Path(spec[4:], "regions").glob("*.npz"))}
+        return flow_core(system, regions)[1]
     parts = [sep_neighbourhood(system) if p == "sep" else certroa.load_region(p) for p in spec.split(",")]
     if len(parts) == 1:
         return parts[0]
-    return Union(parts, name="K", kind="verified", status="verified")
+    return Union.of_verified(parts, system, name="K")
 
 
 def truth(system, oracle, pair, grid, cache: Path, K) -> TruthMap:
@@ -112,7 +118,7 @@ def main() -> int:
     system = load_system(args.case)
     K = load_K(system, args.K)
     over = {k: json.loads(v) for k, v in (s.split("=", 1) for s in args.set)}
-    settings = FlowSettings.for_system(system).replace(**over) if over else FlowSettings.for_system(system)
+    settings = FlowSettings.from_system(system).replace(**over) if over else FlowSettings.from_system(system)
     oracle = SimulationOracle(system)
     pairs = list(system.evaluation.slices) if args.slices == "all" else [] if args.slices == "none" else [
         tuple(int(v[1:]) - 1 for v in name.split(",")) for name in args.slices.split(";")]
