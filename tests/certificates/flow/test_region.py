@@ -69,14 +69,16 @@ def test_save_load_roundtrip(region, tmp_path):
     assert back.evidence["stats"] == region.evidence["stats"]
 
 
-def test_result_independent_of_chunking_and_executor(case1, neural_k, region):
+def test_result_independent_of_chunking_and_executor(case1, neural_k):
     from concurrent.futures import ThreadPoolExecutor
 
-    small = SETTINGS.replace(chunk=96)
+    base = SETTINGS.replace(max_boxes=250)
+    one = certify_flow(case1, neural_k, base, slices="all", progress=False)
     with ThreadPoolExecutor(2) as ex:
-        other = certify_flow(case1, neural_k, small, slices="all", progress=False, executor=ex)
+        other = certify_flow(case1, neural_k, base.replace(chunk=40), slices="all", progress=False, executor=ex)
+    assert one.n_boxes > 10
     for key in ("lo", "hi", "t_entry", "width", "target"):
-        assert np.array_equal(other.boxes[key], region.boxes[key])
+        assert np.array_equal(other.boxes[key], one.boxes[key])
 
 
 def test_only_verified_targets(case1):
