@@ -97,7 +97,7 @@ def test_a_case_with_one_mistake_per_table_is_reported_in_one_go():
     with pytest.raises(CaseError) as info:
         certroa.load_case(BAD)
     problems = info.value.problems
-    tables = ("evaluation", "oracle", "certificate", "neural", "expansion", "pipeline")
+    tables = ("evaluation", "oracle", "certificate", "neural", "expansion", "flow", "pipeline")
     assert len(problems) == len(tables)
     for table, problem in zip(tables, problems, strict=True):
         assert problem.startswith(f"[{table}]"), problem
@@ -106,7 +106,7 @@ def test_a_case_with_one_mistake_per_table_is_reported_in_one_go():
 def test_validate_lists_every_mistake(capsys):
     assert main(["validate", str(BAD)]) == 2
     err = capsys.readouterr().err
-    for words in ("window = -0.8", "'jax'", "max_cells = 0", "'sixteen'", "budgett", "magic"):
+    for words in ("window = -0.8", "'jax'", "max_cells = 0", "'sixteen'", "budgett", "off_plane = 0.0", "magic"):
         assert words in err
     assert main(["validate", "case1"]) == 0
     assert "valid" in capsys.readouterr().out
@@ -123,12 +123,12 @@ def test_run_refuses_a_bad_case_before_any_stage(tmp_path, capsys, monkeypatch):
     assert main(["run", str(BAD), "--out", str(out), "--quiet"]) == 2
     assert not out.exists()
     err = capsys.readouterr().err
-    assert "6 mistakes" in err and "Traceback" not in err
+    assert "7 mistakes" in err and "Traceback" not in err
 
 
 def test_info_reports_the_mistakes_too(capsys):
     assert main(["info", str(BAD)]) == 2
-    assert "6 mistakes" in capsys.readouterr().err
+    assert "7 mistakes" in capsys.readouterr().err
 
 
 
