@@ -15,7 +15,8 @@ import numpy as np
 
 from certroa.certificates.recheck import register_recheck, run
 
-#: largest number of boxes re-integrated by a recheck (about 15 CPU minutes at n = 6 here)
+#: largest number of boxes re-integrated by a recheck (at the 100-600 boxes per CPU second measured here,
+#: benchmarks/results/flow.md, about 5-30 CPU minutes)
 MAX_BOXES = 200_000
 
 
