@@ -22,7 +22,9 @@ from dataclasses import dataclass
 import numpy as np
 
 from certroa.certificates.flow import rigorous as rg
-from certroa.systems.interval import Interval, _up
+from certroa.systems.interval import Interval, round_up
+
+_up = round_up  # short name for the formulas below
 
 
 @dataclass

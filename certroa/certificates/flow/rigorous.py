@@ -23,7 +23,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from certroa.systems.interval import Interval, _down, _up
+from certroa.systems.interval import Interval, round_down, round_up
+
+_down, _up = round_down, round_up  # short names for the formulas below
 
 U = 2.0**-53
 TINY = 1e-300

@@ -38,7 +38,9 @@ import numpy as np
 from certroa.certificates.flow import rigorous as rg
 from certroa.certificates.flow.lohner import LohnerSet
 from certroa.certificates.flow.step import TaylorStep
-from certroa.systems.interval import Interval, _down, _up
+from certroa.systems.interval import Interval, round_down, round_up
+
+_down, _up = round_down, round_up  # short names for the formulas below
 
 
 def make_step(system, settings) -> TaylorStep:

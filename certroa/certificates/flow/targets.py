@@ -24,7 +24,9 @@ from certroa.certificates.flow.lohner import LohnerSet
 from certroa.errors import ConfigError
 from certroa.regions import Ball, Box, QuadraticSublevel, Region, Union
 from certroa.regions.trust import require_verified as trusted
-from certroa.systems.interval import Interval, _up
+from certroa.systems.interval import Interval, round_up
+
+_up = round_up  # short name for the formulas below
 
 
 def require_verified(region: Region, system) -> Region:
@@ -57,6 +59,11 @@ class EllipsoidTarget:
         return bound <= self.c
 
 
+#: relative growth of the half-widths so the box of the affine forms holds the hull after rounding (the neural
+#: verifier's own margin, `neural.affine`)
+GROW = 1 + 1e-13
+
+
 class NeuralTarget:
     """`{x in [lo, hi] : V(x) <= c}` of a `NeuralSublevel`.
 
@@ -75,7 +82,7 @@ class NeuralTarget:
         self.lo, self.hi = np.asarray(region.lo, float), np.asarray(region.hi, float)
 
     def inside(self, S: LohnerSet, hull: Interval) -> np.ndarray:
-        from certroa.certificates.neural.affine import _GROW, _residual
+        from certroa.certificates.neural.affine import value_and_grad
 
         out = np.all((hull.lo >= self.lo) & (hull.hi <= self.hi), axis=1)
         idx = np.flatnonzero(out)
@@ -87,8 +94,8 @@ class NeuralTarget:
         if idx.size:
             lo, hi = hull.lo[idx], hull.hi[idx]
             z = 0.5 * (lo + hi)
-            w = np.maximum(hi - z, z - lo) * _GROW
-            V = _residual(self.net, z, w, jacobian=False)[3]
+            w = np.maximum(hi - z, z - lo) * GROW
+            V = value_and_grad(self.net, z, w, grad=False)[0]
             sup = _sup_linear(S.take(idx), V.g, z)
             structured = V.c + V.e + sup
             structured = structured + (np.abs(V.c) + V.e + np.abs(sup)) * 1e-13 + rg.TINY
