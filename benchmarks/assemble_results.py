@@ -2,8 +2,9 @@
 
     python benchmarks/assemble_results.py
 
-`results/summary.md` comes first, then one section per stage (oracle, quadratic, neural, expansion, pipeline,
-network), each file's top-level heading demoted one level.  Edit the files in `results/`, never RESULTS.md by hand.
+`results/summary.md` comes first, then one section per stage in the order of `STAGES`, then every other
+`results/*.md` in name order (a new stage's write-up is never left out), each file's top-level heading demoted
+one level.  Edit the files in `results/`, never RESULTS.md by hand.
 """
 
 from __future__ import annotations
@@ -11,7 +12,7 @@ from __future__ import annotations
 from pathlib import Path
 
 HERE = Path(__file__).parent
-STAGES = ("oracle", "quadratic", "neural", "expansion", "pipeline", "network")
+STAGES = ("oracle", "quadratic", "neural", "sos", "flow", "expansion", "pipeline", "network", "andes")
 
 
 def demote(text: str) -> str:
@@ -26,7 +27,9 @@ def demote(text: str) -> str:
 
 def main() -> int:
     parts = [(HERE / "results" / "summary.md").read_text().rstrip()]
-    parts += [demote((HERE / "results" / f"{s}.md").read_text()).rstrip() for s in STAGES]
+    found = {p.stem: p for p in (HERE / "results").glob("*.md") if p.stem != "summary"}
+    order = [s for s in STAGES if s in found] + sorted(set(found) - set(STAGES))
+    parts += [demote(found[s].read_text()).rstrip() for s in order]
     (HERE / "RESULTS.md").write_text("\n\n\n".join(parts) + "\n")
     print(f"wrote {HERE / 'RESULTS.md'}")
     return 0
