@@ -100,7 +100,7 @@ def agreement(a) -> None:
         row["t_max"], row["label_cpu_s"], row["label_wall_s"] = ours.settings["t_max"], cpu, wall
         print(row, flush=True)
         rows.append(row)
-    save("agreement", {**header(), "rows": rows})
+        save("agreement", {**header(), "rows": rows})  # after every case: a long run cut short keeps its rows
 
 
 # -- throughput -----------------------------------------------------------------------------------------
