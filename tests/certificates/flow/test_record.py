@@ -104,3 +104,11 @@ def test_recheck_does_not_re_prove_a_forged_box(pendulum, region):
     assert check(fake, pendulum).ok                      # integrity only: check re-proves nothing
     res = recheck(fake, pendulum)
     assert res.status == "inconclusive" and f"box {region.n_boxes}" in res.reason and res.region is None
+
+
+def test_cli_recheck_of_a_saved_flow_region(pendulum, region, tmp_path, capsys):
+    from certroa.cli import main
+
+    path = region.save(tmp_path / "flow.npz", system=pendulum)
+    assert main(["recheck", str(path)]) == 0
+    assert "re-integrated" in capsys.readouterr().out
