@@ -12,7 +12,8 @@ from pathlib import Path
 import pytest
 
 ROOT = Path(__file__).resolve().parents[1] / "certroa"
-LAYERS = {"errors": 0, "digest": 0, "threads": 0, "version": 0, "settings": 0, "systems": 0, "regions": 0, "cases": 0,
+LAYERS = {"errors": 0, "digest": 0, "threads": 0, "executors": 0, "version": 0, "settings": 0, "systems": 0,
+          "regions": 0, "cases": 0,
           "oracle": 1, "certificates": 1,
           "active": 2, "evaluation": 3, "interop": 3, "export": 3,
           "pipeline": 4, "cli": 4, "commands": 4, "__main__": 4, "__init__": 4}

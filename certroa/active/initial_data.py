@@ -15,7 +15,7 @@ from __future__ import annotations
 import numpy as np
 
 from certroa.errors import ConfigError
-from certroa.regions import Region
+from certroa.regions import QuadraticSublevel, Region
 
 
 def core_bounding_box(core: Region, rng: np.random.Generator, n_rays: int = 256) -> tuple[np.ndarray, np.ndarray]:
@@ -52,8 +52,28 @@ def core_samples(core: Region, m: int, rng: np.random.Generator, max_rounds: int
         Z = Z[core.contains(Z)][: m - got]
         out.append(Z)
         got += len(Z)
+    if got < m and isinstance(core, QuadraticSublevel):
+        # in high dimension an ellipsoid fills a vanishing share of its bounding box (n = 18: ~1e-9 for a ball),
+        # so rejection draws nothing: sample it directly (uniform in the ellipsoid, x = sqrt(c) L^-T u)
+        return np.concatenate([np.zeros((1, core.n)), ellipsoid_samples(core.P, core.c, m, rng)])
     if got < m:
         raise ConfigError(f"drew only {got} of {m} core samples; the core's bounding box is far too loose")
+    return np.concatenate(out)
+
+
+def ellipsoid_samples(P: np.ndarray, c: float, m: int, rng: np.random.Generator) -> np.ndarray:
+    """`(m, n)` uniform samples of `{x^T P x <= c}`: `u` uniform in the unit ball (normal direction, radius
+    `U^(1/n)`), `x = sqrt(c) L^-T u` with `P = L L^T`; each kept only if `x^T P x <= c` holds in float64."""
+    n = P.shape[0]
+    L = np.linalg.cholesky(P)
+    out, got = [], 0
+    while got < m:
+        U = rng.standard_normal((m, n))
+        U *= (rng.uniform(size=(m, 1)) ** (1.0 / n)) * (1 - 1e-9) / np.linalg.norm(U, axis=1, keepdims=True)
+        X = np.sqrt(c) * np.linalg.solve(L.T, U.T).T
+        X = X[np.einsum("mi,ij,mj->m", X, P, X) <= c][: m - got]
+        out.append(X)
+        got += len(X)
     return np.concatenate(out)
 
 

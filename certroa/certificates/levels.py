@@ -33,7 +33,7 @@ class LevelResult:
 
 def largest_level(system, candidate: Candidate, *, c_init: float, exclude=None, domain=None, rel_tol: float = 0.02,
                   max_iter: int = 40, settings: VerifierSettings | None = None,
-                  c_upper: float | None = None, cell_test=None) -> LevelResult:
+                  c_upper: float | None = None, cell_test=None, executor=None) -> LevelResult:
     """Largest c in a geometric bisection that `verify_level` proves.
 
     Args:
@@ -44,6 +44,7 @@ def largest_level(system, candidate: Candidate, *, c_init: float, exclude=None, 
             which a state with `Vdot >= 0` is known): the search stays below it.  Only the search is bounded;
             every level returned is still proven.
         cell_test: the verifier's cell-test strategy (default: the production `SoundCellTest`).
+        executor: where each call's cells are classified (`verify_level`; None: this process).
     """
     if not c_init > 0 or not rel_tol > 0:
         raise ConfigError("largest_level needs c_init > 0 and rel_tol > 0")
@@ -56,7 +57,8 @@ def largest_level(system, candidate: Candidate, *, c_init: float, exclude=None, 
     c_init = c_init if hi == np.inf else min(float(c_init), hi / (1 + 2 * rel_tol))
     c = float(c_init)
     for _ in range(max_iter):
-        v = verify_level(system, candidate, c, exclude=exclude, domain=domain, settings=settings, cell_test=cell_test)
+        v = verify_level(system, candidate, c, exclude=exclude, domain=domain, settings=settings, cell_test=cell_test,
+                         executor=executor)
         hist.append((c, v.status, round(v.time_s, 3)))
         if v.verified:
             lo, best = c, (c, v)

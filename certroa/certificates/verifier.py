@@ -54,6 +54,7 @@ from typing import Any
 import numpy as np
 
 from certroa.certificates.candidate import Candidate
+from certroa.certificates.cell_pool import PIECE_CELLS, cell_job, classify_on
 from certroa.certificates.cell_test import PRODUCTION, SoundCellTest, strategy_name
 from certroa.certificates.cells import domain_box, faces, grid, split
 from certroa.errors import ConfigError
@@ -235,7 +236,8 @@ def _contract(candidate: Candidate, c: float, lo: np.ndarray, hi: np.ndarray, s:
 
 
 def verify_level(system, candidate: Candidate, c: float, *, exclude: Region | None = None, domain=None,
-                 settings: VerifierSettings | None = None, cell_test: SoundCellTest | None = None) -> Verdict:
+                 settings: VerifierSettings | None = None, cell_test: SoundCellTest | None = None,
+                 executor=None, piece_cells: int = PIECE_CELLS) -> Verdict:
     """Prove `grad V . f < 0` on `{V <= c} \\ exclude` (module docstring), or find a counterexample.
 
     Args:
@@ -247,6 +249,9 @@ def verify_level(system, candidate: Candidate, c: float, *, exclude: Region | No
         domain: optional box (`Box` or `(lo, hi)`); needed when the candidate has no `sublevel_box`.
         settings: budget and tolerances (default `VerifierSettings()`).
         cell_test: the cell test's strategy (default `SoundCellTest()`, the production one; tests pass mutants).
+        executor: a `concurrent.futures.Executor` (e.g. Dask, `certroa.executors.open_executor`) that classifies
+            each batch in pieces of `piece_cells` cells (`cell_pool.py`); the verdict is the serial one.  None:
+            this process.
     """
     t0 = time.perf_counter()
     cell_test = SoundCellTest() if cell_test is None else cell_test
@@ -257,6 +262,7 @@ def verify_level(system, candidate: Candidate, c: float, *, exclude: Region | No
     c = float(c)
     s = VerifierSettings() if settings is None else settings
     lo0, hi0, face_check = domain_box(candidate, c, domain)
+    n_grid = float(s.initial_split) ** system.n
     lin = system.meta.get("linear_change")
     claim = dict(system=system.fingerprint, candidate=candidate.identity(),
                   domain={"lo": lo0.tolist(), "hi": hi0.tolist(), "contains_sublevel": not face_check},
@@ -271,6 +277,11 @@ def verify_level(system, candidate: Candidate, c: float, *, exclude: Region | No
         return Verdict(status, c, reason, cex, cex_lo, cex_hi, time_s=time.perf_counter() - t0,
                        settings=asdict(s), domain_boundary=boundary, strategy=strategy, **stats, **claim)
 
+    # the first grid (or the faces' grids) alone is over budget, and would not fit in memory at large n
+    if n_grid > s.max_cells:
+        stats["n_unresolved"] = int(min(n_grid, 2**62))
+        return done("inconclusive", f"the initial grid has initial_split^n = {s.initial_split}^{system.n} = "
+                    f"{n_grid:.3g} cells, more than max_cells={s.max_cells}")
     if face_check:  # V > c on the domain boundary, proven on face cells (same budget rules)
         flo, fhi = faces(lo0, hi0, s.initial_split)
         depth = np.zeros(flo.shape[0], int)
@@ -284,6 +295,7 @@ def verify_level(system, candidate: Candidate, c: float, *, exclude: Region | No
             flo, fhi = split(flo[fail], fhi[fail])
             depth = np.concatenate([depth[fail], depth[fail]]) + 1
 
+    job = None if executor is None else cell_job(system, candidate, exclude, s, cell_test)
     qlo, qhi = grid(lo0, hi0, s.initial_split)
     qdepth = np.zeros(qlo.shape[0], int)
     while qlo.shape[0]:
@@ -293,7 +305,10 @@ def verify_level(system, candidate: Candidate, c: float, *, exclude: Region | No
         blo, bhi, bd = qlo[:s.batch], qhi[:s.batch], qdepth[:s.batch]
         qlo, qhi, qdepth = qlo[s.batch:], qhi[s.batch:], qdepth[s.batch:]
         blo, bhi, empty = _contract(candidate, c, blo, bhi, s)
-        code, z = classify_cells(system, candidate, c, exclude, blo, bhi, s, cell_test)
+        if executor is None:
+            code, z = classify_cells(system, candidate, c, exclude, blo, bhi, s, cell_test)
+        else:
+            code, z = classify_on(executor, job, c, blo, bhi, piece_cells)
         code[empty] = 1
         stats["n_cells"] += blo.shape[0]
         stats["depth_reached"] = max(stats["depth_reached"], int(bd.max()))

@@ -27,7 +27,9 @@ def register(sub) -> None:
         [("certroa run case1 --truth", "Case I with the ground truth, into runs/case1 (about a minute)"),
          ("certroa run mygrid.toml --smoke --methods lqr,proposed --out runs/try",
           "a quick look at your own case: two methods, shrunk budgets"),
-         ("certroa run case2 --budget 100 --show-settings", "print the settings this run would use, and stop")])
+         ("certroa run case2 --budget 100 --show-settings", "print the settings this run would use, and stop"),
+         ("certroa run ieee39 --executor dask --workers 2", "the oracle and the verifier on a local Dask cluster"),
+         ("certroa run ieee39 --executor dask=tcp://10.0.0.5:8786", "on a running Dask scheduler")])
     p.add_argument("case", help="case name (`certroa cases`) or path to a TOML case file")
     p.add_argument("--out", default=None, help="run directory (default: runs/<case>)")
     p.add_argument("--seed", type=int, default=None, help="seed of every random step (default: the case's "
@@ -47,6 +49,12 @@ def register(sub) -> None:
     p.add_argument("--no-figures", action="store_true", help="skip the figures")
     p.add_argument("--n-jobs", type=int, default=None, help="oracle worker processes (default: the case's "
                    "[pipeline] n_jobs; -1 all cores)")
+    p.add_argument("--executor", default=None, metavar="serial|dask[=ADDRESS]",
+                   help="where the oracle's simulations and the verifier's cells run: serial (default), dask (a "
+                   "local Dask cluster, --workers of them) or dask=ADDRESS (a running scheduler, e.g. "
+                   "dask=tcp://10.0.0.5:8786); results are those of the serial run (pip install 'certroa[dask]')")
+    p.add_argument("--workers", type=int, default=None, help="workers of the local Dask cluster of --executor "
+                   "dask (default: one per core)")
     p.add_argument("--show-settings", action="store_true",
                    help="print every setting this run would use (case file, smoke preset and flags) and exit")
     p.add_argument("--quiet", action="store_true", help="no progress bars")
@@ -72,6 +80,7 @@ def run(args) -> int:
     config = PipelineConfig.build(system, seed=args.seed, budget=args.budget, methods=args.methods,
                                   truth=args.truth, smoke=smoke, samples=args.samples, truth_grid=args.truth_grid,
                                   figures=False if args.no_figures else None, n_jobs=args.n_jobs,
+                                  executor=args.executor, workers=args.workers,
                                   progress=False if args.quiet else None)
     out = args.out or os.path.join("runs", system.name)
     if args.show_settings:

@@ -31,7 +31,8 @@ class Oracle(ABC):
         n: state dimension.
         executor: any `concurrent.futures.Executor` (a Dask client's `get_executor()` included);
             overrides `n_jobs`.
-        n_jobs: local worker processes when no executor is given (1: serial, -1: all cores).
+        n_jobs: local worker processes when no executor is given (1: serial, -1: all cores); with an executor,
+            the number of its workers to keep busy (each call cut into at least `n_jobs` chunks, no local pool).
         chunk_size: most initial states per unit of work (with `n_jobs` > 1, smaller so that every worker
             gets a chunk).
     """
@@ -92,8 +93,8 @@ class Oracle(ABC):
             except VerificationError as exc:
                 raise ConfigError(f"{exc}. Pass None to run to T_max") from None
         rows = self.chunk_size
-        if self.executor is None and self.n_jobs > 1:
-            # Enough chunks to keep every local worker busy; chunking never changes a result.
+        if self.n_jobs > 1:
+            # Enough chunks to keep every worker busy; chunking never changes a result.
             rows = max(1, min(rows, -(-X.shape[0] // self.n_jobs)))
         chunks = [(self, X[i:i + rows], safe_region, int(n_traj)) for i in range(0, X.shape[0], rows)]
         parts = map_ordered(_run_chunk, chunks, self._executor(len(chunks)), progress=progress,

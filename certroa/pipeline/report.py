@@ -100,7 +100,7 @@ TAIL_COLUMNS = [Column("wall (s)", _wall, 1)]
 
 def _cell(doc, paper, method, slice_name=None) -> str:
     m = doc["methods"][method]
-    if m["status"] in ("failed", "missing"):  # no region (missing: an interrupted run)
+    if m["status"] in ("failed", "skipped", "missing"):  # no region (missing: an interrupted run)
         return m["status"]
     v = m["mean_pct"] if slice_name is None else m["slices"].get(slice_name)
     p = paper.value(method, slice_name)
@@ -153,6 +153,9 @@ def _notes(doc: dict) -> list[str]:
     if any(m["status"] in UNPROVEN for m in doc["methods"].values()):
         out.append("† the verifier did not prove this certificate (status refuted or inconclusive): its set is shown "
                    "for comparison only and is not a region of attraction.")
+    for name, m in doc["methods"].items():
+        if m["status"] == "skipped":
+            out.append(f"{method_name(doc, name)} skipped: {m.get('error')}.")
     prop = doc["methods"].get("proposed") or {}
     core = (prop.get("summary") or {}).get("core")
     if core:

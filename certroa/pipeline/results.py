@@ -17,8 +17,9 @@ Top level:
 (`comparable` drops them).  `system`, `complete` and `provenance` are written by every run and optional when
 read (files of earlier versions lack them).
 
-A method entry: `status` (a Region status, `failed` when the stage raised an error, `missing` when it has not run:
-interrupted, or still running),
+A method entry: `status` (a Region status, `failed` when the stage raised an error, `skipped` when it could not
+finish on this system and was not run (`error` says why, e.g. the verifier's first grid over its cell budget at
+this n), `missing` when it has not run: interrupted, or still running),
 `kind`, `region` (path relative to the run directory, loadable by `certroa.load_region`), `slices`
 ({"x1,x3": pct}), `slices_stderr`, `mean_pct`, `grid` (exact-grid variant with bracket, or null), `box_pct`,
 `box_stderr`, `queries` (oracle queries, null where they do not apply), `history` (per expansion round, or
@@ -40,7 +41,7 @@ TOP_KEYS = ("schema", "case", "n", "state_names", "seed", "smoke", "settings", "
 METHOD_KEYS = ("status", "kind", "region", "slices", "slices_stderr", "mean_pct", "grid", "box_pct", "box_stderr",
                "queries", "history", "summary", "truth", "error")
 #: statuses a method entry may carry: a Region's, or why there is no region
-METHOD_STATUSES = ("verified", "refuted", "inconclusive", "estimated", "failed", "missing")
+METHOD_STATUSES = ("verified", "refuted", "inconclusive", "estimated", "failed", "skipped", "missing")
 #: keys every run writes but older files may lack
 OPTIONAL_TOP_KEYS = ("system", "complete", "provenance")
 OPTIONAL_METHOD_KEYS = ("proof",)
@@ -50,7 +51,7 @@ COMPARISON_KEYS = ("truth_pct", "claimed_pct", "coverage_pct", "false_inclusion_
 
 
 def empty_method(status: str, error: str | None = None) -> dict:
-    """A method entry with no region (status `failed` or `missing`)."""
+    """A method entry with no region (status `failed`, `skipped` or `missing`)."""
     entry = {k: None for k in METHOD_KEYS + OPTIONAL_METHOD_KEYS}
     entry.update(status=status, error=error, slices={}, slices_stderr={})
     return entry
@@ -86,7 +87,7 @@ def validate(doc: dict) -> dict:
             _fail(f"method {name!r} lacks key(s) {miss}")
         if m["status"] not in METHOD_STATUSES:
             _fail(f"method {name!r} has status {m['status']!r}, expected one of {METHOD_STATUSES}")
-        if m["status"] in ("failed", "missing"):
+        if m["status"] in ("failed", "skipped", "missing"):
             if not m["error"]:
                 _fail(f"method {name!r} is {m['status']} but gives no error message")
             continue

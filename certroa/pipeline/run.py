@@ -8,10 +8,11 @@ Writes into the run directory (docs/outputs.md): `results.json` (schema `certroa
 Stages run in this order: the oracle is built; the certificates (`lqr`, `quadratic`, `neural`); the expansion
 (`proposed`, grown from the best verified certificate); Monte-Carlo evaluation on the shared per-slice samples;
 the ground truth (slice grids + box samples) and each method's coverage and false inclusion; tables; figures.
-A method that fails is recorded (`failed`, with the error) and the run goes on.  Each method is evaluated as soon
-as it finishes and results.json is rewritten then (the methods still to run marked `missing`), and on Ctrl-C;
-`resume=True` continues such a run.  Every region file records the system (`Region.save(system=)`), and
-results.json the system's identity and the provenance of the run.
+A method that fails is recorded (`failed`, with the error) and the run goes on; one that cannot finish on this
+system (a verifier over its cell budget at this dimension, `certificates.budget`) is `skipped`, with the reason.
+Each method is evaluated as soon as it finishes and results.json is rewritten then (the methods still to run
+marked `missing`), and on Ctrl-C; `resume=True` continues such a run.  Every region file records the system
+(`Region.save(system=)`), and results.json the system's identity and the provenance of the run.
 """
 
 from __future__ import annotations
@@ -27,11 +28,12 @@ from tqdm.auto import tqdm
 from certroa.certificates import sep_neighbourhood
 from certroa.errors import CertroaError, ConfigError
 from certroa.evaluation import TruthMap, compare_box, compare_slice, evaluate_region, mean_pct, slices_of
+from certroa.executors import ExecutorHandle, open_executor
 from certroa.oracle import SimulationOracle, truth_box, truth_slice
 from certroa.pipeline import results
 from certroa.pipeline.config import PipelineConfig
 from certroa.pipeline.figures import draw_figures, write_queries
-from certroa.pipeline.methods import METHOD_IMPLS, MethodOutput
+from certroa.pipeline.methods import METHOD_IMPLS, MethodOutput, MethodSkipped
 from certroa.pipeline.provenance import provenance
 from certroa.pipeline.report import write_tables
 from certroa.regions import load_region, trust
@@ -60,13 +62,16 @@ def _entry(system, name: str, o, config, out_dir: Path, slices, samples: int) ->
 
 
 def _run_method(system, config, impl, name, context, timings, out_dir):
-    """Run one method; `(output or None, error or None)`; its region saved at once (progress on disk)."""
+    """Run one method; `(output or None, error or None, skipped)`; its region saved at once (progress on disk)."""
     t0, c0 = time.perf_counter(), time.process_time()
-    out, err = None, None
+    out, err, skipped = None, None, False
     try:
         out = impl(system, config, context)
         out.region.save(out_dir / "regions" / f"{name}.npz", system=system)
         context["regions"][name] = out.region
+    except MethodSkipped as exc:  # the stage cannot finish on this system: nothing run, the reason recorded
+        err, skipped = str(exc), True
+        _log(f"  {name}: skipped: {err}", config)
     except (CertroaError, ArithmeticError, ValueError, RuntimeError) as exc:
         # keep the run going: the other methods are still worth reporting; the error is recorded
         err = f"{type(exc).__name__}: {exc}"
@@ -76,13 +81,14 @@ def _run_method(system, config, impl, name, context, timings, out_dir):
     timings["methods"][name] = time.perf_counter() - t0
     # CPU time of this process: on a shared machine wall time overstates the cost
     timings["methods_cpu"][name] = time.process_time() - c0
-    return out, err
+    return out, err, skipped
 
 
 def _restore(system, doc: dict, name: str, out_dir: Path) -> MethodOutput | None:
-    """A finished method of the run being resumed, from its entry and region file (None when it failed)."""
+    """A finished method of the run being resumed, from its entry and region file (None when it failed or was
+    skipped)."""
     e = doc["methods"][name]
-    if e["status"] == "failed":
+    if e["status"] in ("failed", "skipped"):
         return None
     region = load_region(out_dir / e["region"])
     if region.kind == "verified":
@@ -113,7 +119,7 @@ def _truth(system, slices, oracle, config, out_dir, safe_region):
 
 
 def run_pipeline(case, out, config: PipelineConfig | None = None, impls: dict | None = None, oracle=None, *,
-                 resume: bool = False, command: list[str] | None = None) -> dict:
+                 resume: bool = False, command: list[str] | None = None, executor=None) -> dict:
     """Run every method of `config` on `case` (a name, a TOML path or a System); returns the results doc.
 
     results.json is written after every method (the methods not yet run marked `missing`, `complete` false) and
@@ -130,10 +136,26 @@ def run_pipeline(case, out, config: PipelineConfig | None = None, impls: dict | 
             the missing ones run, then truth, tables and figures; ConfigError when it was made for another system,
             case file or settings.
         command: the command line recorded in the provenance block (default `sys.argv`).
+        executor: where the oracle's chunks and the verifier's cells run: a `certroa.executors.ExecutorHandle` or
+            any `concurrent.futures.Executor` (left open); None opens the one `config.run.executor` names
+            (`serial`, `dask`, `dask=ADDRESS`, with `config.run.workers`) for the run and closes it after.  The
+            adapters find it in `context["executor"]` (a `concurrent.futures.Executor` or None) and
+            `context["workers"]`.  Answers do not depend on it.
     """
-    t_start, c_start = time.perf_counter(), time.process_time()
     system = load_case(case) if isinstance(case, (str, Path)) else case
     config = config or PipelineConfig.build(system)
+    if isinstance(executor, ExecutorHandle):
+        handle = executor
+    elif executor is not None:
+        handle = ExecutorHandle(executor, max(1, int(config.run.workers or 1)), type(executor).__name__)
+    else:
+        with open_executor(config.run.executor, config.run.workers) as handle:
+            return _run_pipeline(system, out, config, impls, oracle, resume, command, handle)
+    return _run_pipeline(system, out, config, impls, oracle, resume, command, handle)
+
+
+def _run_pipeline(system, out, config, impls, oracle, resume, command, handle: ExecutorHandle) -> dict:
+    t_start, c_start = time.perf_counter(), time.process_time()
     if config.case != system.name:
         raise ConfigError(f"the config was built for case {config.case!r}, not {system.name!r}: "
                           "PipelineConfig.build(system, ...) with the system you run")
@@ -148,10 +170,15 @@ def run_pipeline(case, out, config: PipelineConfig | None = None, impls: dict | 
                               "(or into another directory)")
     (out_dir / "regions").mkdir(parents=True, exist_ok=True)
     impls = METHOD_IMPLS if impls is None else impls
-    timings = {"stages": {"evaluation": 0.0}, "methods": {}, "methods_cpu": {}}
+    # where the work ran: in `timings` because it changes how long, never what (results identical to serial)
+    timings = {"stages": {"evaluation": 0.0}, "methods": {}, "methods_cpu": {},
+               "executor": {"spec": handle.spec, "workers": handle.workers}}
     if oracle is None:
-        oracle = SimulationOracle(system, config.settings.oracle, n_jobs=config.run.n_jobs)
-    context = {"regions": {}, "oracle": oracle, "outputs": {}}
+        # with an executor, each oracle call is cut into at least one chunk per worker (never changes a label)
+        oracle = SimulationOracle(system, config.settings.oracle, executor=handle.executor,
+                                  n_jobs=config.run.n_jobs if handle.executor is None else handle.workers)
+    context = {"regions": {}, "oracle": oracle, "outputs": {}, "executor": handle.executor,
+               "workers": handle.workers}
     slices = slices_of(system)
     samples = int(config.run.samples or system.evaluation.samples)
     methods = {name: results.empty_method("missing", "not run yet (interrupted, or still running)")
@@ -176,9 +203,9 @@ def run_pipeline(case, out, config: PipelineConfig | None = None, impls: dict | 
                 timings["methods_cpu"][name] = previous["timings"]["methods_cpu"].get(name)
                 o = _restore(system, previous, name, out_dir)
             else:
-                o, err = _run_method(system, config, impls[name], name, context, timings, out_dir)
+                o, err, skipped = _run_method(system, config, impls[name], name, context, timings, out_dir)
                 if o is None:
-                    methods[name] = results.empty_method("failed", err)
+                    methods[name] = results.empty_method("skipped" if skipped else "failed", err)
             if o is not None:
                 outputs[name] = o
                 context["regions"][name] = o.region
@@ -216,7 +243,7 @@ def _finish(system, config, doc, outputs, oracle, out_dir, slices) -> None:
                         "grid": config.run.truth_grid, "box_samples": config.run.truth_box,
                         "files": sorted(str(p.relative_to(out_dir)) for p in (out_dir / "truth").glob("*.npz"))}
         for name, o in outputs.items():
-            if doc["methods"][name]["status"] != "failed":
+            if doc["methods"][name]["status"] not in ("failed", "skipped"):
                 doc["methods"][name]["truth"] = {
                     "slices": {s: compare_slice(o.region, m).to_dict() for s, m in maps.items()},
                     "box": None if box is None else compare_box(o.region, *box).to_dict()}

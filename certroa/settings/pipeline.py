@@ -32,6 +32,9 @@ class PipelineSettings(Settings):
         figures: draw the figures.
         figure_grid: points per axis of the boundary rasters in figures.
         n_jobs: oracle worker processes (1: serial, -1: all cores).
+        executor: where the oracle's chunks and the verifier's cells run: `serial` (this process), `dask` (a new
+            local Dask cluster) or `dask=ADDRESS` (a running scheduler); answers do not depend on it.
+        workers: workers of the local Dask cluster (None: one per core).
         progress: progress bars on stderr.
     """
 
@@ -49,6 +52,8 @@ class PipelineSettings(Settings):
     figures: bool = True
     figure_grid: int = ranged(161, ge=2)
     n_jobs: int = ranged(1, ge=-1)
+    executor: str = "serial"
+    workers: int | None = ranged(None, ge=1)
     progress: bool = True
 
     def _relations(self) -> list[str]:
@@ -58,6 +63,11 @@ class PipelineSettings(Settings):
             out.append(f"methods must be a non-empty subset of {list(METHODS)}, got {list(self.methods)}")
         if self.n_jobs == 0:
             out.append("n_jobs must be >= 1 (worker processes) or -1 (all cores), got 0")
+        kind, eq, address = self.executor.partition("=")
+        if kind not in ("serial", "dask") or (eq and (kind == "serial" or not address.strip())):
+            out.append(f"executor must be serial, dask or dask=ADDRESS (a scheduler), got {self.executor!r}")
+        elif self.workers is not None and (kind == "serial" or eq):
+            out.append("workers sizes a local Dask cluster: it needs executor = \"dask\" (without an address)")
         return out
 
     @classmethod
@@ -75,8 +85,8 @@ class PipelineSettings(Settings):
         return super().override(**self._read(dict(overrides), []))
 
     def to_dict(self) -> dict:
-        """JSON-able settings that change an answer (`progress` and `n_jobs` do not)."""
+        """JSON-able settings that change an answer (`progress`, `n_jobs`, `executor` and `workers` do not)."""
         d = super().to_dict()
-        for k in ("progress", "n_jobs"):
+        for k in ("progress", "n_jobs", "executor", "workers"):
             d.pop(k)
         return d

@@ -204,6 +204,27 @@ class System:
     def __repr__(self) -> str:
         return f"System(name={self.name!r}, n={self.n})"
 
+    # -- pickling (verifier cells on Dask / process workers) -----------------------------------
+    def __getstate__(self) -> dict:
+        """SX objects do not pickle: f travels as a serialised CasADi Function (as the oracle's field does) and is
+        rebuilt on the other side; the tapes are rebuilt there on first use.  The fingerprint, A and the proven
+        equilibrium are computed here and carried, so a worker uses exactly the parent's numbers."""
+        self.fingerprint, self.A, self.eigenvalues  # noqa: B018 - computed once here, carried to the worker
+        state = {k: v for k, v in self.__dict__.items() if k not in _REBUILT}
+        state["_f_blob"] = ca.Function("system_f", [self.x_sym], [self.f_expr]).serialize()
+        return state
+
+    def __setstate__(self, state: dict) -> None:
+        state = dict(state)
+        fun = ca.Function.deserialize(state.pop("_f_blob"))
+        x = symbols(int(state["n"]))
+        self.__dict__.update(state)
+        self.x_sym, self.f_expr = x, fun(x)
+
+
+#: attributes rebuilt from the serialised f after unpickling (SX expressions and tapes built from them)
+_REBUILT = frozenset({"x_sym", "f_expr", "_tape_f", "jac_expr", "_tape_jac", "_tape_hess"})
+
 
 def symbols(n: int) -> ca.SX:
     """Fresh `(n, 1)` state symbol named x1..xn."""

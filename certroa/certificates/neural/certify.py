@@ -93,7 +93,8 @@ class _Clock:
         return _Ctx()
 
 
-def _verify(system, cand, c, exclude, R, vs, progress=False, rng=None, margins=(1.2, 1.6), cell_test=None):
+def _verify(system, cand, c, exclude, R, vs, progress=False, rng=None, margins=(1.2, 1.6), cell_test=None,
+            executor=None):
     """Verify level c on a domain box D: first tight boxes around the sampled extent of `{V <= c}` (`level_box`,
     enlarged by each of `margins`), then `[-R, R]^n`.  The verifier proves `V > c` on the faces of D (else the
     verdict says `domain_boundary` and the next box is tried), so each D is sound; a tight D only saves the cells
@@ -103,7 +104,8 @@ def _verify(system, cand, c, exclude, R, vs, progress=False, rng=None, margins=(
     boxes = [level_box(cand, c, R, rng, m) for m in margins] if rng is not None else []
     boxes = [b for b in boxes if b is not None] + [full]
     for lo, hi in boxes:
-        v = verify_level(system, cand, c, exclude=exclude, domain=(lo, hi), settings=vs, cell_test=cell_test)
+        v = verify_level(system, cand, c, exclude=exclude, domain=(lo, hi), settings=vs, cell_test=cell_test,
+                         executor=executor)
         if progress:  # one line per verifier call: a call can take a while in 4-D / 6-D
             tqdm.write(f"  {system.name} neural verifier: c = {c:.4g}, box half-width <= {float(hi.max()):.3g}: "
                        f"{v.status} ({v.n_cells} cells, {v.time_s:.1f} s)", file=sys.stderr)
@@ -134,7 +136,7 @@ def level_box(cand, c: float, R: float, rng, margin: float, dirs: int = 4000, st
     return -b, b
 
 
-def resolve_exclusion(system, exclude, P: np.ndarray, s: NeuralSettings):
+def resolve_exclusion(system, exclude, P: np.ndarray, s: NeuralSettings, executor=None):
     """The verified set E the verifier excludes, and a JSON-able description of it.
 
     `exclude` may be a verified `QuadraticSublevel` / `Ball` (used as given; the verifier checks its kind),
@@ -149,7 +151,8 @@ def resolve_exclusion(system, exclude, P: np.ndarray, s: NeuralSettings):
         try:
             q = certify_quadratic(system, P, method="neural exclusion (quadratic warm start)",
                                   settings=CertificateSettings(max_cells=s.quadratic_max_cells,
-                                                               rel_tol=s.quadratic_rel_tol))
+                                                               rel_tol=s.quadratic_rel_tol),
+                                  executor=executor)
             return q, _describe(q, "quadratic")
         except VerificationError:
             choice = "sep"
@@ -200,7 +203,7 @@ def certify_neural(system, **kwargs) -> NeuralSublevel:
 
 def _certify(system, *, settings: NeuralSettings | None = None, P=None, exclude=None,
              verifier: VerifierSettings | None = None, cell_test=None, progress: bool = True, curve_path=None,
-             **overrides) -> NeuralSublevel:
+             executor=None, **overrides) -> NeuralSublevel:
     """Train, verify and return the neural base ROA.
 
     Args:
@@ -216,13 +219,15 @@ def _certify(system, *, settings: NeuralSettings | None = None, P=None, exclude=
             needs it).
         progress: tqdm bars while training.
         curve_path: where to save the training curve (`.npz`), or None.
+        executor: where the verifier's cells are classified (`certroa.executors`; None: this process); the
+            verdicts are the serial ones.
         **overrides: any `NeuralSettings` field.
     """
     s = (settings or NeuralSettings.from_system(system)).override(**overrides)
     if P is None:
         P = lyapunov_matrix(system.A, np.eye(system.n))
     t_ex = time.perf_counter()
-    exclude, exclusion_info = resolve_exclusion(system, exclude, P, s)
+    exclude, exclusion_info = resolve_exclusion(system, exclude, P, s, executor=executor)
     t_ex = time.perf_counter() - t_ex
     # roundoff 1e-9 (not 1e-12): float64 gradients of a network can lose more digits than a quadratic form
     vs = verifier or VerifierSettings(max_cells=s.verify_max_cells, roundoff=1e-9)
@@ -252,7 +257,8 @@ def _certify(system, *, settings: NeuralSettings | None = None, P=None, exclude=
                             "states": int(X.shape[0])})
             clock.stop()
         else:
-            verdict, box = _verify(system, cand, c_try, exclude, s.R, vs, progress, rng, cell_test=cell_test)
+            verdict, box = _verify(system, cand, c_try, exclude, s.R, vs, progress, rng, cell_test=cell_test,
+                                  executor=executor)
             clock.stop()
             history.append({"round": rnd, "c_star": c_lb, "c_star_upper": c_ub, "c_try": c_try,
                             "status": verdict.status,
@@ -274,7 +280,8 @@ def _certify(system, *, settings: NeuralSettings | None = None, P=None, exclude=
         lo_c, hi_c = min(_level_inside(cand, exclude, rng), 0.5 * c_try), c_try
         for _ in range(s.levels):
             mid = 0.5 * (lo_c + hi_c)
-            v, vbox = _verify(system, cand, mid, exclude, s.R, vs, progress, rng, cell_test=cell_test)
+            v, vbox = _verify(system, cand, mid, exclude, s.R, vs, progress, rng, cell_test=cell_test,
+                                  executor=executor)
             history.append({"round": "bisection", "c": mid, "status": v.status, "reason": v.reason,
                             "cells": v.n_cells, "time_s": v.time_s, "box": float(vbox[1].max())})
             if v.verified:
@@ -282,7 +289,8 @@ def _certify(system, *, settings: NeuralSettings | None = None, P=None, exclude=
             else:
                 hi_c = mid
         if best is None and lo_c > 0:  # the start itself (a guess from samples: verified like any level)
-            v, vbox = _verify(system, cand, lo_c, exclude, s.R, vs, progress, rng, cell_test=cell_test)
+            v, vbox = _verify(system, cand, lo_c, exclude, s.R, vs, progress, rng, cell_test=cell_test,
+                                  executor=executor)
             history.append({"round": "bisection start", "c": lo_c, "status": v.status, "reason": v.reason,
                             "cells": v.n_cells, "time_s": v.time_s, "box": float(vbox[1].max())})
             best_c, best = (lo_c, v) if v.verified else (0.0, None)

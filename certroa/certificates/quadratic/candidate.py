@@ -67,6 +67,10 @@ class QuadraticCandidate(Candidate):
                       + 8 * (self.n + 2) * np.finfo(float).eps * np.sum(np.abs(lam))) * (1 + 1e-9)
         self._tapes: dict[int, tuple] = {}
 
+    def __getstate__(self) -> dict:
+        # the tapes hold SX graphs (unpicklable) keyed by id(system): a worker builds its own
+        return {**self.__dict__, "_tapes": {}}
+
     def identity(self) -> dict:
         """`{"type": "quadratic", "digest": array_digest(P), "P": P}` (P itself: small, and `recheck` needs it)."""
         return {"type": "quadratic", "digest": array_digest(self.P), "P": self.P.tolist()}

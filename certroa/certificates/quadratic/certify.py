@@ -63,7 +63,7 @@ def certificate_region(P: np.ndarray, verdict: Verdict, *, method: str, exclude=
 def certify_quadratic(system, P, *, method: str = "quadratic", exclude=None, c_init: float | None = None,
                       c_upper: float | str | None = "sampled", settings: CertificateSettings | None = None,
                       verifier: VerifierSettings | None = None, cell_test=None, name: str | None = None,
-                      **overrides) -> QuadraticSublevel:
+                      executor=None, **overrides) -> QuadraticSublevel:
     """Largest verified sublevel set of `x^T P x` as a Region (see module docstring).
 
     Args:
@@ -77,6 +77,8 @@ def certify_quadratic(system, P, *, method: str = "quadratic", exclude=None, c_i
             default the system's `[certificate]` settings, so a direct call and `certroa run` use the same numbers.
         verifier: `VerifierSettings` of every call (default `settings.verifier()`).
         cell_test: the verifier's cell-test strategy (default: the production one).
+        executor: a `concurrent.futures.Executor` for the verifier's cells (`certroa.executors`; None: this
+            process); the region is the serial one.
         **overrides: any `CertificateSettings` field, e.g. `rel_tol=0.1`.
     """
     t0 = time.perf_counter()
@@ -102,7 +104,8 @@ def certify_quadratic(system, P, *, method: str = "quadratic", exclude=None, c_i
     if c_init is None:
         c_init = 0.5 * c_upper if c_upper is not None else 4 * c_in
     res = largest_level(system, cand, c_init=c_init, exclude=exclude, rel_tol=rel_tol, settings=settings,
-                        c_upper=c_upper, max_iter=st.max_calls, cell_test=cell_test)
+                        c_upper=c_upper, max_iter=st.max_calls, cell_test=cell_test,
+                        executor=executor)
     timings = {"sep_neighbourhood_s": t_sep, "bisection_s": res.time_s,
                "final_verification_s": None if res.verdict is None else res.verdict.time_s}
     search = {"c_upper": c_upper, "c_init": c_init, "rel_tol": rel_tol, "max_cells": settings.max_cells,

@@ -5,16 +5,18 @@
     neural     neural Lyapunov V, verified base ROA                         (certroa.certificates.neural)
     proposed   GP + UGFS expansion of the best verified certificate, LCB readout (certroa.active)
 
-Every adapter has the signature `run(system, config, context) -> MethodOutput`.  A new method is one module
+Every adapter has the signature `run(system, config, context) -> MethodOutput`; one that cannot finish on this
+system raises `MethodSkipped(reason)` before it spends anything (status `skipped`).  `context["executor"]` is the
+run's `concurrent.futures.Executor` (None: serial) for any stage that batches work.  A new method is one module
 here and one line in `METHOD_IMPLS`.
 """
 
 from certroa.pipeline.methods.neural import run_neural
-from certroa.pipeline.methods.output import MethodOutput
+from certroa.pipeline.methods.output import MethodOutput, MethodSkipped
 from certroa.pipeline.methods.proposed import CORE_ORDER, choose_core, run_proposed
 from certroa.pipeline.methods.quadratic import run_lqr, run_quadratic
 
 METHOD_IMPLS = {"lqr": run_lqr, "quadratic": run_quadratic, "neural": run_neural, "proposed": run_proposed}
 
-__all__ = ["METHOD_IMPLS", "MethodOutput", "CORE_ORDER", "choose_core", "run_lqr", "run_quadratic", "run_neural",
-           "run_proposed"]
+__all__ = ["METHOD_IMPLS", "MethodOutput", "MethodSkipped", "CORE_ORDER", "choose_core", "run_lqr", "run_quadratic",
+           "run_neural", "run_proposed"]

@@ -29,3 +29,9 @@ class MethodOutput:
     summary: dict = field(default_factory=dict)
     settings: dict = field(default_factory=dict)
     artifacts: dict = field(default_factory=dict)
+
+
+class MethodSkipped(Exception):
+    """Raised by an adapter that does not run its stage because it cannot finish on this system (e.g. a verifier
+    whose first grid is over its cell budget at this dimension, `certificates.budget`); the message is the reason,
+    recorded as status `skipped` with the reason in results.json and the report.  Not an error: exit code 0."""

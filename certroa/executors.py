@@ -1,0 +1,149 @@
+"""Where independent pieces of work run: in this process, or on any `concurrent.futures.Executor` (a Dask cluster).
+
+The one executor abstraction of certroa.  Every stage that batches work (the oracle's chunks of initial states, the
+verifier's batches of cells) hands its pieces to `map_ordered`, which runs them here when no executor is given and
+otherwise submits them all and collects the results *in submission order*, so a result never depends on which
+worker finished first, nor on the number of workers.
+
+    with open_executor("dask", workers=2) as h:           # LocalCluster of 2 workers; h.executor None: serial
+        oracle = SimulationOracle(system, executor=h.executor, n_jobs=h.workers)
+        certify_quadratic(system, P, executor=h.executor)
+
+`open_executor(spec)` reads `certroa run --executor`: `serial` (default, no executor), `dask` (a new
+`distributed.LocalCluster` of `workers` single-threaded workers) or `dask=ADDRESS` (an existing scheduler, e.g.
+`tcp://10.0.0.5:8786`).  Dask is imported only here and only when asked for (optional extra `certroa[dask]`); a
+missing install is a DependencyError, an unreachable scheduler a ConfigError, both saying what to do.
+
+Why no library: `concurrent.futures` is the interface (Dask's `Client.get_executor()` implements it); what is added
+is the ordered collection with a progress bar and the spec of the command line.
+"""
+
+from __future__ import annotations
+
+import sys
+from concurrent.futures import Executor, as_completed
+from contextlib import contextmanager
+from dataclasses import dataclass
+from typing import Any, Callable, Iterator, Sequence
+
+from certroa.errors import ConfigError, DependencyError
+
+#: seconds to wait for a Dask scheduler given by address before saying it cannot be reached
+CONNECT_TIMEOUT_S = 10
+
+
+def parse_executor(spec: str | None) -> tuple[str, str | None]:
+    """`("serial", None)`, `("dask", None)` or `("dask", address)` from `serial`, `dask`, `dask=ADDRESS`."""
+    text = (spec or "serial").strip()
+    kind, eq, address = text.partition("=")
+    kind = kind.strip().lower()
+    if kind not in ("serial", "dask") or (kind == "serial" and address):
+        raise ConfigError(f"--executor {text!r}: give serial, dask (a local cluster) or dask=ADDRESS "
+                          "(a running scheduler, e.g. dask=tcp://10.0.0.5:8786)")
+    if kind == "dask" and eq and not address.strip():
+        raise ConfigError("--executor dask=: the scheduler address is empty (e.g. dask=tcp://10.0.0.5:8786)")
+    return kind, (address.strip() or None) if kind == "dask" else None
+
+
+def dask_executor(address: str | None = None, **client_kwargs):
+    """`(client, executor)` for a Dask scheduler at `address` (None: a new LocalCluster with `client_kwargs`).
+
+    Keep the client alive while the executor is used; `client.close()` when done.
+    Raises:
+        DependencyError: dask[distributed] is not installed.
+        ConfigError: no scheduler answers at `address` within `CONNECT_TIMEOUT_S`.
+    """
+    try:
+        from dask.distributed import Client
+    except ImportError:
+        raise DependencyError("Dask is not installed; install the extra: pip install 'certroa[dask]' "
+                              "(or run without --executor dask)") from None
+    if address:
+        try:
+            client = Client(address, timeout=client_kwargs.pop("timeout", CONNECT_TIMEOUT_S), **client_kwargs)
+        except (OSError, TimeoutError, ValueError) as exc:
+            raise ConfigError(f"no Dask scheduler answers at {address!r} ({type(exc).__name__}: {exc}); start one "
+                              "(`dask scheduler`, then `dask worker ADDRESS`) or use --executor dask for a local "
+                              "cluster") from None
+    else:
+        client = Client(**client_kwargs)
+    return client, client.get_executor()
+
+
+@dataclass(frozen=True)
+class ExecutorHandle:
+    """What `open_executor` yields: `executor` (None: this process), `workers` (threads of the cluster's workers, to
+    cut work into at least that many pieces), `spec` (as given, for results and logs)."""
+
+    executor: Executor | None
+    workers: int
+    spec: str
+
+
+@contextmanager
+def open_executor(spec: str | None = "serial", workers: int | None = None,
+                  processes: bool = True) -> Iterator[ExecutorHandle]:
+    """The executor named by `spec` (see `parse_executor`) for the duration of a `with` block.
+
+    Args:
+        spec: `serial`, `dask` or `dask=ADDRESS`.
+        workers: workers of a new LocalCluster (default: one per CPU core); refused with an address (the
+            cluster there has its own).
+        processes: LocalCluster workers as processes (True, real parallelism) or threads in this process.
+    """
+    kind, address = parse_executor(spec)
+    if workers is not None and (not isinstance(workers, int) or workers < 1):
+        raise ConfigError(f"--workers must be a positive integer, got {workers!r}")
+    if kind == "serial":
+        if workers is not None and workers > 1:
+            raise ConfigError("--workers needs --executor dask (the serial run has one worker)")
+        yield ExecutorHandle(None, 1, "serial")
+        return
+    if address and workers is not None:
+        raise ConfigError("--workers sizes a local cluster; a scheduler at an address has its own workers")
+    kwargs = {}
+    if not address:
+        kwargs = {"threads_per_worker": 1, "processes": processes, "dashboard_address": None}
+        if workers is not None:
+            kwargs["n_workers"] = workers
+    client, executor = dask_executor(address, **kwargs)
+    try:
+        yield ExecutorHandle(executor, max(1, sum(client.nthreads().values())), spec or "dask")
+    finally:
+        client.close()
+
+
+def map_ordered(fn: Callable, items: Sequence[tuple], executor: Executor | None = None,
+                progress: bool = False, desc: str = "oracle", weights: Sequence[int] | None = None,
+                unit: str = "state") -> list[Any]:
+    """`[fn(*it) for it in items]`, run on `executor` if given, results in the order of `items`.
+
+    Args:
+        fn: a picklable top-level function when `executor` runs in other processes.
+        items: argument tuples, one per piece of work.
+        executor: any `concurrent.futures.Executor`; None runs in this process.
+        progress: show a tqdm bar (only when stderr is a terminal).
+        weights: bar units per item (e.g. states per chunk); default 1 each.
+    """
+    weights = list(weights) if weights is not None else [1] * len(items)
+    bar = _bar(sum(weights), progress, desc, unit)
+    try:
+        if executor is None:
+            out = []
+            for it, w in zip(items, weights, strict=True):
+                out.append(fn(*it))
+                bar.update(w)
+            return out
+        futures = [executor.submit(fn, *it) for it in items]
+        weight_of = dict(zip(futures, weights, strict=True))
+        for fut in as_completed(futures):
+            bar.update(weight_of[fut])
+        return [f.result() for f in futures]
+    finally:
+        bar.close()
+
+
+def _bar(total: int, progress: bool, desc: str, unit: str):
+    from tqdm.auto import tqdm
+
+    return tqdm(total=total, desc=desc, unit=unit, disable=not (progress and sys.stderr.isatty()))
