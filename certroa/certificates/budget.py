@@ -27,5 +27,5 @@ def unaffordable(n: int, settings: VerifierSettings, what: str = "the verifier")
         return None
     return (f"{what} cannot finish at n = {n}: a verifier call must examine its first grid of initial_split^n = "
             f"{settings.initial_split}^{n} = {cells:.3g} cells, more than its budget of max_cells = "
-            f"{settings.max_cells} cells, so every call would end inconclusive; skipped (the verified core is "
-            "the SEP ellipsoid, which needs no cells)")
+            f"{settings.max_cells} cells, so every call would end inconclusive (a larger max_cells or a smaller "
+            "initial_split changes this)")
