@@ -148,7 +148,7 @@ def build_figures(system, doc: dict, regions: dict, maps: dict, oracle, *, poste
             truth_pct=(doc["truth"] or {}).get("mean_pct"), labels=labels, statuses=statuses,
             paper=None if pq is None or paper.queries is None else (paper.queries, pq))
     values = {doc["case"]: {m: e["mean_pct"] for m, e in doc["methods"].items() if e["mean_pct"] is not None}}
-    if values[doc["case"]] or any(s == "failed" for s in statuses.values()):
+    if values[doc["case"]] or any(s in ("failed", "skipped") for s in statuses.values()):
         pub = {doc["case"]: {m: paper.value(m) for m in paper.methods}} if paper.present else None
         figs["case_bars"] = plot_case_bars(values, paper=pub, statuses={doc["case"]: statuses}, labels=labels,
                                            paper_labels={m: paper.column(m) for m in paper.methods},

@@ -69,7 +69,7 @@ def test_system_pickles_with_the_same_numbers():
     X = np.random.default_rng(0).uniform(-0.5, 0.5, (40, s.n))
     assert t.fingerprint == s.fingerprint and t.n == s.n and t.name == s.name
     assert np.array_equal(t.f(X), s.f(X)) and np.array_equal(t.jacobian(X), s.jacobian(X))
-    for a, b in zip(t.hessian_interval(X - 0.01, X + 0.01), s.hessian_interval(X - 0.01, X + 0.01)):
+    for a, b in zip(t.hessian_interval(X - 0.01, X + 0.01), s.hessian_interval(X - 0.01, X + 0.01), strict=True):
         assert np.array_equal(a, b)
 
 

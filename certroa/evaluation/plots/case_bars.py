@@ -22,7 +22,7 @@ def plot_case_bars(values: dict, path=None, *, paper: dict | None = None, truth:
             published numbers simply have none.
         truth: `{case: mean_pct}` of the true ROA (a dashed line per case).
         statuses: `{case: {method: status}}`; a certificate the verifier did not prove gets no bar but the note
-            "not proven" (its set is no region of attraction), a failed method the note "failed".
+            "not proven" (its set is no region of attraction), a failed (skipped) method the note "failed" ("skipped").
         labels: legend text per method.  paper_labels: the published column name per method (legend
             "paper: Lipschitz"; default the method's name).
     """
@@ -46,11 +46,13 @@ def plot_case_bars(values: dict, path=None, *, paper: dict | None = None, truth:
                    edgecolor="k", lw=0.4, label=f"paper: {(paper_labels or {}).get(m) or label(m, None, labels)}")
             continue
         st = [statuses.get(c, {}).get(m) for c in cases]
-        shown = [np.nan if a is None or s in UNPROVEN or s == "failed" else a for a, s in zip(v, st, strict=True)]
+        shown = [np.nan if a is None or s in UNPROVEN or s in ("failed", "skipped") else a
+                 for a, s in zip(v, st, strict=True)]
         b = ax.bar(pos, shown, width, color=color(m), label=f"{label(m, None, labels)} (certroa)")
         ax.bar_label(b, labels=["" if np.isnan(a) else f"{a:.1f}" for a in shown], fontsize=6.5, padding=1)
         for p, s, a in zip(pos, st, v, strict=True):
-            note = "not proven" if s in UNPROVEN else "failed" if s == "failed" else None if a is not None else "—"
+            note = ("not proven" if s in UNPROVEN else s if s in ("failed", "skipped")
+                    else None if a is not None else "—")
             if note:
                 ax.text(p, 0.5, note, rotation=90, ha="center", va="bottom", fontsize=7, color=color(m))
     if truth:
