@@ -16,6 +16,7 @@ import pickle
 import numpy as np
 
 from certroa.executors import map_ordered
+from certroa.threads import single_threaded
 
 #: cells per piece of work sent to a worker (per-task overhead against load balance; benchmarks/scale_out.py)
 PIECE_CELLS = 5_000
@@ -40,7 +41,8 @@ def _classify_piece(key: str, blob: bytes, c: float, lo: np.ndarray, hi: np.ndar
         _JOBS.clear()  # one job per worker at a time: memory stays flat
         _JOBS[key] = job
     system, candidate, exclude, settings, cell_test = job
-    return classify_cells(system, candidate, c, exclude, lo, hi, settings, cell_test)
+    with single_threaded(blas=True):  # one thread per worker, as the oracle's chunks: workers are the parallelism
+        return classify_cells(system, candidate, c, exclude, lo, hi, settings, cell_test)
 
 
 def classify_on(executor, job: tuple[str, bytes], c: float, lo: np.ndarray, hi: np.ndarray,
