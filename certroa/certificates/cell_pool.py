@@ -41,7 +41,7 @@ def _classify_piece(key: str, blob: bytes, c: float, lo: np.ndarray, hi: np.ndar
         _JOBS.clear()  # one job per worker at a time: memory stays flat
         _JOBS[key] = job
     system, candidate, exclude, settings, cell_test = job
-    with single_threaded(blas=True):  # one thread per worker, as the oracle's chunks: workers are the parallelism
+    with single_threaded():  # torch at one thread per piece, as the oracle's chunks: workers are the parallelism
         return classify_cells(system, candidate, c, exclude, lo, hi, settings, cell_test)
 
 
