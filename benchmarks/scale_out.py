@@ -98,7 +98,7 @@ def _receive(obj):
     return 0
 
 
-def workers(case: str, n_oracle: int, cells: int, piece: int, width: float, seed: int) -> dict:
+def workers(case: str, n_oracle: int, cells: int, piece: int, width: float, seed: int, sizes=(1, 2)) -> dict:
     s = _case(case)
     X = np.random.default_rng(seed).uniform(-s.evaluation.window, s.evaluation.window, (n_oracle, s.n))
     vs = VerifierSettings()
@@ -112,7 +112,7 @@ def workers(case: str, n_oracle: int, cells: int, piece: int, width: float, seed
     out = {"case": case, "n": s.n, "oracle_states": n_oracle, "cells": cells, "piece_cells": piece,
            "serial": {"oracle_wall_s": o_w, "oracle_cpu_s": o_c, "verifier_wall_s": v_w, "verifier_cpu_s": v_c},
            "job_bytes": len(job[1]), "job_pickle_s": job_s, "clusters": {}}
-    for k in (1, 2):
+    for k in sizes:
         t0 = time.perf_counter()
         with open_executor("dask", workers=k) as h:
             start = time.perf_counter() - t0
@@ -194,6 +194,8 @@ def main() -> int:
     ap.add_argument("--oracle", type=int, default=400, help="states per oracle measurement")
     ap.add_argument("--cell-width", type=float, default=0.02)
     ap.add_argument("--expansion-budget", type=int, default=30)
+    ap.add_argument("--memory-stages", default="oracle,verifier,sdp,expansion")
+    ap.add_argument("--workers", default="1,2", help="workers: cluster sizes")
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--out", default=None)
     a = ap.parse_args()
@@ -206,10 +208,11 @@ def main() -> int:
     if "growth" in parts:
         doc["growth"] = growth(a.cases.split(","), a.cells, a.cell_width, a.oracle, a.seed)
     if "workers" in parts:
-        doc["workers"] = workers(a.case, a.oracle, a.cells, a.piece, a.cell_width, a.seed)
+        doc["workers"] = workers(a.case, a.oracle, a.cells, a.piece, a.cell_width, a.seed,
+                                 [int(k) for k in a.workers.split(",")])
     if "memory" in parts:
-        doc["memory"] = memory(a.case, {"oracle": a.oracle, "verifier": a.cells, "sdp": 2,
-                                        "expansion": a.expansion_budget})
+        args = {"oracle": a.oracle, "verifier": a.cells, "sdp": 2, "expansion": a.expansion_budget}
+        doc["memory"] = memory(a.case, {k: args[k] for k in a.memory_stages.split(",")})
     doc["load_average_end"] = os.getloadavg()
     doc["cpu_s"] = resource.getrusage(resource.RUSAGE_SELF).ru_utime
     if a.out:
