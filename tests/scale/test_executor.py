@@ -104,3 +104,16 @@ def test_certificate_and_labels_on_a_cluster_equal_the_serial_run(cluster):
     assert np.array_equal(one.labels, two.labels) and np.array_equal(one.reasons, two.reasons)
     assert np.array_equal(one.inherited, two.inherited)
     assert 0 < one.labels.mean() < 1
+
+
+def test_a_run_on_a_cluster_writes_the_serial_results(cluster, tmp_path):
+    from certroa.pipeline import PipelineConfig, results, run_pipeline
+
+    s = certroa.load_case("case1")
+    config = PipelineConfig.build(s, smoke=True, methods="lqr", truth=True, truth_grid=11, truth_box=40,
+                                  samples=2000, grid=0, box_samples=300, figures=False, progress=False)
+    a = run_pipeline(s, tmp_path / "serial", config)
+    b = run_pipeline(s, tmp_path / "dask", config, executor=cluster)
+    assert b["timings"]["executor"] == {"spec": "dask", "workers": 2}
+    assert a["methods"]["lqr"]["status"] == "verified"
+    assert results.comparable(a) == results.comparable(b)
