@@ -11,10 +11,20 @@ A region is judged against simulation, never against the certifier's own claim:
 3. kind `verified`: no state the oracle labels unstable among `n` uniform samples of the whole region and
    `n_boundary` samples of it next to its boundary (where a wrong margin shows first).  The oracle's early
    "stable" exit uses only an independently verified set (`sep_neighbourhood(system)`), never the region.
-4. kind `verified` and a Lyapunov sublevel set (`QuadraticSublevel`, `NeuralSublevel`): `Vdot = grad V . f < 0` at
-   every sample of the proven set `{V <= c}` outside the verifier's exclusion set.  One sampled `Vdot >= 0`
-   refutes the verifier's decrease claim itself, which no oracle label can (a set may lie in the ROA while its
-   decrease claim is false).
+4. kind `verified` and a Lyapunov sublevel set (`QuadraticSublevel`, `NeuralSublevel`, `ExpressionSublevel`):
+   `Vdot = grad V . f < 0` at every sample of the proven set `{V <= c}` outside the verifier's exclusion set.  One
+   sampled `Vdot >= 0` refutes the verifier's decrease claim itself, which no oracle label can (a set may lie in the
+   ROA while its decrease claim is false, and certified sets sit deep inside the ROA: Case I's LQR level times 32
+   still has no unstable sample, issue #20).
+5. the same sets: the sampled decrease limit `c_lim`, the smallest V at a sample of the larger set
+   `{V <= V(0) + grow (c - V(0))}` (same V and domain; uniform, and next to the boundaries of levels between c and
+   that) outside the exclusion with `Vdot >= 0` (inf when none), is above the proven level c.  `c_lim` is the largest level whose set holds no sampled `Vdot >= 0`;
+   `report.margin = c_lim - c` says how close the proof came to it (a verifier change that lets a level pass above
+   it, e.g. the level times 1.1, is refuted).  This is rule 4 with more samples, next to the level set.
+6. `LCBReadout` (kind probabilistic): its claim for states off the slice planes (the n-D radial rule) is checked:
+   the LCB `mu - beta sigma` is `>= gamma` at `dense` points of each segment `[t* x, x]` the rule accepted.
+A region type without a Lyapunov function (a flow certificate, a `Ball`, a `Union`) gets rules 1-3.  The oracle's
+early stable exit never uses the region under test (the SEP neighbourhood itself is checked by running to T_max).
 Samples are drawn by rejection from `region.bounding_box()`, seeded; boundary samples by bisection between a
 sample inside and a sample of the (enlarged) box outside the region, so they lie inside it.
 """
@@ -28,7 +38,9 @@ from pathlib import Path
 
 import numpy as np
 
+from certroa.active import LCBReadout
 from certroa.certificates import PRODUCTION, QuadraticCandidate, sep_neighbourhood
+from certroa.certificates.expression import ExpressionCandidate, ExpressionSublevel
 from certroa.certificates.neural import NeuralCandidate, NeuralSublevel
 from certroa.oracle import SimulationOracle
 from certroa.regions import Ball, QuadraticSublevel, Region, load_region
@@ -42,6 +54,9 @@ class ContractReport:
         X: `(m, n)` uniform samples of the region.  X_boundary: `(k, n)` samples of it next to its boundary.
         labels: `(m + k,)` oracle labels of both (1 stable), or None when the region is not of kind verified.
         lie: `Vdot` at the samples of `{V <= c}` outside the exclusion (None when no decrease claim applies).
+        level: the proven level c; decrease_limit: the sampled decrease limit `c_lim` (rule 5; inf when no sample
+            of the larger set has `Vdot >= 0`); margin: `c_lim - c` (None when no decrease claim applies).
+        radial_checked: states whose radial segment was sampled densely (rule 6).
     """
 
     X: np.ndarray
@@ -49,6 +64,14 @@ class ContractReport:
     labels: np.ndarray | None = None
     reasons: np.ndarray | None = None
     lie: np.ndarray | None = None
+    level: float | None = None
+    decrease_limit: float | None = None
+    radial_checked: int = 0
+
+    @property
+    def margin(self) -> float | None:
+        """`decrease_limit - level`: how far above the proven level the first sampled `Vdot >= 0` lies."""
+        return None if self.level is None else self.decrease_limit - self.level
 
     @property
     def n_unstable(self) -> int:
@@ -67,10 +90,11 @@ def region_samples(region: Region, n: int = 10_000, seed: int = 0, max_draws: in
     rng = np.random.default_rng(seed)
     lo, hi = np.asarray(box[0], float), np.asarray(box[1], float)
     out, got, drawn = [], 0, 0
+    batch = min(200_000, max(2_000, 20 * n))  # a readout's contains is costly per state: no huge batches
     while got < n:
         if drawn > max_draws:
             raise RuntimeError("rejection sampling accepts too rarely: the region is much smaller than its box")
-        X = rng.uniform(lo, hi, (200_000, lo.size))
+        X = rng.uniform(lo, hi, (batch, lo.size))
         drawn += X.shape[0]
         X = X[region.contains(X)]
         out.append(X)
@@ -113,23 +137,100 @@ def sampled_lie(system, candidate, X: np.ndarray, exclude: Region | None = None)
     return Z, np.asarray(candidate.lie(system, Z), np.float64)
 
 
-def lyapunov_function(region: Region):
-    """The candidate V whose sublevel set the region is (`QuadraticCandidate`, `NeuralCandidate`), or None."""
+def lyapunov_function(region: Region, system=None):
+    """The candidate V whose sublevel set the region is (`QuadraticCandidate`, `NeuralCandidate`,
+    `ExpressionCandidate` in the system's own coordinates: a region stored in `x = M y` gives `V(M^-1 x)`), or None.
+    `system` is needed for an `ExpressionSublevel` (its V is a CasADi expression of the system's state)."""
     if isinstance(region, QuadraticSublevel):
         return QuadraticCandidate(region.P)
     if isinstance(region, NeuralSublevel):
         return NeuralCandidate(region.net)
+    if isinstance(region, ExpressionSublevel):
+        if system is None:
+            raise TypeError("lyapunov_function of an ExpressionSublevel needs the system")
+        return ExpressionCandidate(system, region.expression_in(system.x_sym))
     return None
 
 
-def recorded_exclusion(region: Region) -> Region | None:
-    """The exclusion set the region's verifier calls used, as recorded in its evidence (None if none is)."""
+def at_level(region: Region, c: float) -> Region:
+    """The same set at level c (same V, domain box and coordinates), as a region of kind reference."""
+    kw = dict(name=f"{region.name}_at_{c:.6g}", kind="reference", status="inconclusive")
+    if isinstance(region, QuadraticSublevel):
+        return QuadraticSublevel(region.P, c, **kw)
+    if isinstance(region, NeuralSublevel):
+        return NeuralSublevel(region.net, c, region.lo, region.hi, **kw)
+    if isinstance(region, ExpressionSublevel):
+        return ExpressionSublevel(region.expr, region.x, c, region.lo, region.hi, region.formula, coords=region.coords,
+                                  **kw)
+    raise TypeError(f"{type(region).__name__} is not a sublevel set of a Lyapunov function")
+
+
+def decrease_limit(system, region: Region, V, exclude: Region | None, n: int = 10_000, seed: int = 0,
+                   grow: float = 2.0, levels: int = 16) -> float:
+    """Rule 5: the smallest V at a sample with `Vdot >= 0` outside `exclude` (inf when there is none), among `n`
+    uniform samples of `{V <= c_big}`, `c_big = V(0) + grow (c - V(0))` (the region's V and domain), and `n // 4`
+    boundary samples of each of `levels` sets `{V <= c_k}`, `c_k - V(0)` geometric from `c - V(0)` to `c_big - V(0)`
+    (where a violation first shows as the level grows).  No level at or above the result can be proven."""
+    c = float(region.c)
+    v0 = float(V.value(np.zeros((1, system.n)))[0])
+    t = max(c - v0, 0.0)
+    samples = [region_samples(at_level(region, v0 + grow * t), n, seed + 104729)]
+    for k, ck in enumerate(v0 + t * grow ** (np.arange(1, levels + 1) / levels)):
+        samples.append(boundary_samples(at_level(region, float(ck)), max(n // 4, 1), seed + 7 * k + 1))
+    Z, lie = sampled_lie(system, V, np.vstack(samples), exclude)
+    bad = lie >= 0
+    return float(V.value(Z[bad]).min()) if bad.any() else float("inf")
+
+
+def recorded_exclusion(region: Region, system=None) -> Region | None:
+    """The exclusion set the region's verifier calls used, as recorded in its evidence (None if none is).
+
+    A quadratic set is rebuilt from its recorded P and c; a ball from its radius (and centre) when the record says
+    `type = "ball"`; a record of the SEP neighbourhood without P and c (its evidence: the linearisation method and
+    its Q) by `sep_neighbourhood(system, Q)` in the system's own coordinates (a region verified in `x = M y`
+    excluded the image of that set, which lies inside it)."""
     info = region.evidence.get("exclusion") or region.evidence.get("exclude") or {}
     if "P" in info and "c" in info:
         return QuadraticSublevel(np.asarray(info["P"], float), float(info["c"]))
-    if "radius" in info:
+    if info.get("type") == "ball" and "radius" in info:
+        return Ball(float(info["radius"]), region.n, center=info.get("center"))
+    if "linearisation" in str(info.get("method", "")) and system is not None:
+        Q = info.get("Q")
+        return sep_neighbourhood(system, None if Q is None else np.asarray(Q, float))
+    if "radius" in info and "B2" not in info:  # an older record of a ball
         return Ball(float(info["radius"]), region.n, center=info.get("center"))
     return None
+
+
+def _same_set(a: Region, b: Region) -> bool:
+    """True when two regions are the same set by their defining arrays (e.g. the SEP neighbourhood itself)."""
+    if type(a) is not type(b):
+        return False
+    (ma, xa), (mb, xb) = a.state(), b.state()
+    same = json.dumps(ma.get("params"), sort_keys=True, default=str) == json.dumps(mb.get("params"), sort_keys=True,
+                                                                                     default=str)
+    return same and xa.keys() == xb.keys() and all(np.array_equal(xa[k], xb[k]) for k in xa)
+
+
+def radial_segments_hold(region: LCBReadout, X: np.ndarray, dense: int = 256, limit: int = 300) -> int:
+    """Rule 6: for the states of X the readout holds by its radial rule (inside, off every slice plane, outside
+    the core; at most `limit`), the LCB is `>= gamma` at `dense` points of `[t* x, x]`, `t*` the largest `k/64` with
+    `t x` in the core (`certroa.active.readout`); returns how many states were checked."""
+    X = np.asarray(X, float)
+    on_plane = np.zeros(X.shape[0], bool)
+    for k in range(len(region.pairs)):
+        on_plane |= region._on_plane(X, k)
+    R = X[region.contains(X) & ~on_plane & ~region.core.contains(X)][:limit]
+    post, beta, gamma = region.posterior, region.beta, region.gamma
+    for x in R:
+        ts = np.arange(65) / 64.0
+        t_star = max([0.0] + [t for t in ts[1:] if region.core.contains((t * x)[None])[0]])
+        T = np.linspace(t_star, 1.0, dense)
+        lcb = post.lcb(T[:, None] * x[None], beta)
+        assert np.all(np.abs(x) <= region.half_width), f"{region.name}: {x} outside [-s, s]^n is held"
+        assert np.all(lcb >= gamma), (f"{region.name}: LCB {lcb.min():.6g} < gamma = {gamma} on the segment to {x} "
+                                      "that the radial rule accepted")
+    return int(R.shape[0])
 
 
 def check_kind_and_status(region: Region) -> None:
@@ -156,14 +257,17 @@ def check_round_trip(region: Region, X: np.ndarray, directory: str | Path | None
 
 
 def check_certifier(system, region: Region, *, n: int = 10_000, n_boundary: int = 2_000, seed: int = 0,
-                    exclude: Region | None = None, oracle=None) -> ContractReport:
+                    exclude: Region | None = None, oracle=None, n_limit: int | None = None,
+                    grow: float = 2.0) -> ContractReport:
     """Run the contract (module docstring) on `region`, a certifier's answer for `system`.
 
     Args:
         n, n_boundary: uniform and near-boundary samples of the region.
         seed: seed of every sample.
-        exclude: the verifier's exclusion set for the decrease check (default: the one the evidence records).
+        exclude: the verifier's exclusion set for the decrease checks (default: the one the evidence records).
         oracle: labels the samples (default `SimulationOracle(system)`).
+        n_limit: samples of the larger set for the sampled decrease limit (rule 5; default n).
+        grow: that set is `{V <= V(0) + grow (c - V(0))}`.
     Raises:
         AssertionError: naming the rule that failed and the states that show it.
     """
@@ -172,16 +276,26 @@ def check_certifier(system, region: Region, *, n: int = 10_000, n_boundary: int 
     assert X.shape == (n, system.n) and bool(np.all(region.contains(Xb))), "samples outside the region"
     check_round_trip(region, np.vstack([X, Xb]))
     report = ContractReport(X, Xb)
+    both = np.vstack([X, Xb])
+    if isinstance(region, LCBReadout):
+        report.radial_checked = radial_segments_hold(region, both)
     if region.kind != "verified":
         return report
-    both = np.vstack([X, Xb])
-    res = oracle_labels(system, both, oracle=oracle)
+    sep = sep_neighbourhood(system)
+    safe = None if _same_set(region, sep) else sep  # the region under test never decides its own labels
+    res = oracle_labels(system, both, safe_region=safe, oracle=oracle)
     report.labels, report.reasons = np.asarray(res.labels), np.asarray(res.reasons)
     bad = both[report.labels != 1]
     assert report.n_unstable == 0, f"{report.n_unstable} sampled states of {region.name} are unstable, e.g. {bad[:3]}"
-    V = lyapunov_function(region)
+    V = lyapunov_function(region, system)
     if V is not None:
-        Z, report.lie = sampled_lie(system, V, both, recorded_exclusion(region) if exclude is None else exclude)
+        E = recorded_exclusion(region, system) if exclude is None else exclude
+        Z, report.lie = sampled_lie(system, V, both, E)
         assert report.n_violating == 0, (f"Vdot >= 0 at {report.n_violating} sampled states of {region.name}, e.g. "
                                          f"{Z[report.lie >= 0][:3]}: the verifier's decrease claim is false")
+        report.level = float(region.c)
+        report.decrease_limit = decrease_limit(system, region, V, E, n if n_limit is None else n_limit, seed, grow)
+        assert report.margin > 0, (f"{region.name}: proven level {report.level:.6g} is not below the sampled decrease "
+                                   f"limit {report.decrease_limit:.6g} (a state of {{V <= c}} outside the exclusion "
+                                   "has Vdot >= 0): the verifier's decrease claim is false")
     return report

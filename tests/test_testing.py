@@ -5,7 +5,7 @@ import pytest
 
 from certroa.certificates import certify_quadratic, lqr_matrix, sep_neighbourhood
 from certroa.regions import Ball, QuadraticSublevel, Union
-from certroa.testing import boundary_samples, check_certifier, region_samples
+from certroa.testing import boundary_samples, check_certifier, oracle_labels, region_samples
 
 # certifiers that run in seconds on every case; the neural certificate runs the same contract on its stored
 # certificates (tests/certificates/neural/test_neural_soundness.py), the optimised quadratic on Case I
@@ -63,3 +63,101 @@ def test_kind_and_status_rules(cases):
     mutant = QuadraticSublevel(E.P, E.c, evidence={"verdict": {"strategy": "drop_hessian"}})
     with pytest.raises(AssertionError, match="drop_hessian"):
         check_certifier(system, mutant, n=500, n_boundary=100)
+
+
+# -- sensitivity: the decrease check at the proven level and the sampled decrease limit (issue #20) -------------------
+def _tight_lqr(system):
+    """The LQR certificate at the production tolerance (rel_tol 0.02): its level is within 2 % of the verifier's."""
+    return certify_quadratic(system, lqr_matrix(system), method="lqr", rel_tol=0.02)
+
+
+def _inflated(region, factor):
+    """What a verifier change that proves `factor` times the level would return: the same evidence, kind verified."""
+    return QuadraticSublevel(region.P, factor * region.c, name=f"lqr_x{factor}", evidence=dict(region.evidence))
+
+
+@pytest.mark.parametrize("name", ["case1", pytest.param("case2", marks=pytest.mark.slow)])
+def test_a_level_above_the_sampled_decrease_limit_is_refuted(cases, name):
+    """Kills the mutant "the verifier proves the level times 1.1" (a lenient margin anywhere in the verifier):
+    the oracle battery alone needs x32-x64 (Case I) / x8 (Case II) to see an inflated LQR set, the decrease check
+    refutes x1.1.  The report's margin shows why: the proven level sits within 10 % of the sampled decrease limit."""
+    system = cases[name]
+    lqr = _tight_lqr(system)
+    report = check_certifier(system, lqr, n=4_000, n_boundary=1_000, seed=3)
+    assert 0 < report.margin and report.decrease_limit < 1.1 * report.level  # measured 1.04 (I), 1.05 (II)
+    inflated = _inflated(lqr, 1.1)
+    labels = oracle_labels(system, region_samples(inflated, 2_000, seed=3)).labels
+    assert np.all(labels == 1)  # no oracle label can refute it: the set still lies in the ROA
+    with pytest.raises(AssertionError, match="decrease claim is false"):
+        check_certifier(system, inflated, n=4_000, n_boundary=1_000, seed=3)
+
+
+def test_the_margin_report_follows_the_level(cases):
+    system = cases["case1"]
+    lqr = certify_quadratic(system, lqr_matrix(system), method="lqr", rel_tol=1.0, max_cells=100_000)
+    full = check_certifier(system, lqr, n=2_000, n_boundary=500, seed=0)
+    half = check_certifier(system, _inflated(lqr, 0.5), n=2_000, n_boundary=500, seed=0, grow=4.0)  # up to 2 c
+    assert full.level == lqr.c and half.level == 0.5 * lqr.c
+    assert np.isfinite(full.decrease_limit) and full.margin > 0 and half.margin > full.margin  # same limit, lower c
+    assert full.decrease_limit == pytest.approx(half.decrease_limit, rel=0.1)
+
+
+def test_a_region_without_a_lyapunov_function_gets_the_oracle_battery(cases):
+    """The contract for region types without V (a flow certificate, a ball, a union): rules 1-3 only."""
+    system = cases["case1"]
+    E = sep_neighbourhood(system)
+    small = Ball(0.5 * float(np.sqrt(E.c / np.linalg.eigvalsh(E.P)[-1])), 2, kind="verified", status="verified")
+    report = check_certifier(system, small, n=500, n_boundary=200)
+    assert report.labels.shape == (700,) and report.lie is None and report.level is None
+    too_big = Ball(2.5, 2, kind="verified", status="verified", name="too_big")  # reaches unstable states of Case I
+    with pytest.raises(AssertionError, match="unstable"):
+        check_certifier(system, too_big, n=500, n_boundary=200)
+    union = Union([E, small], name="union", kind="verified", status="verified")
+    assert check_certifier(system, union, n=300, n_boundary=100).n_unstable == 0
+
+
+def test_the_sep_neighbourhood_is_labelled_without_itself(cases):
+    """Its oracle labels run to T_max (the region under test never decides its own labels), and its own V is
+    checked: Vdot < 0 on samples of E itself (no exclusion applies to E)."""
+    system = cases["case2"]
+    E = sep_neighbourhood(system)
+    report = check_certifier(system, E, n=1_000, n_boundary=500)
+    assert set(report.reasons) == {"converged"}
+    assert report.lie is not None and report.lie.shape == (1_500,) and report.margin > 0
+
+
+def _cubic():
+    """`x1' = -x1 + x1^3, x2' = -x2`: with V = |x|^2, Vdot = 2 x1^2 (x1^2 - 1) - 2 x2^2 < 0 iff |x1| < 1 (x != 0),
+    so the decrease limit of V is exactly 1."""
+    import casadi as ca
+
+    from certroa.systems import generic
+
+    return generic(lambda x: ca.vertcat(-x[0] + x[0] ** 3, -x[1]), 2, name="cubic")
+
+
+@pytest.mark.parametrize("coords", [None, "rotated"])
+def test_expression_sublevel_gets_the_decrease_check(coords):
+    """`ExpressionSublevel`'s V joins the decrease check, also when the set is stored in `x = M y`."""
+    import casadi as ca
+
+    from certroa.certificates.expression import ExpressionSublevel
+    from certroa.testing import lyapunov_function
+
+    system = _cubic()
+    E = sep_neighbourhood(system)
+    ev = {"exclusion": {"type": E.type_name, **E.evidence}}  # what certroa.verify records (no P, c)
+    y = ca.SX.sym("y", 2)
+    M = np.eye(2) if coords is None else np.array([[np.cos(0.4), -np.sin(0.4)], [np.sin(0.4), np.cos(0.4)]]) * 1.5
+    x_of_y = ca.mtimes(ca.DM(M), y)
+    V = ca.dot(x_of_y, x_of_y)  # |M y|^2 = |x|^2
+    box = 1.5 / 1.5 * np.ones(2) if coords else 1.5 * np.ones(2)
+    region = ExpressionSublevel(V, y, 0.9, -box, box, coords=None if coords is None else M, evidence=ev)
+    X = np.random.default_rng(0).uniform(-1, 1, (50, 2))
+    cand = lyapunov_function(region, system)
+    np.testing.assert_allclose(cand.value(X), np.sum(X * X, 1), rtol=1e-12)
+    report = check_certifier(system, region, n=2_000, n_boundary=500)
+    assert report.decrease_limit == pytest.approx(1.0, abs=0.02) and report.margin > 0
+    wrong = ExpressionSublevel(V, y, 1.1, -box, box, coords=None if coords is None else M, evidence=ev)
+    with pytest.raises(AssertionError, match="unstable|decrease claim is false"):  # here the ROA is |x1| < 1 too
+        check_certifier(system, wrong, n=2_000, n_boundary=500)

@@ -1,0 +1,216 @@
+"""Mutation gate on the proof path (issue #20): mutate each proof module, run its fast tests, list the survivors.
+
+    nice -n 10 python benchmarks/mutation/run.py [--modules interval,cell_test] [--label after] [--max-children 1]
+    python benchmarks/mutation/run.py --baseline main --label before   # the same, with tests/ as on main
+    python benchmarks/mutation/run.py --report                         # rewrite survivors.md from results/
+
+`modules.toml` (beside this file) lists the modules whose errors would make a proof unsound, each with the test
+files that should kill its mutants (the whole suite takes minutes, far too long per mutant); a new proof module
+joins by a new entry.  Per module the script copies `certroa/`, `tests/` (from the work tree, or from the git
+revision `--baseline`) and `pyproject.toml` into a scratch folder, writes a `setup.cfg` `[mutmut]` section naming
+that one module and its tests, runs `mutmut run` there and stores every mutant's status and diff in
+`results/<label>/<module>.json`.  `--report` turns `results/before` and `results/after` into `survivors.md`:
+counts per module before and after, and every remaining survivor with its one-line reason from `reasons.toml`
+(patterns for equivalent mutants, e.g. a changed `np.errstate` argument, and reasons for single mutants); a
+survivor without a reason is listed as "needs a test".
+
+Why mutmut 3 (and not cosmic-ray 8): mutmut 3 compiles every mutant of a module into one copy of the code behind
+per-function trampolines, records which tests reach each function, and runs only those tests, forked from a
+process that already imported numpy, torch and casadi (about 5 s per import here); cosmic-ray rewrites the file
+on disk and starts the test command afresh per mutant, so each of the ~800 mutants of interval.py would pay the
+imports and the whole test subset.  mutmut works with this flat layout (`certroa/` at the root) and Python 3.11;
+its scratch folder is named `mutmut_work`, since `mutants` is a test helper module here
+(tests/certificates/mutants.py).  The tool is the optional extra `mutation` (`pip install -e ".[mutation]"`),
+not part of the default CI install: a run takes minutes to hours, and is a hand-run check.
+"""
+
+from __future__ import annotations
+
+import argparse
+import io
+import json
+import os
+import re
+import shutil
+import subprocess
+import sys
+import tarfile
+import tempfile
+import time
+import tomllib
+from pathlib import Path
+
+HERE = Path(__file__).resolve().parent
+ROOT = HERE.parents[1]
+RESULTS = HERE / "results"
+WORK = "mutmut_work"
+
+
+def load_modules() -> list[dict]:
+    """The entries of modules.toml: `name`, `path`, `tests` (list), optional `note`."""
+    doc = tomllib.loads((HERE / "modules.toml").read_text())
+    return doc["module"]
+
+
+def _copy_tests(dest: Path, baseline: str | None) -> None:
+    if baseline is None:
+        shutil.copytree(ROOT / "tests", dest / "tests", ignore=shutil.ignore_patterns("__pycache__", ".hypothesis"))
+        return
+    tar = subprocess.run(["git", "-C", str(ROOT), "archive", baseline, "tests"], check=True, capture_output=True).stdout
+    with tarfile.open(fileobj=io.BytesIO(tar)) as t:
+        t.extractall(dest, filter="data")
+
+
+def _setup_cfg(module: dict) -> str:
+    lines = ["[mutmut]", "source_paths=certroa", f"only_mutate={module['path']}", f"mutants_dir={WORK}",
+             "pytest_add_cli_args_test_selection="]
+    lines += [f"    {t}" for t in module["tests"]]
+    lines += ["pytest_add_cli_args=", "    -p", "    no:cacheprovider", "    -x", "    -q"]
+    lines += [f"    {a}" for a in module.get("args", [])]
+    return "\n".join(lines) + "\n"
+
+
+def _statuses(scratch: Path, env: dict) -> dict[str, str]:
+    out = subprocess.run([sys.executable, "-m", "mutmut", "results", "--all", "true"], cwd=scratch, env=env,
+                         capture_output=True, text=True).stdout
+    found = {}
+    for line in out.splitlines():
+        m = re.match(r"\s*(\S+__mutmut_\d+): (.+)$", line)
+        if m:
+            found[m.group(1)] = m.group(2).strip()
+    return found
+
+
+def _diff(scratch: Path, env: dict, name: str) -> str:
+    out = subprocess.run([sys.executable, "-m", "mutmut", "show", name], cwd=scratch, env=env, capture_output=True,
+                         text=True).stdout
+    return "\n".join(x for x in out.splitlines() if x[:2] in ("- ", "+ ")).strip()
+
+
+def run_module(module: dict, label: str, baseline: str | None, max_children: int, timeout: float,
+               names: list[str] | None = None) -> dict:
+    """Mutate one module and store `results/<label>/<name>.json`; returns the stored dict."""
+    scratch = Path(tempfile.mkdtemp(prefix=f"mut_{module['name']}_"))
+    try:
+        shutil.copytree(ROOT / "certroa", scratch / "certroa", ignore=shutil.ignore_patterns("__pycache__"))
+        shutil.copy(ROOT / "pyproject.toml", scratch / "pyproject.toml")
+        _copy_tests(scratch, baseline)
+        present = [t for t in module["tests"] if (scratch / t.split("::")[0]).exists()]  # a baseline may lack some
+        (scratch / "setup.cfg").write_text(_setup_cfg({**module, "tests": present}))
+        env = {**os.environ, "CERTROA_SMOKE": "1", "MPLBACKEND": "Agg", "PYTHONPATH": ""}
+        t0 = time.time()
+        cmd = [sys.executable, "-m", "mutmut", "run", "--max-children", str(max_children), *(names or [])]
+        try:
+            subprocess.run(cmd, cwd=scratch, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+                           timeout=timeout)
+            finished = True
+        except subprocess.TimeoutExpired:
+            finished = False
+        status = _statuses(scratch, env)
+        if names:
+            status = {k: v for k, v in status.items() if k in set(names)}
+        survivors = {k: _diff(scratch, env, k) for k, v in status.items() if v == "survived"}
+        doc = {"module": module["path"], "tests": present, "label": label, "baseline": baseline,
+               "finished": finished, "wall_s": round(time.time() - t0, 1), "status": status, "survivors": survivors}
+    finally:
+        shutil.rmtree(scratch, ignore_errors=True)
+    (RESULTS / label).mkdir(parents=True, exist_ok=True)
+    (RESULTS / label / f"{module['name']}.json").write_text(json.dumps(doc, indent=1, sort_keys=True))
+    return doc
+
+
+def _count(doc: dict | None) -> dict:
+    if doc is None:
+        return {}
+    out: dict[str, int] = {}
+    for v in doc["status"].values():
+        out[v] = out.get(v, 0) + 1
+    return out
+
+
+def _reason(name: str, diff: str, reasons: dict) -> str | None:
+    if name in reasons.get("mutant", {}):
+        return reasons["mutant"][name]
+    for rule in reasons.get("pattern", []):
+        if re.search(rule["regex"], diff, re.S):
+            return rule["reason"]
+    return None
+
+
+def report() -> str:
+    """survivors.md from results/before and results/after (module docstring)."""
+    reasons = tomllib.loads((HERE / "reasons.toml").read_text())
+    lines = ["# Surviving mutants on the proof path", "",
+             "Made by `python benchmarks/mutation/run.py --report` from `benchmarks/mutation/results/` (mutmut 3,",
+             "one module at a time against the tests named in `modules.toml`; `before`: tests/ as on main before",
+             "issue #20's tests, `after`: this branch).  killed / survived / no tests (the function is not reached by the",
+             "module's test subset) / other (timeout, segfault, not checked).", "",
+             "| module | mutants | killed before | survived before | killed after | survived after | no tests | "
+             "other | justified | needs a test |", "|---|---|---|---|---|---|---|---|---|---|"]
+    details = []
+    for module in load_modules():
+        docs = {}
+        for label in ("before", "after"):
+            p = RESULTS / label / f"{module['name']}.json"
+            docs[label] = json.loads(p.read_text()) if p.exists() else None
+        b, a = _count(docs["before"]), _count(docs["after"])
+        if not b and not a:
+            lines.append(f"| {module['path']} | not run | | | | | | | | |")
+            continue
+        final = docs["after"] or docs["before"]
+        total = len(final["status"])
+        other = total - sum(_count(final).get(k, 0) for k in ("killed", "survived", "no tests"))
+        justified, todo = [], []
+        for name, diff in sorted(final["survivors"].items()):
+            why = _reason(name, diff, reasons)
+            (justified if why else todo).append((name, diff, why))
+        cell = (lambda d, k: str(d.get(k, 0)) if d else "-")
+        lines.append(f"| {module['path']} | {total} | {cell(b, 'killed')} | {cell(b, 'survived')} | "
+                     f"{cell(a, 'killed')} | {cell(a, 'survived')} | {_count(final).get('no tests', 0)} | {other} | "
+                     f"{len(justified)} | {len(todo)} |")
+        if not final.get("finished", True):
+            details.append(f"\n`{module['path']}`: the last run stopped at its timeout; unchecked mutants count as other.")
+        if justified or todo:
+            details.append(f"\n## {module['path']}\n")
+            for name, diff, why in todo + justified:
+                short = name.split(".")[-1]
+                change = " / ".join(x.strip() for x in diff.splitlines())[:160]
+                details.append(f"- `{short}`: {why or '**needs a test**'}  \n  `{change}`")
+    lines += details
+    return "\n".join(lines) + "\n"
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--modules", help="comma-separated names from modules.toml (default: all)")
+    ap.add_argument("--label", default="after", help="results/<label>/ (before | after)")
+    ap.add_argument("--baseline", help="git revision whose tests/ to use (e.g. main) instead of the work tree's")
+    ap.add_argument("--max-children", type=int, default=1)
+    ap.add_argument("--timeout", type=float, default=3600.0, help="seconds per module")
+    ap.add_argument("--survivors-of", help="re-run only the survivors stored under results/<label>/ (e.g. before)")
+    ap.add_argument("--report", action="store_true", help="only rewrite survivors.md")
+    args = ap.parse_args(argv)
+    if not args.report:
+        wanted = None if not args.modules else set(args.modules.split(","))
+        for module in load_modules():
+            if wanted is not None and module["name"] not in wanted:
+                continue
+            names = None
+            if args.survivors_of:
+                prev = RESULTS / args.survivors_of / f"{module['name']}.json"
+                names = sorted(json.loads(prev.read_text())["survivors"]) if prev.exists() else None
+                if names == []:
+                    continue
+            doc = run_module(module, args.label, args.baseline, args.max_children, args.timeout, names)
+            if names is not None:  # the mutants killed before stay killed: the tests only grew
+                prev_doc = json.loads(prev.read_text())
+                doc["status"] = {**prev_doc["status"], **doc["status"]}
+                doc["rerun_of"] = args.survivors_of
+                (RESULTS / args.label / f"{module['name']}.json").write_text(json.dumps(doc, indent=1, sort_keys=True))
+            print(f"{module['name']}: {_count(doc)} in {doc['wall_s']} s", flush=True)
+    (HERE / "survivors.md").write_text(report())
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
