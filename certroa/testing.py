@@ -42,6 +42,7 @@ from certroa.active import LCBReadout
 from certroa.certificates import PRODUCTION, QuadraticCandidate, sep_neighbourhood
 from certroa.certificates.expression import ExpressionCandidate, ExpressionSublevel
 from certroa.certificates.neural import NeuralCandidate, NeuralSublevel
+from certroa.errors import ModelError, VerificationError
 from certroa.oracle import SimulationOracle
 from certroa.regions import Ball, QuadraticSublevel, Region, load_region
 
@@ -212,6 +213,16 @@ def _same_set(a: Region, b: Region) -> bool:
     return same and xa.keys() == xb.keys() and all(np.array_equal(xa[k], xb[k]) for k in xa)
 
 
+def _safe_region(system, region: Region):
+    """The oracle's early-exit set: the SEP neighbourhood, unless it is the region under test (which never decides
+    its own labels) or the system has none (e.g. a field with fabs); None runs every trajectory to T_max."""
+    try:
+        sep = sep_neighbourhood(system)
+    except (ModelError, VerificationError):
+        return None
+    return None if _same_set(region, sep) else sep
+
+
 def radial_segments_hold(region: LCBReadout, X: np.ndarray, dense: int = 256, limit: int = 300) -> int:
     """Rule 6: for the states of X the readout holds by its radial rule (inside, off every slice plane, outside
     the core; at most `limit`), the LCB is `>= gamma` at `dense` points of `[t* x, x]`, `t*` the largest `k/64` with
@@ -281,9 +292,7 @@ def check_certifier(system, region: Region, *, n: int = 10_000, n_boundary: int 
         report.radial_checked = radial_segments_hold(region, both)
     if region.kind != "verified":
         return report
-    sep = sep_neighbourhood(system)
-    safe = None if _same_set(region, sep) else sep  # the region under test never decides its own labels
-    res = oracle_labels(system, both, safe_region=safe, oracle=oracle)
+    res = oracle_labels(system, both, safe_region=_safe_region(system, region), oracle=oracle)
     report.labels, report.reasons = np.asarray(res.labels), np.asarray(res.reasons)
     bad = both[report.labels != 1]
     assert report.n_unstable == 0, f"{report.n_unstable} sampled states of {region.name} are unstable, e.g. {bad[:3]}"
