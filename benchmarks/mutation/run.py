@@ -191,10 +191,12 @@ def main(argv=None) -> int:
     ap.add_argument("--report", action="store_true", help="only rewrite survivors.md")
     args = ap.parse_args(argv)
     if not args.report:
-        wanted = None if not args.modules else set(args.modules.split(","))
-        for module in load_modules():
-            if wanted is not None and module["name"] not in wanted:
-                continue
+        by_name = {m["name"]: m for m in load_modules()}
+        wanted = list(by_name) if not args.modules else args.modules.split(",")  # in the order given
+        unknown = [w for w in wanted if w not in by_name]
+        if unknown:
+            ap.error(f"unknown modules {unknown}; modules.toml has {sorted(by_name)}")
+        for module in (by_name[w] for w in wanted):
             names = None
             if args.survivors_of:
                 prev = RESULTS / args.survivors_of / f"{module['name']}.json"

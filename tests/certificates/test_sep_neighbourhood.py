@@ -4,15 +4,18 @@ uniform and near-boundary samples, and labelled by the oracle run to T_max (neve
 """
 
 import dataclasses
+import importlib
 
 import casadi as ca
 import numpy as np
 import pytest
 
-import certroa.certificates.sep_neighbourhood as sep_module
 from certroa.certificates import sep_neighbourhood
 from certroa.systems import generic
 from certroa.testing import check_certifier
+
+# the module (the package re-exports a function of the same name)
+sep_module = importlib.import_module("certroa.certificates.sep_neighbourhood")
 
 
 def cubic():

@@ -16,8 +16,12 @@ def _rhs(system):
     return lambda t, x: np.asarray(F(x)).ravel()
 
 
-def reference_labels(system, X, settings, method="DOP853", rtol=1e-10, atol=1e-12) -> np.ndarray:
-    """`(m,)` int8 labels of paper eq. oracle with `settings` (rho_max, eps_s, t_max)."""
+def reference_labels(system, X, settings, method="DOP853", rtol=1e-10, atol=1e-12, dense: bool = False) -> np.ndarray:
+    """`(m,)` int8 labels of paper eq. oracle with `settings` (rho_max, eps_s, t_max).
+
+    The divergence event is found by a sign change of `||x|| - rho_max` between step ends, so an excursion past
+    rho_max shorter than one step is missed (DOP853 takes long steps on smooth fields); `dense` also reads
+    `sup ||x(t)||` off the dense output on 20001 times (tests/oracle/test_excursion.py)."""
     rhs = _rhs(system)
 
     def out(t, x):
@@ -26,7 +30,11 @@ def reference_labels(system, X, settings, method="DOP853", rtol=1e-10, atol=1e-1
     out.terminal, out.direction = True, 1
     labels = np.zeros(len(X), np.int8)
     for k, x0 in enumerate(np.asarray(X, float)):
-        sol = solve_ivp(rhs, (0.0, settings.t_max), x0, method=method, rtol=rtol, atol=atol, events=out)
+        sol = solve_ivp(rhs, (0.0, settings.t_max), x0, method=method, rtol=rtol, atol=atol, events=out,
+                        dense_output=dense)
+        if dense and sol.status == 0:
+            if np.linalg.norm(sol.sol(np.linspace(0.0, settings.t_max, 20001)), axis=0).max() >= settings.rho_max:
+                continue
         if sol.status == 0 and np.linalg.norm(sol.y[:, -1]) < settings.eps_s:
             labels[k] = 1
     return labels
