@@ -23,11 +23,10 @@ def test_run_writes_every_file(smoke_run, capsys):
     doc = results.read(smoke_run)
     assert doc["smoke"] is True and doc["seed"] == 3
     m = doc["methods"]["proposed"]
-    assert m["status"] in ("estimated", "failed")
-    if m["status"] == "estimated":
-        assert (smoke_run / m["region"]).exists()
-        assert 0 < m["queries"] <= 30
-        assert 0 <= m["truth"]["slices"]["x1,x2"]["coverage_pct"] <= 100
+    assert m["status"] == "estimated", m  # a failed method is a failed run (issue #20: no status accepted blindly)
+    assert (smoke_run / m["region"]).exists()
+    assert 0 < m["queries"] <= 30
+    assert 0 < m["truth"]["slices"]["x1,x2"]["coverage_pct"] <= 100
     assert doc["truth"]["slices"]["x1,x2"] > 0
     assert (smoke_run / "tables.md").read_text().startswith("## case1")
     assert (smoke_run / "figures" / "roa_comparison.png").exists()
