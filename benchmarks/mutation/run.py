@@ -134,6 +134,13 @@ def _reason(name: str, diff: str, reasons: dict) -> str | None:
     for rule in reasons.get("pattern", []):
         if re.search(rule["regex"], diff, re.S):
             return rule["reason"]
+    minus = [x[2:] for x in diff.splitlines() if x.startswith("- ")]
+    plus = [x[2:] for x in diff.splitlines() if x.startswith("+ ")]
+    for rule in reasons.get("drop", []):  # the mutant only drops `token` (e.g. an argument) from one line
+        if len(minus) == 1 == len(plus) and rule["token"] in minus[0]:
+            squeeze = (lambda t: re.sub(r"[\s,]", "", t))
+            if squeeze(minus[0].replace(rule["token"], "", 1)) == squeeze(plus[0]):
+                return rule["reason"]
     return None
 
 
