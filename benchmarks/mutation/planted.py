@@ -11,14 +11,16 @@ touched.  Complements `run.py` (mutmut's generated mutants): these are the hand-
 from __future__ import annotations
 
 import argparse
+import json
 import os
 import shutil
 import subprocess
 import sys
 import tempfile
 import time
-import tomllib
 from pathlib import Path
+
+import tomllib
 
 HERE = Path(__file__).resolve().parent
 ROOT = HERE.parents[1]
@@ -51,18 +53,25 @@ def main(argv=None) -> int:
     ap.add_argument("--only", help="run only the bugs whose name contains this text")
     args = ap.parse_args(argv)
     bugs = tomllib.loads((HERE / "planted.toml").read_text())["mutant"]
-    rows = ["# Planted bugs of issue #20 against their tests", "",
-            "Made by `python benchmarks/mutation/planted.py` (each bug patched into a scratch copy, its tests run there).",
-            "", "| planted bug | file | tests | result | first failure |", "|---|---|---|---|---|"]
+    store = HERE / "results" / "planted.json"
+    done = json.loads(store.read_text()) if store.exists() else {}
     for m in bugs:
         if args.only and args.only not in m["name"]:
             continue
         status, secs, line = run_one(m)
         print(f"{m['name']}: {status} ({secs:.0f} s) {line}", flush=True)
-        rows.append(f"| {m['name']} | `{m['file']}` | {', '.join(f'`{t}`' for t in m['tests'])} | {status} | "
-                    f"{line.replace('|', '/')} |")
-    if not args.only:
-        (HERE / "planted.md").write_text("\n".join(rows) + "\n")
+        done[m["name"]] = {"status": status, "seconds": round(secs), "first_failure": line}
+    store.parent.mkdir(parents=True, exist_ok=True)
+    store.write_text(json.dumps(done, indent=1, sort_keys=True))
+    rows = ["# Planted bugs of issue #20 against their tests", "",
+            "Made by `python benchmarks/mutation/planted.py` (each bug patched into a scratch copy, its tests run",
+            "there; `killed`: the tests fail).  The bugs and their tests: `planted.toml`.", "",
+            "| planted bug | file | tests | result | first failure |", "|---|---|---|---|---|"]
+    for m in bugs:
+        r = done.get(m["name"], {"status": "not run", "first_failure": ""})
+        rows.append(f"| {m['name']} | `{m['file']}` | {', '.join(f'`{t}`' for t in m['tests'])} | {r['status']} | "
+                    f"{r['first_failure'].replace('|', '/')} |")
+    (HERE / "planted.md").write_text("\n".join(rows) + "\n")
     return 0
 
 

@@ -37,8 +37,9 @@ import sys
 import tarfile
 import tempfile
 import time
-import tomllib
 from pathlib import Path
+
+import tomllib
 
 HERE = Path(__file__).resolve().parent
 ROOT = HERE.parents[1]
@@ -128,6 +129,14 @@ def _count(doc: dict | None) -> dict:
     return out
 
 
+def _squeeze(text: str) -> str:
+    return re.sub(r"[\s,]", "", text)
+
+
+def _cell(counts: dict, key: str) -> str:
+    return str(counts.get(key, 0)) if counts else "-"
+
+
 def _reason(name: str, diff: str, reasons: dict) -> str | None:
     if name in reasons.get("mutant", {}):
         return reasons["mutant"][name]
@@ -138,8 +147,7 @@ def _reason(name: str, diff: str, reasons: dict) -> str | None:
     plus = [x[2:] for x in diff.splitlines() if x.startswith("+ ")]
     for rule in reasons.get("drop", []):  # the mutant only drops `token` (e.g. an argument) from one line
         if len(minus) == 1 == len(plus) and rule["token"] in minus[0]:
-            squeeze = (lambda t: re.sub(r"[\s,]", "", t))
-            if squeeze(minus[0].replace(rule["token"], "", 1)) == squeeze(plus[0]):
+            if _squeeze(minus[0].replace(rule["token"], "", 1)) == _squeeze(plus[0]):
                 return rule["reason"]
     return None
 
@@ -150,8 +158,8 @@ def report() -> str:
     lines = ["# Surviving mutants on the proof path", "",
              "Made by `python benchmarks/mutation/run.py --report` from `benchmarks/mutation/results/` (mutmut 3,",
              "one module at a time against the tests named in `modules.toml`; `before`: tests/ as on main before",
-             "issue #20's tests, `after`: this branch).  killed / survived / no tests (the function is not reached by the",
-             "module's test subset) / other (timeout, segfault, not checked).", "",
+             "issue #20's tests, `after`: this branch).  killed / survived / no tests (the function is not reached by",
+             "the module's test subset) / other (timeout, segfault, not checked).", "",
              "| module | mutants | killed before | survived before | killed after | survived after | no tests | "
              "other | justified | needs a test |", "|---|---|---|---|---|---|---|---|---|---|"]
     details = []
@@ -171,12 +179,12 @@ def report() -> str:
         for name, diff in sorted(final["survivors"].items()):
             why = _reason(name, diff, reasons)
             (justified if why else todo).append((name, diff, why))
-        cell = (lambda d, k: str(d.get(k, 0)) if d else "-")
-        lines.append(f"| {module['path']} | {total} | {cell(b, 'killed')} | {cell(b, 'survived')} | "
-                     f"{cell(a, 'killed')} | {cell(a, 'survived')} | {_count(final).get('no tests', 0)} | {other} | "
+        lines.append(f"| {module['path']} | {total} | {_cell(b, 'killed')} | {_cell(b, 'survived')} | "
+                     f"{_cell(a, 'killed')} | {_cell(a, 'survived')} | {_count(final).get('no tests', 0)} | {other} | "
                      f"{len(justified)} | {len(todo)} |")
         if not final.get("finished", True):
-            details.append(f"\n`{module['path']}`: the last run stopped at its timeout; unchecked mutants count as other.")
+            details.append(f"\n`{module['path']}`: the last run stopped at its timeout; unchecked mutants count as "
+                           "other.")
         if justified or todo:
             details.append(f"\n## {module['path']}\n")
             for name, diff, why in todo + justified:
@@ -194,7 +202,7 @@ def main(argv=None) -> int:
     ap.add_argument("--baseline", help="git revision whose tests/ to use (e.g. main) instead of the work tree's")
     ap.add_argument("--max-children", type=int, default=1)
     ap.add_argument("--timeout", type=float, default=3600.0, help="seconds per module")
-    ap.add_argument("--survivors-of", help="re-run only the survivors stored under results/<label>/ (e.g. before)")
+    ap.add_argument("--survivors-of", help="re-run only the mutants not killed under results/<label>/ (e.g. before)")
     ap.add_argument("--report", action="store_true", help="only rewrite survivors.md")
     args = ap.parse_args(argv)
     if not args.report:
@@ -207,7 +215,8 @@ def main(argv=None) -> int:
             names = None
             if args.survivors_of:
                 prev = RESULTS / args.survivors_of / f"{module['name']}.json"
-                names = sorted(json.loads(prev.read_text())["survivors"]) if prev.exists() else None
+                names = (sorted(k for k, v in json.loads(prev.read_text())["status"].items()
+                                if v not in ("killed", "no tests")) if prev.exists() else None)
                 if names == []:
                     continue
             doc = run_module(module, args.label, args.baseline, args.max_children, args.timeout, names)
