@@ -92,7 +92,7 @@ def region_samples(region: Region, n: int = 10_000, seed: int = 0, max_draws: in
     rng = np.random.default_rng(seed)
     lo, hi = np.asarray(box[0], float), np.asarray(box[1], float)
     out, got, drawn = [], 0, 0
-    batch = min(200_000, max(2_000, 20 * n))  # a readout's contains is costly per state: no huge batches
+    batch = min(200_000, max(500, 20 * n))  # a readout's contains is costly per state: no huge batches
     while got < n:
         if drawn > max_draws:
             raise RuntimeError("rejection sampling accepts too rarely: the region is much smaller than its box")

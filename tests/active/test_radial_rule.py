@@ -156,3 +156,14 @@ def test_undecided_segments_are_refused(n, monkeypatch):
     ro.posterior = rec.post
     with pytest.raises(AssertionError, match="radial rule accepted"):
         radial_segments_hold(ro, held_mutant)
+
+
+def test_the_readout_passes_the_certifier_contract():
+    """The readout through `check_certifier`: kind/status rules, round trip, and rule 6 (the radial claim) on its
+    uniform and near-boundary samples."""
+    from certroa.systems import generic
+    from certroa.testing import check_certifier
+
+    system = generic(lambda x: -x, 3, name="linear3")
+    report = check_certifier(system, readout(3), n=20, n_boundary=10, seed=0)
+    assert report.labels is None and report.radial_checked >= 15
