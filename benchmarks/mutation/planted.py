@@ -41,7 +41,8 @@ def run_one(m: dict) -> tuple[str, float, str]:
         t0 = time.time()
         p = subprocess.run([sys.executable, "-m", "pytest", "-x", "-q", "-p", "no:cacheprovider", *m["tests"]],
                            cwd=tmp, env=env, capture_output=True, text=True)
-        lines = [x for x in p.stdout.splitlines() if x.startswith("FAILED") or " passed" in x or " failed" in x]
+        out = p.stdout.splitlines()
+        lines = [x for x in out if x.startswith("FAILED")] or [x for x in out if x.startswith("=") or " passed" in x]
         return ("killed" if p.returncode == 1 else "survived" if p.returncode == 0 else f"rc {p.returncode}",
                 time.time() - t0, (lines[0] if lines else "")[:140])
     finally:
