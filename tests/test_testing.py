@@ -5,7 +5,8 @@ import pytest
 
 from certroa.certificates import certify_quadratic, lqr_matrix, sep_neighbourhood
 from certroa.regions import Ball, QuadraticSublevel, Union
-from certroa.testing import boundary_samples, check_certifier, oracle_labels, region_samples
+from certroa.regions.proof import ProofRecord, subject_digest
+from certroa.testing import assume_verified, boundary_samples, check_certifier, oracle_labels, region_samples
 
 # certifiers that run in seconds on every case; the neural certificate runs the same contract on its stored
 # certificates (tests/certificates/neural/test_neural_soundness.py), the optimised quadratic on Case I
@@ -36,7 +37,9 @@ def test_boundary_samples_are_inside_and_next_to_the_boundary():
 def test_the_contract_refutes_a_region_that_is_too_large(cases):
     system = cases["case1"]
     lqr = certify_quadratic(system, lqr_matrix(system), method="lqr", rel_tol=1.0, max_cells=100_000)
-    claimed = QuadraticSublevel(lqr.P, 40 * lqr.c, name="too_large", evidence={"exclusion": lqr.evidence["exclusion"]})
+    claimed = assume_verified(QuadraticSublevel(lqr.P, 40 * lqr.c, name="too_large",
+                                                evidence={"exclusion": lqr.evidence["exclusion"]}), system,
+                              "claimed by the test, 40 times the proven level")
     with pytest.raises(AssertionError, match="unstable|Vdot >= 0"):
         check_certifier(system, claimed, n=2_000, n_boundary=500)
 
@@ -47,7 +50,7 @@ def test_the_contract_refutes_a_false_decrease_claim(cases):
     from certroa.systems import generic
 
     system = generic(lambda x: [-x[0] + 10 * x[1], -2 * x[1]], n=2, name="non_normal")
-    region = QuadraticSublevel(np.eye(2), 0.5, name="unit_disk")
+    region = assume_verified(QuadraticSublevel(np.eye(2), 0.5, name="unit_disk"), system, "claimed by the test")
     with pytest.raises(AssertionError, match="decrease claim is false"):
         check_certifier(system, region, n=2_000, n_boundary=200, exclude=Ball(1e-3, 2))
 
@@ -60,9 +63,22 @@ def test_kind_and_status_rules(cases):
     wrong = Union([E, Ball(0.1, 2)], name="wrong", kind="reference", status="verified")
     with pytest.raises(AssertionError, match="kind 'reference' with status 'verified'"):
         check_certifier(system, wrong, n=500, n_boundary=100)
-    mutant = QuadraticSublevel(E.P, E.c, evidence={"verdict": {"strategy": "drop_hessian"}})
+    mutant = assume_verified(QuadraticSublevel(E.P, E.c, evidence={"verdict": {"strategy": "drop_hessian"}}), system,
+                             "claimed by the test")
     with pytest.raises(AssertionError, match="drop_hessian"):
         check_certifier(system, mutant, n=500, n_boundary=100)
+    moved = QuadraticSublevel(E.P, 100 * E.c, name="moved")  # labelled verified with the record of another set
+    moved.proof, moved.kind, moved.status = E.proof, "verified", "verified"
+    with pytest.raises(AssertionError, match="another set"):
+        check_certifier(system, moved, n=500, n_boundary=100)
+
+
+def test_a_record_made_for_another_system_is_refused(cases):
+    """Rule 1 binds the record to the system under test: Case I's SEP neighbourhood is no proof for another 2-D
+    system, whatever its labels say."""
+    E = sep_neighbourhood(cases["case1"])
+    with pytest.raises(AssertionError, match="another system"):
+        check_certifier(_cubic(), E, n=200, n_boundary=50)
 
 
 # -- sensitivity: the decrease check at the proven level and the sampled decrease limit (issue #20) -------------------
@@ -72,8 +88,13 @@ def _tight_lqr(system):
 
 
 def _inflated(region, factor):
-    """What a verifier change that proves `factor` times the level would return: the same evidence, kind verified."""
-    return QuadraticSublevel(region.P, factor * region.c, name=f"lqr_x{factor}", evidence=dict(region.evidence))
+    """What a verifier change that proves `factor` times the level would return: the same evidence, and the same
+    verifier record with the level scaled (a record that `certroa.regions.trust.check` accepts for the new set)."""
+    out = QuadraticSublevel(region.P, factor * region.c, name=f"lqr_x{factor}", evidence=dict(region.evidence))
+    rec = region.proof.to_dict()
+    rec["claim"]["level"], rec["subject"] = factor * region.c, subject_digest(out)
+    out.proof, out.kind, out.status = ProofRecord.from_dict(rec), "verified", "verified"
+    return out
 
 
 @pytest.mark.parametrize("name", ["case1", pytest.param("case2", marks=pytest.mark.slow)])
@@ -106,13 +127,14 @@ def test_a_region_without_a_lyapunov_function_gets_the_oracle_battery(cases):
     """The contract for region types without V (a flow certificate, a ball, a union): rules 1-3 only."""
     system = cases["case1"]
     E = sep_neighbourhood(system)
-    small = Ball(0.5 * float(np.sqrt(E.c / np.linalg.eigvalsh(E.P)[-1])), 2, kind="verified", status="verified")
+    small = assume_verified(Ball(0.5 * float(np.sqrt(E.c / np.linalg.eigvalsh(E.P)[-1])), 2), system,
+                            "half the inner radius of the SEP neighbourhood")
     report = check_certifier(system, small, n=500, n_boundary=200)
     assert report.labels.shape == (700,) and report.lie is None and report.level is None
-    too_big = Ball(2.5, 2, kind="verified", status="verified", name="too_big")  # reaches unstable states of Case I
+    too_big = assume_verified(Ball(2.5, 2, name="too_big"), system, "a wrong claim")  # reaches unstable states
     with pytest.raises(AssertionError, match="unstable"):
         check_certifier(system, too_big, n=500, n_boundary=200)
-    union = Union([E, small], name="union", kind="verified", status="verified")
+    union = Union.of_verified([E, small], system, name="union")
     assert check_certifier(system, union, n=300, n_boundary=100).n_unstable == 0
 
 
@@ -152,12 +174,14 @@ def test_expression_sublevel_gets_the_decrease_check(coords):
     x_of_y = ca.mtimes(ca.DM(M), y)
     V = ca.dot(x_of_y, x_of_y)  # |M y|^2 = |x|^2
     box = 1.5 / 1.5 * np.ones(2) if coords else 1.5 * np.ones(2)
-    region = ExpressionSublevel(V, y, 0.9, -box, box, coords=None if coords is None else M, evidence=ev)
+    region = assume_verified(ExpressionSublevel(V, y, 0.9, -box, box, coords=None if coords is None else M,
+                                                evidence=ev), system, "|x1| < 1 on {|x|^2 <= 0.9}")
     X = np.random.default_rng(0).uniform(-1, 1, (50, 2))
     cand = lyapunov_function(region, system)
     np.testing.assert_allclose(cand.value(X), np.sum(X * X, 1), rtol=1e-12)
     report = check_certifier(system, region, n=2_000, n_boundary=500)
     assert report.decrease_limit == pytest.approx(1.0, abs=0.02) and report.margin > 0
-    wrong = ExpressionSublevel(V, y, 1.1, -box, box, coords=None if coords is None else M, evidence=ev)
+    wrong = assume_verified(ExpressionSublevel(V, y, 1.1, -box, box, coords=None if coords is None else M,
+                                               evidence=ev), system, "a wrong claim")
     with pytest.raises(AssertionError, match="unstable|decrease claim is false"):  # here the ROA is |x1| < 1 too
         check_certifier(system, wrong, n=2_000, n_boundary=500)

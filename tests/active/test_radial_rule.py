@@ -92,7 +92,7 @@ def states(n, m=40, seed=1):
 
 
 def readout(n, max_depth=14):
-    core = Ball(0.1, n, kind="verified", status="verified", name="core")
+    core = Ball(0.1, n, name="core")  # the radial rule reads only its `contains`, never its proof
     return LCBReadout(posterior(n), core, [(0, 1)], np.zeros((1, 2, 2), bool), 1.0, BETA, GAMMA, max_depth=max_depth)
 
 

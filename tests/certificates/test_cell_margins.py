@@ -23,7 +23,7 @@ from certroa.certificates.verifier import _inside_exclusion, classify_cells
 from certroa.regions import Ball, QuadraticSublevel
 from certroa.systems import generic
 from certroa.systems.bounds import f_norm, jac_norm
-from certroa.testing import check_certifier
+from certroa.testing import assume_verified, check_certifier
 
 PROVEN = 3
 
@@ -89,13 +89,14 @@ def test_short_covering_radius_is_caught_at_region_level():
     edges = np.linspace(lo0[0], hi0[0], k + 1)
     p = edges[np.argmin(np.abs(edges - 0.72))]  # a vertex of the verifier's initial grid, near radius 1
     system = kink_system(p, r=0.6, delta=0.005)
-    E = Ball(0.3, 2, name="sep ball", kind="verified", status="verified")  # f = -x there: invariant, in the ROA
+    E = assume_verified(Ball(0.3, 2, name="sep ball"), system, "f = -x on |x| < 0.3: an invariant ball in the ROA")
     s = VerifierSettings(initial_split=k, use_lie_upper=False)
     broken = verify_level(system, cand, c, exclude=E, settings=s, cell_test=ShortRadius())
     assert broken.status == "verified" and not broken.proven
     # what the mutant would hand out had it been the production cell test
-    claimed = QuadraticSublevel(np.eye(2), c, name="short_radius", evidence={"exclusion": {"type": "ball",
-                                                                                           "radius": 0.3}})
+    claimed = assume_verified(QuadraticSublevel(np.eye(2), c, name="short_radius",
+                                                evidence={"exclusion": {"type": "ball", "radius": 0.3}}), system,
+                              "what the mutant proves")
     with pytest.raises(AssertionError, match="unstable"):  # 22 of 24000 measured
         check_certifier(system, claimed, n=20_000, n_boundary=4_000, exclude=E)
     assert verify_level(system, cand, c, exclude=E, settings=s).status == "refuted"
@@ -139,7 +140,7 @@ def _straddling_boxes(E, m, rng):
 
 def _exclusion_sets(cases):
     E1, E2 = sep_neighbourhood(cases["case1"]), sep_neighbourhood(cases["case2"])
-    return [E1, E2, Ball(0.3, 3, center=[0.1, -0.2, 0.05], kind="verified", status="verified")]
+    return [E1, E2, Ball(0.3, 3, center=[0.1, -0.2, 0.05])]  # the box test reads only the set
 
 
 @pytest.mark.parametrize("k", [0, 1, 2], ids=["case1_sep", "case2_sep", "ball"])
