@@ -146,8 +146,10 @@ def _reason(name: str, diff: str, reasons: dict) -> str | None:
     minus = [x[2:] for x in diff.splitlines() if x.startswith("- ")]
     plus = [x[2:] for x in diff.splitlines() if x.startswith("+ ")]
     for rule in reasons.get("drop", []):  # the mutant only drops `token` (e.g. an argument) from one line
-        if len(minus) == 1 == len(plus) and rule["token"] in minus[0]:
-            if _squeeze(minus[0].replace(rule["token"], "", 1)) == _squeeze(plus[0]):
+        if len(minus) == 1 == len(plus):
+            tok, line = rule["token"], minus[0]
+            cuts = [line[:i] + line[i + len(tok):] for i in range(len(line)) if line.startswith(tok, i)]
+            if any(_squeeze(cut) == _squeeze(plus[0]) for cut in cuts):  # any one occurrence of the token
                 return rule["reason"]
     return None
 

@@ -8,7 +8,8 @@ survivors of `certroa/systems/interval.py`, benchmarks/mutation/survivors.md):
 * ranges of tanh, sin, cos inside [-1, 1];
 * `Interval op number` and `number op Interval` (the `lift` path and the reflected operators);
 * products with an infinite end are the same in either order;
-* a non-degenerate exponent interval shared by every entry is not taken for a constant power.
+* a non-degenerate exponent interval shared by every entry is not taken for a constant power;
+* `x**0` is 1 of the operand's shape.
 """
 
 import numpy as np
@@ -113,3 +114,11 @@ def test_a_shared_exponent_interval_is_not_a_constant_power():
         assert R.lo[k] <= min(vals) and R.hi[k] >= max(vals)
     S = Interval(2.0, 3.0).pow(Interval(np.full(4, 2.0)))  # a scalar base, a constant exponent of shape (4,)
     assert S.lo.shape == (4,) and np.all(S.lo <= 4.0) and np.all(S.hi >= 9.0)
+
+
+def test_the_zeroth_power_is_one_of_the_operand_shape():
+    """`x**0` is exactly 1 for every entry (also at 0 and for unbounded x), as a float array of x's shape."""
+    x = Interval(np.array([[-2.0, 0.0, 3.0], [-np.inf, -1.0, 0.5]]), np.array([[1.0, 0.0, np.inf], [0.0, 2.0, 4.0]]))
+    y = x.powi(0)
+    assert y.lo.shape == y.hi.shape == (2, 3) and y.lo.dtype == y.hi.dtype == np.float64
+    assert np.all(y.lo == 1.0) and np.all(y.hi == 1.0)
