@@ -1,6 +1,6 @@
 """`Oracle`: the one interface every labeller implements (simulation, external EMT tool, lab bench).
 
-A subclass implements `_label_chunk(X, safe_region, n_traj) -> OracleResult` for an `(c, n)` chunk of
+A subclass implements `_label_chunk(X, safe_region, n_traj, n_traj_unstable=0) -> OracleResult` for an `(c, n)` chunk of
 initial states.  `label` validates the input once, cuts it into chunks of `chunk_size` rows, runs them
 serially, on a local process pool (`n_jobs`) or on any `concurrent.futures.Executor` (e.g. Dask), and
 joins the results in chunk order.  A subclass whose chunks are independent per state (every certroa oracle)
@@ -19,8 +19,10 @@ from certroa.oracle.executors import map_ordered, process_pool, resolve_n_jobs
 from certroa.oracle.result import OracleResult
 
 
-def _run_chunk(oracle: "Oracle", X: np.ndarray, safe_region, n_traj: int) -> OracleResult:
-    return oracle._label_chunk(X, safe_region, n_traj)
+def _run_chunk(oracle: "Oracle", X: np.ndarray, safe_region, n_traj: int, n_traj_unstable: int = 0) -> OracleResult:
+    if n_traj_unstable:
+        return oracle._label_chunk(X, safe_region, n_traj, n_traj_unstable)
+    return oracle._label_chunk(X, safe_region, n_traj)  # a subclass written before n_traj_unstable existed
 
 
 class Oracle(ABC):
@@ -44,15 +46,17 @@ class Oracle(ABC):
 
     # -- subclass hooks -------------------------------------------------------------------------
     @abstractmethod
-    def _label_chunk(self, X: np.ndarray, safe_region, n_traj: int) -> OracleResult:
-        """Labels of an `(c, n)` float64 chunk; `inherited_from` indexes rows of this chunk."""
+    def _label_chunk(self, X: np.ndarray, safe_region, n_traj: int, n_traj_unstable: int = 0) -> OracleResult:
+        """Labels of an `(c, n)` float64 chunk; `inherited_from` indexes rows of this chunk.  A subclass that hands
+        back no points of unstable trajectories may omit `n_traj_unstable` (it is only passed when > 0)."""
 
     def settings_dict(self) -> dict:
         """JSON-able settings written into every result."""
         return {}
 
     # -- public call ----------------------------------------------------------------------------
-    def label(self, X, *, safe_region=None, n_traj: int = 0, progress: bool = False) -> OracleResult:
+    def label(self, X, *, safe_region=None, n_traj: int = 0, n_traj_unstable: int = 0,
+              progress: bool = False) -> OracleResult:
         """Label the rows of `X`.
 
         Args:
@@ -63,6 +67,8 @@ class Oracle(ABC):
                 for a larger verified set it is the infinite-horizon verdict, which differs from the T_max label
                 only for a trajectory that enters so late that it is not yet within eps_s at T_max.
             n_traj: states returned per stable trajectory (eq. inherit); they are not queries.
+            n_traj_unstable: states returned per unstable trajectory (unstable like their initial state,
+                `certroa.oracle.inherit`); they are not queries either.
             progress: progress bar over chunks on a terminal.
 
         Returns:
@@ -75,8 +81,9 @@ class Oracle(ABC):
             raise ConfigError(f"initial states must be an (m, {self.n}) array, got shape {X.shape}")
         if not np.all(np.isfinite(X)):
             raise ConfigError("initial states contain NaN or inf")
-        if not isinstance(n_traj, (int, np.integer)) or n_traj < 0:
-            raise ConfigError(f"n_traj must be a non-negative integer, got {n_traj!r}")
+        for name, k in (("n_traj", n_traj), ("n_traj_unstable", n_traj_unstable)):
+            if not isinstance(k, (int, np.integer)) or isinstance(k, bool) or k < 0:
+                raise ConfigError(f"{name} must be a non-negative integer, got {k!r}")
         if safe_region is not None:
             if getattr(safe_region, "kind", None) != "verified" or getattr(safe_region, "status", None) != "verified":
                 raise ConfigError("safe_region must be a Region of kind 'verified' (a proven subset of the ROA); "
@@ -87,7 +94,8 @@ class Oracle(ABC):
         if self.executor is None and self.n_jobs > 1:
             # Enough chunks to keep every local worker busy; chunking never changes a result.
             rows = max(1, min(rows, -(-X.shape[0] // self.n_jobs)))
-        chunks = [(self, X[i:i + rows], safe_region, int(n_traj)) for i in range(0, X.shape[0], rows)]
+        chunks = [(self, X[i:i + rows], safe_region, int(n_traj), int(n_traj_unstable))
+                  for i in range(0, X.shape[0], rows)]
         parts = map_ordered(_run_chunk, chunks, self._executor(len(chunks)), progress=progress,
                             weights=[len(c[1]) for c in chunks])
         return OracleResult.concatenate(parts, self.n, self.settings_dict())

@@ -20,6 +20,7 @@ import numpy as np
 
 from certroa.errors import ConfigError, OracleError
 from certroa.oracle.base import Oracle
+from certroa.oracle.inherit import arclength_pick, per_label_count
 from certroa.oracle.result import OracleResult
 from certroa.settings import OracleSettings
 
@@ -80,19 +81,24 @@ class FunctionOracle(Oracle):
     def settings_dict(self) -> dict:
         return {**self.settings.to_dict(), "oracle": "function", "function": getattr(self.fn, "__name__", "?")}
 
-    def _label_chunk(self, X: np.ndarray, safe_region, n_traj: int) -> OracleResult:
+    def _label_chunk(self, X: np.ndarray, safe_region, n_traj: int, n_traj_unstable: int = 0) -> OracleResult:
         m = X.shape[0]
         labels, t_dec = np.zeros(m, np.int8), np.zeros(m)
         reasons = np.full(m, "", dtype="<U17")
-        inh, frm = [], []
+        inh, frm, tim = [], [], []
         for r in range(m):
             out = self.fn(X[r].copy())
             if isinstance(out, tuple) and len(out) == 2:
                 lab, why, td, k = label_trajectory(out[0], out[1], self.settings, safe_region)
-                if lab == 1 and n_traj > 0 and k > 0:
-                    Xs = np.asarray(out[1], np.float64)[1:k + 1]
-                    pick = np.unique(np.round(np.linspace(0, len(Xs) - 1, min(n_traj, len(Xs)))).astype(int))
+                count = per_label_count(lab, n_traj, n_traj_unstable)
+                # the deciding sample is kept for a stable path (it entered the safe region or settled), dropped for
+                # a diverged one (it lies on or beyond the rho_max sphere)
+                last = k + 1 if (lab == 1 or why == "horizon") else k
+                if count > 0 and last > 1:
+                    ts, Xs = np.asarray(out[0], np.float64)[1:last], np.asarray(out[1], np.float64)[1:last]
+                    pick = arclength_pick(X[r], Xs, count)
                     inh.append(Xs[pick])
+                    tim.append(ts[pick])
                     frm.append(np.full(pick.size, r, np.int64))
             elif isinstance(out, (bool, int, np.integer, np.bool_)) and int(out) in (0, 1):
                 lab, why, td = int(out), "external", np.nan
@@ -102,4 +108,5 @@ class FunctionOracle(Oracle):
             labels[r], reasons[r], t_dec[r] = lab, why, td
         inherited = np.concatenate(inh) if inh else np.zeros((0, self.n))
         inherited_from = np.concatenate(frm) if frm else np.zeros(0, np.int64)
-        return OracleResult(labels, reasons, t_dec, inherited, inherited_from, m, self.settings_dict())
+        inherited_t = np.concatenate(tim) if tim else np.zeros(0)
+        return OracleResult(labels, reasons, t_dec, inherited, inherited_from, m, self.settings_dict(), {}, inherited_t)

@@ -24,6 +24,7 @@ from __future__ import annotations
 import numpy as np
 
 from certroa.errors import OracleError
+from certroa.oracle.inherit import arclength_pick, per_label_count
 from certroa.oracle.result import OracleResult
 
 _SAFETY, _MIN_FACTOR, _MAX_FACTOR = 0.9, 0.2, 10.0
@@ -46,8 +47,58 @@ def _initial_step(field, x, f0, rtol, atol, t_max):
     return np.minimum(np.minimum(100 * h0, h1), t_max)
 
 
-def integrate(field, X0: np.ndarray, s, safe_region=None, n_traj: int = 0) -> OracleResult:
-    """Label the `(m, n)` initial states `X0` by simulation; `s` is a resolved `OracleSettings`."""
+class _Recorder:
+    """Accepted steps of every trajectory in a buffer of `slots` states each: when a buffer is full every other
+    entry is dropped and that trajectory's stride doubles, so the buffer always holds states evenly spread in
+    step count over the whole path (memory `m * slots * n`, whatever the path's length)."""
+
+    def __init__(self, m: int, n: int, slots: int):
+        self.slots = slots
+        self.x = np.full((m, slots, n), np.nan)
+        self.t = np.full((m, slots), np.nan)
+        self.count = np.zeros(m, np.int64)
+        self.stride = np.ones(m, np.int64)
+        self.steps = np.zeros(m, np.int64)
+
+    def add(self, rid: np.ndarray, X: np.ndarray, t: np.ndarray) -> None:
+        """Offer the states `X` `(k, n)` at times `t` `(k,)` of trajectories `rid` `(k,)`."""
+        self.steps[rid] += 1
+        full = rid[self.count[rid] >= self.slots]
+        if full.size:
+            half = self.slots // 2
+            self.x[full, :half] = self.x[full, 0::2][:, :half]
+            self.t[full, :half] = self.t[full, 0::2][:, :half]
+            self.x[full, half:] = np.nan
+            self.t[full, half:] = np.nan
+            self.count[full] = half
+            self.stride[full] *= 2
+        take = ((self.steps[rid] - 1) % self.stride[rid]) == 0
+        r, slot = rid[take], self.count[rid[take]]
+        self.x[r, slot], self.t[r, slot] = X[take], t[take]
+        self.count[r] += 1
+
+    def pick(self, X0, labels, n_traj: int, n_traj_unstable: int):
+        """`(points (k, n), from (k,), times (k,))`: per trajectory the arc-length subsample of its record."""
+        pts, frm, tim = [], [], []
+        for r in range(X0.shape[0]):
+            k = per_label_count(int(labels[r]), n_traj, n_traj_unstable)
+            c = int(self.count[r])
+            if k == 0 or c == 0:
+                continue
+            sel = arclength_pick(X0[r], self.x[r, :c], k)
+            pts.append(self.x[r, sel])
+            tim.append(self.t[r, sel])
+            frm.append(np.full(sel.size, r, np.int64))
+        if not pts:
+            return np.zeros((0, X0.shape[1])), np.zeros(0, np.int64), np.zeros(0)
+        return np.concatenate(pts), np.concatenate(frm), np.concatenate(tim)
+
+
+def integrate(field, X0: np.ndarray, s, safe_region=None, n_traj: int = 0, n_traj_unstable: int = 0) -> OracleResult:
+    """Label the `(m, n)` initial states `X0` by simulation; `s` is a resolved `OracleSettings`.
+
+    `n_traj` / `n_traj_unstable`: states handed back per stable / unstable trajectory (`certroa.oracle.inherit`).
+    """
     m, n = X0.shape
     T, rho, eps = float(s.t_max), float(s.rho_max), float(s.eps_s)
     labels, t_dec = np.zeros(m, np.int8), np.zeros(m)
@@ -67,10 +118,8 @@ def integrate(field, X0: np.ndarray, s, safe_region=None, n_traj: int = 0) -> Or
     keep = ~done0
     ids, x, t = ids[keep], np.ascontiguousarray(x[:, keep]), t[keep]
 
-    record = n_traj > 0
-    slots = max(_INHERIT_SLOTS, 4 * n_traj)
-    if record:
-        rec = np.full((m, slots, n), np.nan)
+    record = n_traj > 0 or n_traj_unstable > 0
+    rec = _Recorder(m, n, max(_INHERIT_SLOTS, 4 * max(n_traj, n_traj_unstable))) if record else None
     k1 = field(x) if ids.size else x
     h = _initial_step(field, x, k1, s.rtol, s.atol, T) if ids.size else t
     stats["f_evals"] += 2 * ids.size
@@ -103,11 +152,9 @@ def integrate(field, X0: np.ndarray, s, safe_region=None, n_traj: int = 0) -> Or
             if cand.size:
                 ent[cand] = safe_region.contains(x[:, cand].T)
         if record:
-            live = acc & ~div
-            slot = np.minimum((t[live] / T * slots).astype(np.int64), slots - 1)
-            rid = ids[live]
-            empty = np.isnan(rec[rid, slot, 0])
-            rec[rid[empty], slot[empty]] = x[:, live][:, empty].T
+            live = acc & ~div  # the step that left the rho_max ball is not recorded
+            if live.any():
+                rec.add(ids[live], x[:, live].T, t[live])
         conv = fin & (nrm < eps)
         for mask, lab, why in ((div, 0, "diverged"), (ent, 1, "entered_certified"),
                                (conv, 1, "converged"), (fin & ~conv, 0, "horizon")):
@@ -123,20 +170,8 @@ def integrate(field, X0: np.ndarray, s, safe_region=None, n_traj: int = 0) -> Or
             ids, t, h, steps = ids[keep], t[keep], h[keep], steps[keep]
             x, k1 = np.ascontiguousarray(x[:, keep]), np.ascontiguousarray(k1[:, keep])
 
-    inh, frm = (_subsample(rec, labels, n_traj) if record else (np.zeros((0, n)), np.zeros(0, np.int64)))
-    return OracleResult(labels, reasons, t_dec, inh, frm, m, s.to_dict(), stats)
-
-
-def _subsample(rec: np.ndarray, labels: np.ndarray, n_traj: int):
-    """`n_traj` recorded states per stable trajectory, evenly spread over its recorded slots (eq. inherit)."""
-    pts, frm = [], []
-    for r in np.flatnonzero(labels == 1):
-        filled = np.flatnonzero(~np.isnan(rec[r, :, 0]))
-        if filled.size == 0:
-            continue
-        pick = np.unique(np.round(np.linspace(0, filled.size - 1, min(n_traj, filled.size))).astype(int))
-        pts.append(rec[r, filled[pick]])
-        frm.append(np.full(pick.size, r, np.int64))
-    if not pts:
-        return np.zeros((0, rec.shape[2])), np.zeros(0, np.int64)
-    return np.concatenate(pts), np.concatenate(frm)
+    if record:
+        inh, frm, tim = rec.pick(X0, labels, n_traj, n_traj_unstable)
+    else:
+        inh, frm, tim = np.zeros((0, n)), np.zeros(0, np.int64), np.zeros(0)
+    return OracleResult(labels, reasons, t_dec, inh, frm, m, s.to_dict(), stats, tim)

@@ -23,11 +23,16 @@ class OracleResult:
         reasons: `(m,)` str, one of `REASONS`.
         t_decide: `(m,)` float64, simulated time at which the verdict was reached (T_max for `converged`
             and `horizon`).
-        inherited: `(k, n)` float64 states on stable trajectories (eq. inherit); never counted as queries.
-        inherited_from: `(k,)` int64, row of the initial state each inherited point comes from.
+        inherited: `(k, n)` float64 states on the simulated trajectories (eq. inherit): `n_traj` per stable one and
+            `n_traj_unstable` per unstable one (`certroa.oracle.inherit`); never counted as queries.
+        inherited_from: `(k,)` int64, row of the initial state each inherited point comes from; the point's
+            label is that trajectory's (`inherited_labels`).
         queries: number of initial states simulated (= m).
         settings: the oracle settings used (JSON-able dict, T_max resolved).
         stats: integration statistics (steps, f evaluations), informative only.
+        inherited_t: `(k,)` float64, simulated time at which each inherited point was on its trajectory (so
+            `t_decide[inherited_from] - inherited_t` is the time it still needed to be decided); NaN when the
+            oracle does not know it.
     """
 
     labels: np.ndarray
@@ -38,6 +43,16 @@ class OracleResult:
     queries: int
     settings: dict
     stats: dict = field(default_factory=dict)
+    inherited_t: np.ndarray | None = None
+
+    def __post_init__(self):
+        if self.inherited_t is None:
+            self.inherited_t = np.full(len(self.inherited_from), np.nan)
+
+    @property
+    def inherited_labels(self) -> np.ndarray:
+        """`(k,)` int8: the label of each inherited point (its trajectory's)."""
+        return self.labels[self.inherited_from].astype(np.int8)
 
     @property
     def stable(self) -> np.ndarray:
@@ -72,4 +87,5 @@ class OracleResult:
             queries=int(offsets[-1]),
             settings=settings,
             stats=stats,
+            inherited_t=np.concatenate([p.inherited_t for p in parts]).astype(np.float64),
         )

@@ -42,5 +42,6 @@ class SimulationOracle(Oracle):
         return {**self.settings.to_dict(), "oracle": "simulation", "method": "dopri5 per-trajectory steps",
                 "system": self.system_name}
 
-    def _label_chunk(self, X: np.ndarray, safe_region, n_traj: int) -> OracleResult:
-        return integrate(self.field, X, self.settings, safe_region=safe_region, n_traj=n_traj)
+    def _label_chunk(self, X: np.ndarray, safe_region, n_traj: int, n_traj_unstable: int = 0) -> OracleResult:
+        return integrate(self.field, X, self.settings, safe_region=safe_region, n_traj=n_traj,
+                         n_traj_unstable=n_traj_unstable)
