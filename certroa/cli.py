@@ -9,10 +9,10 @@ from __future__ import annotations
 import argparse
 import sys
 
-from certroa.commands import check, import_case, info, report, run, truth, validate, verify
+from certroa.commands import audit, check, import_case, info, report, run, truth, validate, verify
 from certroa.errors import CertroaError
 
-COMMANDS = (check, import_case, info, report, run, truth, validate, verify)
+COMMANDS = (audit, check, import_case, info, report, run, truth, validate, verify)
 
 
 def build_parser() -> argparse.ArgumentParser:

@@ -23,11 +23,20 @@ sigma: `sigma(x) = ||M^(1/2) phi(x)||` in feature space with `0 <= M <= I`, so `
      `||R||_H <= ||h||^2 / 2 sup ||D^2 phi[e, e]||_H = sqrt(3 s2) r^2 / (2 l^2)`
      (the fourth derivative of the SE kernel at 0 is `3 s2 / l^4`).
 
-Round-off: the computed `L^-1` has relative error about `eps sqrt(kappa)`, `kappa <= 1 + M s2 / alpha` the
-condition number of `K + alpha I`, so the computed `sigma^2` is off by about `2 eps sqrt(kappa) s2`, which moves
-sigma by up to its square root.  The slack subtracted from every lower bound (added to every upper bound) is
-`beta sqrt(64 eps M s2 sqrt(kappa)) + 64 eps M s2 sum|a_i| + ROUNDOFF` (a 32-fold margin over those estimates,
-times M for the accumulated sums); at alpha = 1e-5, M = 1500, s2 = 0.3 it is about 6e-4.
+Any posterior of the form `mu = sum_i a_i k(., z_i)`, `sigma^2 = s2 - ||W k_Z||^2` with `0 <= M <= I`
+(`certroa.active.posterior`: exact or projected onto inducing points): `x_i` above are its centres `z_i`, `L^-1`
+its factor `W`, and `S = s2/l^2 I - G^T W^T W G`.
+
+ARD (one length scale `l_d` per coordinate): in the scaled coordinates `x / l` the kernel is isotropic with unit
+length scale.  A cell `{c + B h : ||h|| <= r}` maps to `{c/l + D B h}`, `D = diag(1/l)`, which lies in the ball of
+radius `r sigma_max(D B)` of the plane spanned by the left singular vectors of `D B` (exact for a ray, k = 1).
+The bounds above are taken there with `l = 1`.
+
+Round-off: the posterior's `var_err` estimates the absolute error of the computed `sigma^2` (e.g. the computed
+`L^-1` has relative error about `eps sqrt(kappa)`, `kappa <= 1 + M s2 / alpha`), which moves sigma by up to its
+square root.  The slack subtracted from every lower bound (added to every upper bound) is
+`beta sqrt(var_err) + 64 eps M s2 sum|a_i| + ROUNDOFF` (a 32-fold margin over those estimates, times M for the
+accumulated sums); for an exact posterior at alpha = 1e-5, M = 1500, s2 = 0.3 it is about 6e-4.
 """
 
 from __future__ import annotations
@@ -49,6 +58,17 @@ def _sym_norm(H: torch.Tensor) -> torch.Tensor:
     return torch.linalg.eigvalsh(H).abs().amax(dim=-1)
 
 
+def _scaled_cells(ls: np.ndarray, C: np.ndarray, r: np.ndarray, B: np.ndarray):
+    """Cells of the original coordinates as balls of the scaled ones (module docstring, ARD)."""
+    D = 1.0 / ls
+    Cs = C / ls
+    if B.ndim == 2:
+        Us, sv, _ = np.linalg.svd(D[:, None] * B, full_matrices=False)
+        return Cs, np.full(r.shape, sv[0]), Us
+    Us, sv, _ = np.linalg.svd(D[None, :, None] * B, full_matrices=False)
+    return Cs, sv[:, 0], Us
+
+
 def lcb_cell_bounds(post, C, r, beta: float, basis=None, centre: bool = False, batch: int = 1024):
     """Bounds of `mu - beta sigma` over cells (module docstring).
 
@@ -63,18 +83,20 @@ def lcb_cell_bounds(post, C, r, beta: float, basis=None, centre: bool = False, b
         `(centre_value, slope)` if asked.
     """
     n = post.n
-    C = torch.as_tensor(np.asarray(C, np.float64).reshape(-1, n))
+    C = np.asarray(C, np.float64).reshape(-1, n)
     m = C.shape[0]
-    r = torch.as_tensor(np.broadcast_to(np.asarray(r, np.float64), (m,)).copy())
-    B = torch.eye(n, dtype=torch.float64) if basis is None else torch.as_tensor(np.asarray(basis, np.float64))
+    r = np.broadcast_to(np.asarray(r, np.float64), (m,)).copy()
+    B = np.eye(n) if basis is None else np.asarray(basis, np.float64)
+    C, stretch, B = _scaled_cells(post.lengthscales, C, r, B)  # scaled radius = r * stretch
+    C, B = torch.as_tensor(C), torch.as_tensor(B)
+    stretch = torch.as_tensor(stretch)
+    r = torch.as_tensor(r) * stretch
     per_cell = B.ndim == 3
     k = B.shape[-1]
-    l, s2, X, a, Li = post.lengthscale, post.outputscale, post._X, post._a, post._Li
+    l, s2, X, a, Li = 1.0, post.outputscale, post._Zs, post._a, post._W
     first_global = float(post._abs_a.sum()) * s2 * np.exp(-0.5) / l
     M = X.shape[0]
-    kappa = 1 + M * s2 / post.alpha
-    slack = (beta * np.sqrt(64 * _EPS * M * s2 * np.sqrt(kappa)) + 64 * _EPS * M * s2 * float(post._abs_a.sum())
-             + ROUNDOFF)
+    slack = beta * np.sqrt(post.var_err) + 64 * _EPS * M * s2 * float(post._abs_a.sum()) + ROUNDOFF
     out = [[], [], [], []]
     for i in range(0, m, batch):
         Ci, ri = C[i:i + batch], r[i:i + batch]
@@ -106,7 +128,7 @@ def lcb_cell_bounds(post, C, r, beta: float, basis=None, centre: bool = False, b
         out[0].append(mu - dmu - beta * (sd + dsig) - slack)
         out[1].append(mu + dmu - beta * torch.clamp(sd - dsig, min=0.0) + slack)
         out[2].append(mu - beta * sd)
-        out[3].append(g.norm(dim=1) + beta * lam.sqrt())
+        out[3].append((g.norm(dim=1) + beta * lam.sqrt()) * stretch[i:i + batch])  # per unit of the caller's r
     if m == 0:
         return (np.zeros(0),) * (4 if centre else 2)
     res = tuple(torch.cat(o).numpy() for o in out)

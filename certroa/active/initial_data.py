@@ -1,7 +1,8 @@
 """Initial data D_0 without any oracle call (paper Section III-C.1).
 
 * Positives: uniform samples of the verified core `Omega_base` (every state there is stable by proof),
-  by rejection sampling from a bounding box of the core (`core_bounding_box`), plus the SEP itself.
+  by rejection sampling from a bounding box of the core (`core_bounding_box`), plus the SEP itself; and samples
+  just inside the core's boundary (`core_boundary_samples`), where the readout's segments start.
 * Negatives: pseudo-labels 0 on the surface of the box `[-r, r]^n` with `r = far_scale * w`, just outside
   the search domain `[-s, s]^n` (`s = domain_scale * w < r`).  Why there: far deviations lose
   synchronism, but the placement must not contradict oracle evidence inside the domain, where the readout
@@ -14,6 +15,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from certroa.active.readout import core_exit  # the same search the readout rule uses
 from certroa.errors import ConfigError
 from certroa.regions import Region
 
@@ -55,6 +57,20 @@ def core_samples(core: Region, m: int, rng: np.random.Generator, max_rounds: int
     if got < m:
         raise ConfigError(f"drew only {got} of {m} core samples; the core's bounding box is far too loose")
     return np.concatenate(out)
+
+
+def core_boundary_samples(core: Region, m: int, rng: np.random.Generator) -> np.ndarray:
+    """`(m', n)` states of the core near its boundary, `m' <= m`: along `m` random directions (uniform on the
+    sphere, scaled to the core's bounding box), the last core point the readout's `core_exit` finds."""
+    if m == 0:
+        return np.zeros((0, core.n))
+    lo, hi = core_bounding_box(core, rng)
+    U = rng.standard_normal((m, core.n))
+    U /= np.linalg.norm(U, axis=1, keepdims=True)
+    reach = np.max(np.abs(U) / np.maximum(np.maximum(np.abs(lo), np.abs(hi)), 1e-300), axis=1)
+    X = U / reach[:, None]  # the point where the ray leaves the bounding box
+    t, found = core_exit(core, X)
+    return (X * t[:, None])[found & (t > 0)]
 
 
 def far_field(n: int, m: int, half_width: float, rng: np.random.Generator) -> np.ndarray:

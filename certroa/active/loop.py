@@ -1,15 +1,17 @@
-"""The expansion loop (paper Sections III-C, III-D): D_0 -> [fit, UGFS, query, inherit] -> readout.
+"""The expansion loop (paper Sections III-C, III-D): D_0 -> [fit, search, query, inherit] -> readout.
 
     D_0 (no oracle call) -> fit GP -> round r = 1, 2, ...:
-        UGFS search -> N_b queries (budget permitting) -> oracle labels + inherited points -> refit
+        search (frontier batch, or UGFS) -> N_b queries (budget permitting) -> oracle labels + inherited points
+        -> refit
     until `max J < eps_sigma` for Q_s consecutive rounds (eq. stop) or the query budget is spent.
 
 First-fit guard (a first fit with a huge length scale makes every J tiny): the stop rule only counts after
-`min_rounds` rounds with queries; while fewer have run, a round whose candidate set H is empty queries the best
-probes with `J > 0` (`mu > 1/2`) instead.  The length-scale upper bound of the refit is the other half of the guard.
+`min_rounds` rounds with queries; while fewer have run, a UGFS round whose candidate set H is empty queries the
+best probes with `J > 0` (`mu > 1/2`) instead.  The length-scale upper bound of the refit is the other half.
 
-`oracle` is anything with `.label(X, safe_region=..., n_traj=...)` returning `labels (m,)`,
-`inherited (k, n)` and `queries` (certroa's `SimulationOracle` or `FunctionOracle`).
+`oracle` is anything with `.label(X, safe_region=..., n_traj=...[, n_traj_unstable=...])` returning `labels (m,)`,
+`inherited (k, n)`, `inherited_from (k,)` and `queries` (certroa's `SimulationOracle` or `FunctionOracle`);
+`n_traj_unstable` is passed only when the settings ask for points of unstable trajectories.
 """
 
 from __future__ import annotations
@@ -20,12 +22,14 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 import torch
 
-from certroa.active.dataset import CORE, FAR, QUERY, LabelledData
-from certroa.active.initial_data import core_samples, far_field
-from certroa.active.readout import LCBReadout, certify_slice
+from certroa.active.acquisition import frontier_batch
+from certroa.active.dataset import CORE, FAR, INHERITED, QUERY, LabelledData
+from certroa.active.initial_data import core_boundary_samples, core_samples, far_field
+from certroa.active.readout import LCBReadout
 from certroa.active.surrogate import GPSurrogate
+from certroa.active.targets import entry_tau, regression_targets
+from certroa.active.trust import require_verified
 from certroa.active.ugfs import frontier_search
-from certroa.errors import ConfigError
 from certroa.settings import ExpansionSettings
 
 
@@ -36,10 +40,12 @@ class ExpansionResult:
     Attributes:
         readout: the final `LCBReadout` (kind `probabilistic`, status `estimated`).
         history: one dict per round (round 0 = D_0 only): `queries_used` (cumulative), `labels` (this
-            round), `inherited` (kept this round), `points`, `outputscale`, `lengthscale`, `mll`, `max_J`,
-            `candidates`, `roa_percent` (per slice, % of the window), `roa_mean`, `seconds`.
+            round), `inherited` (kept this round), `points`, `outputscale`, `lengthscale`, `lengthscales`, `mll`,
+            `max_J`, `candidates`, and on measured rounds `roa_percent` (per slice, % of the window), `roa_mean`,
+            `box_pct` (% of the window box), else None; `seconds`.
         data: the final training set.  queries: oracle queries spent.  stop_reason: `uncertainty` |
             `budget` | `no_candidates`.  settings: `ExpansionSettings.to_dict()`.  seconds: wall time.
+        queried: `(queries, n)` the queried states in order.
     """
 
     readout: LCBReadout
@@ -79,79 +85,114 @@ class StopRule:
         return self.calm >= self.q_s
 
 
-def build_readout(post, core, system, st: ExpansionSettings, base: int, depth: int, evidence=None) -> LCBReadout:
+def build_readout(post, core, system, st: ExpansionSettings, evidence=None) -> LCBReadout:
+    """The LCB readout of `post` over `Omega_sr = [-s, s]^n`, `s = domain_scale * w`, grown from `core`."""
     s = st.domain_scale * system.evaluation.window
-    pairs = list(system.evaluation.slices)
-    rasters = [certify_slice(post, core, p, s, st.beta, st.gamma, base, depth) for p in pairs]
-    return LCBReadout(post, core, pairs, np.stack(rasters), s, st.beta, st.gamma, st.readout_max_depth,
-                      name=f"{system.name}_lcb_readout", evidence=evidence)
+    return LCBReadout(post, core, s, st.beta, st.gamma, st.readout_max_depth, name=f"{system.name}_lcb_readout",
+                      evidence=evidence)
 
 
-def _probe_seeds(system, st: ExpansionSettings, s: float, rng) -> np.ndarray:
-    """`(n_init_probes, n)` seeds of the UGFS archive: uniform in `[-s, s]^n`, a fraction `slice_probes` of them
-    uniform on the evaluation slice planes (other coordinates 0)."""
-    X = rng.uniform(-s, s, size=(st.n_init_probes, system.n))
-    k = int(round(st.slice_probes * st.n_init_probes))
-    pairs = list(system.evaluation.slices)
-    if k and pairs and system.n > 2:  # in 2-D the one slice is the whole box: nothing to do
-        which = rng.integers(0, len(pairs), k)
-        P = np.zeros((k, system.n))
-        for j, (a, b) in enumerate(pairs):
-            rows = which == j
-            P[rows, a], P[rows, b] = X[:k][rows, a], X[:k][rows, b]
-        X[:k] = P
-    return X
+def measure(readout, system, samples: int, seed: int = 0) -> dict:
+    """`{"roa_percent": [% of each slice window], "roa_mean", "box_pct"}` on `samples` uniform points per slice
+    and of the window box (fixed seeds: every round is measured on the same points)."""
+    w, n = system.evaluation.window, system.n
+    rng = np.random.default_rng(np.random.SeedSequence([seed, 11]))
+    pct = []
+    for a, b in system.evaluation.slices:
+        X = np.zeros((samples, n))
+        X[:, [a, b]] = rng.uniform(-w, w, (samples, 2))
+        pct.append(100.0 * float(readout.contains(X).mean()))
+    box = 100.0 * float(readout.contains(rng.uniform(-w, w, (samples, n))).mean())
+    return {"roa_percent": pct, "roa_mean": float(np.mean(pct)) if pct else None, "box_pct": box}
 
 
-def _roa_percent(readout: LCBReadout, window: float) -> list[float]:
-    return [100.0 * readout.slice_fraction(k, window) for k in range(len(readout.pairs))]
+def _ugfs_round(gp, data, st, s, rng, queried, k, n):
+    seeds = np.vstack([rng.uniform(-s, s, size=(st.n_init_probes, n)),
+                       data.X[data.y > 0.5][rng.permutation(int((data.y > 0.5).sum()))[:500]]])
+    return seeds, frontier_search(gp.predict, seeds, s, st, rng, avoid=queried, k=k)
 
 
-def expand(system, core, oracle, settings: ExpansionSettings | None = None, progress=None) -> ExpansionResult:
-    """Grow the verified `core` (a Region of kind `verified`) with GP + UGFS + oracle queries.
+def _initial_data(system, core, st, rng) -> LabelledData:
+    w = system.evaluation.window
+    pos = np.vstack([core_samples(core, st.n_core, rng), core_boundary_samples(core, st.n_core_boundary, rng)])
+    data = LabelledData(pos, np.ones(len(pos)), np.full(len(pos), CORE))
+    data.add(far_field(system.n, st.n_far, st.far_scale * w, rng), np.zeros(st.n_far), FAR)
+    return data
+
+
+def _add_labels(data: LabelledData, st: ExpansionSettings, res, queries: np.ndarray, far_box: float) -> int:
+    """Queries with their labels and decision times, then inherited points (each with its trajectory's label and
+    the time it still needed) inside the far box; returns how many inherited points were kept."""
+    labels = np.asarray(res.labels, float)
+    t_dec = np.asarray(getattr(res, "t_decide", np.full(len(labels), np.nan)), float)
+    data.add(queries, labels, QUERY, t_dec)
+    X = np.asarray(res.inherited, float).reshape(-1, data.X.shape[1])
+    frm = np.asarray(res.inherited_from, int)
+    y = labels[frm] if len(X) else np.zeros(0)
+    t_on = getattr(res, "inherited_t", None)
+    t = t_dec[frm] - np.asarray(t_on, float) if (t_on is not None and len(X)) else np.full(len(X), np.nan)
+    inside = np.all(np.abs(X) <= far_box, axis=1)
+    X, y, t = X[inside], y[inside], t[inside]
+    if st.surrogate == "sparse":
+        data.add(X, y, INHERITED, t)
+        return len(X)
+    kept = data.add_inherited(X, st.thin_radius, y, t)
+    data.cap(st.max_points)
+    return kept
+
+
+def _targets(data: LabelledData, st: ExpansionSettings) -> tuple[np.ndarray, float]:
+    """`(y, tau)`: the GP's regression targets (`certroa.active.targets`)."""
+    q = data.source == QUERY
+    tau = entry_tau(data.t[q & (data.y > 0.5)], fallback=entry_tau(data.t[q], 1.0))
+    return regression_targets(data.y, data.t, st.target, tau), tau
+
+
+def expand(system, core, oracle, settings: ExpansionSettings | None = None, progress=None,
+           observe=None) -> ExpansionResult:
+    """Grow the verified `core` with GP + search + oracle queries.
 
     Args:
         system: the `System` (window, slices and `n` are taken from it).
-        core: verified core `Omega_base`; positives of D_0 are drawn from it, and it is passed to the oracle
-            as `safe_region` (early stable exit).
+        core: verified core `Omega_base` (any verified Region; `certroa.active.trust`); positives of D_0 are drawn
+            from it, it is passed to the oracle as `safe_region` (early stable exit), and the readout contains it.
         oracle: see module docstring.
         settings: `ExpansionSettings` (default: `ExpansionSettings.from_system(system)`).
         progress: optional callable receiving each history row.
+        observe: optional callable `observe(row, readout)` on every measured round (benchmarks: truth coverage).
     """
     st = settings or ExpansionSettings.from_system(system)
-    if core.kind != "verified":
-        raise ConfigError(f"the expansion grows a verified core; got a region of kind {core.kind!r}")
-    if core.n != system.n:
-        raise ConfigError(f"core lives in R^{core.n}, system in R^{system.n}")
+    require_verified(core, system)
     t0 = time.perf_counter()
     torch.manual_seed(st.seed)
     rng = np.random.default_rng(st.seed)
-    w = system.evaluation.window
+    w, n = system.evaluation.window, system.n
     s = st.domain_scale * w
-    pos = core_samples(core, st.n_core, rng)
-    data = LabelledData(pos, np.ones(len(pos)), np.full(len(pos), CORE))
-    data.add(far_field(system.n, st.n_far, st.far_scale * w, rng), np.zeros(st.n_far), FAR)
-    gp = GPSurrogate(st.alpha, st.lengthscale_bounds, st.outputscale_bounds, st.fit_iters, st.fit_lr)
-    post = gp.fit(data.X, data.y)
+    data = _initial_data(system, core, st, rng)
+    gp = GPSurrogate(st.alpha, tuple(b * w for b in st.lengthscale_bounds), st.outputscale_bounds, st.fit_iters,
+                     st.fit_lr, ard=st.ard, sparse=st.surrogate == "sparse", inducing=st.inducing)
+    post = gp.fit(data.X, _targets(data, st)[0])
+    level = 0.5 if st.target == "label" else 0.0
     history: list[dict] = []
-    queried = np.zeros((0, system.n))
+    queried = np.zeros((0, n))
     used, stop_reason = 0, "budget"
     rule = StopRule(st.eps_sigma, st.q_s, st.min_rounds)
+    last: dict = {}
 
-    last = {}  # the readout of the latest history row that has one, with the posterior it was built from
-
-    def record(r, labels, kept, search):
-        roa = None
-        if r % st.history_every == 0:
-            last["readout"], last["post"] = build_readout(post, core, system, st, st.readout_base,
-                                                          st.readout_depth), post
-            roa = _roa_percent(last["readout"], w)
+    def record(r, labels, kept, search, final=False):
         row = {"round": r, "queries_used": used, "labels": [int(v) for v in labels], "inherited": int(kept),
-               "points": len(data), **{k: gp.info[k] for k in ("outputscale", "lengthscale", "mll")},
+               "points": len(data), **{k: gp.info[k] for k in ("outputscale", "lengthscale", "lengthscales", "mll")},
+               "tau": _targets(data, st)[1] if st.target == "entry_time" else None,
                "max_J": None if search is None else search.max_J,
                "candidates": None if search is None else search.n_candidates,
-               "roa_percent": roa, "roa_mean": None if roa is None else float(np.mean(roa)),
-               "seconds": time.perf_counter() - t0}
+               "roa_percent": None, "roa_mean": None, "box_pct": None, "seconds": time.perf_counter() - t0}
+        if r % st.history_every == 0 or final:
+            last["readout"], last["post"] = build_readout(post, core, system, st), post
+            if st.history_samples:
+                row.update(measure(last["readout"], system, st.history_samples, st.seed))
+            if observe is not None:
+                observe(row, last["readout"])
+        row["seconds"] = time.perf_counter() - t0
         history.append(row)
         if progress:
             progress(row)
@@ -160,39 +201,45 @@ def expand(system, core, oracle, settings: ExpansionSettings | None = None, prog
     r = 0
     while used < st.budget:
         r += 1
-        seeds = np.vstack([_probe_seeds(system, st, s, rng),
-                           data.X[data.y > 0.5][rng.permutation(int((data.y > 0.5).sum()))[:500]]])
         k = min(st.batch, st.budget - used)
-        search = frontier_search(gp.predict, seeds, s, st, rng, avoid=queried, k=k)
+        if st.acquisition == "frontier":
+            search = frontier_batch(post, k, s, st.beta, st.gamma, rng, st.n_candidates, eps=0.0, level=level,
+                                    exclude=core)
+        else:
+            seeds, search = _ugfs_round(gp, data, st, s, rng, queried, k, n)
         if rule.calm_round(search.max_J):
             record(r, [], 0, search)
             if rule.stop:
                 stop_reason = "uncertainty"
                 break
             continue
-        if len(search.queries) == 0:  # first-fit guard: query the best mu > 1/2 probes anyway
+        if len(search.queries) == 0 and st.acquisition == "ugfs":  # first-fit guard: best mu > 1/2 probes
             search = frontier_search(gp.predict, seeds, s, replace(st, eps_sigma=1e-12), rng, avoid=queried, k=k)
         if len(search.queries) == 0:
             stop_reason = "no_candidates"
             record(r, [], 0, search)
             break
-        res = oracle.label(search.queries, safe_region=core, n_traj=st.n_traj)
+        kw = {"n_traj_unstable": st.n_traj_unstable} if st.n_traj_unstable else {}
+        res = oracle.label(search.queries, safe_region=core, n_traj=st.n_traj, **kw)
         used += int(res.queries)
         rule.queried()
         queried = np.vstack([queried, search.queries])
-        data.add(search.queries, np.asarray(res.labels, float), QUERY)
-        kept = data.add_inherited(res.inherited, st.thin_radius)
-        data.cap(st.max_points)
-        post = gp.fit(data.X, data.y)
-        record(r, res.labels, kept, search)
-    evidence = {"method": "GP LCB readout (eq. final) after UGFS", "queries": used, "rounds": r,
-                "stop_reason": stop_reason, "hyperparameters": dict(gp.info), "settings": st.to_dict()}
+        kept = _add_labels(data, st, res, search.queries, st.far_scale * w)
+        y_fit, tau = _targets(data, st)
+        post = gp.fit(data.X, y_fit, first=np.flatnonzero(data.source == QUERY))
+        record(r, res.labels, kept, search, final=used >= st.budget)
+    evidence = {"method": f"GP LCB readout (eq. final) after {st.acquisition} search", "case": system.name,
+                "queries": used,
+                "rounds": r, "stop_reason": stop_reason, "preset": st.preset, "hyperparameters": dict(gp.info),
+                "settings": st.to_dict()}
     if last.get("post") is post:
         readout = last["readout"]
         readout.evidence.update(evidence)
     else:
-        readout = build_readout(post, core, system, st, st.readout_base, st.readout_depth, evidence)
-        history[-1]["roa_percent"] = _roa_percent(readout, w)
-        history[-1]["roa_mean"] = float(np.mean(history[-1]["roa_percent"]))
+        readout = build_readout(post, core, system, st, evidence)
+        if st.history_samples:
+            history[-1].update(measure(readout, system, st.history_samples, st.seed))
+        if observe is not None:
+            observe(history[-1], readout)
     return ExpansionResult(readout, history, data, used, stop_reason, st.to_dict(), time.perf_counter() - t0,
                            queried)

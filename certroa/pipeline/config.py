@@ -16,14 +16,15 @@ from certroa.errors import ConfigError
 from certroa.settings import METHODS, CaseSettings, PipelineSettings
 
 #: smoke mode: budgets that make a whole run take about a minute on 2 cores (not for numbers you report)
-SMOKE = {"samples": 20_000, "grid": 0, "box_samples": 4_000, "truth_grid": 41, "truth_box": 500, "figure_grid": 81}
+SMOKE = {"samples": 20_000, "grid": 0, "box_samples": 4_000, "truth_grid": 41, "truth_box": 500, "figure_grid": 81,
+         "audit_samples": 300}
 #: per-stage settings in smoke mode
 SMOKE_STAGES = {
     "neural": {"steps": 150, "warm_steps": 50, "samples": 2048, "sphere_samples": 256, "cegis_rounds": 0,
                "levels": 3, "verify_max_cells": 20_000, "quadratic_max_cells": 100_000, "sphere_cells": 20_000,
                "falsify_samples": 20_000},
-    "expansion": {"iterations": 5, "n_init_probes": 300, "fit_iters": 20, "batch": 5, "history_every": 3,
-                  "n_traj": 40, "budget": 30},
+    "expansion": {"iterations": 5, "n_init_probes": 300, "n_candidates": 4000, "fit_iters": 20, "batch": 5,
+                  "history_every": 3, "history_samples": 300, "n_traj": 40, "inducing": 300, "budget": 30},
     "certificate": {"max_cells": 100_000, "rel_tol": 0.25, "sdp_rounds": 2, "bracket_samples": 5_000},
 }
 

@@ -57,15 +57,17 @@ def _truth_table(doc) -> list[str]:
     truth = doc.get("truth")
     lines = ["### Every method against the oracle", "",
              "coverage = % of the true ROA inside the region (mean over slices); false inclusion = % of the window "
-             "claimed but unstable (worst slice); box = uniform samples of the whole window hypercube.", "",
+             "claimed but unstable (worst slice); box = uniform samples of the whole window hypercube; audit eps = "
+             "Clopper-Pearson upper bound on the region's unstable fraction (confidence and samples in results.json; "
+             "its simulations are not queries).", "",
              "| Method | status | queries | mean ROA size (%) | box size (%) | coverage of truth (%) | "
-             "worst false incl. (%) | box coverage (%) | box false incl. (%) | wall (s) |",
-             "|---|---|---|---|---|---|---|---|---|---|"]
+             "worst false incl. (%) | box coverage (%) | box false incl. (%) | audit eps | wall (s) |",
+             "|---|---|---|---|---|---|---|---|---|---|---|"]
     for name, m in doc["methods"].items():
         wall = doc.get("timings", {}).get("methods", {}).get(name)
         q = m.get("queries")
         if m["status"] == "failed":
-            lines.append(f"| {NAMES.get(name, name)} | {m['status']} | — | — | — | — | — | — | — | {_f(wall, 1)} |")
+            lines.append(f"| {NAMES.get(name, name)} | {m['status']} | — | — | — | — | — | — | — | — | {_f(wall, 1)} |")
             continue
         cov = fi = bcov = bfi = None
         if m.get("truth"):
@@ -75,11 +77,15 @@ def _truth_table(doc) -> list[str]:
             fi = max((c["false_inclusion_pct"] for c in sl.values()), default=None)
             if m["truth"].get("box"):
                 bcov, bfi = m["truth"]["box"]["coverage_pct"], m["truth"]["box"]["false_inclusion_pct"]
+        aud = m.get("audit")
+        eps = (f"{aud['eps']:.2g} ({aud['unstable']}/{aud['samples']})" if aud else
+               "proof" if m["status"] == "verified" else "—")
         lines.append(f"| {NAMES.get(name, name)} | {m['status']} | {'—' if q is None else q} | {_f(m['mean_pct'])} | "
-                     f"{_f(m['box_pct'])} | {_f(cov)} | {_f(fi, 3)} | {_f(bcov)} | {_f(bfi, 3)} | {_f(wall, 1)} |")
+                     f"{_f(m['box_pct'])} | {_f(cov)} | {_f(fi, 3)} | {_f(bcov)} | {_f(bfi, 3)} | {eps} | "
+                     f"{_f(wall, 1)} |")
     if truth:
         lines.append(f"| Ground truth (oracle) | reference | {truth['grid']}² per slice | {_f(truth['mean_pct'])} | "
-                     f"{_f(truth['box_pct'])} | 100 | 0 | 100 | 0 | — |")
+                     f"{_f(truth['box_pct'])} | 100 | 0 | 100 | 0 | — | — |")
     return lines
 
 

@@ -15,7 +15,8 @@ A method entry: `status` (a Region status, or `failed` when the stage raised an 
 ({"x1,x3": pct}), `slices_stderr`, `mean_pct`, `grid` (exact-grid variant with bracket, or null), `box_pct`,
 `box_stderr`, `queries` (oracle queries, null where they do not apply), `history` (per expansion round, or
 null), `summary` (selected evidence), `truth` (null, or {"slices": {name: comparison}, "box": comparison}),
-`error` (null, or why the method has no region).
+`audit` (null, or `certroa.evaluation.audit.AuditResult.to_dict()`: samples, unstable, confidence, eps, seed,
+...; its samples are oracle simulations apart from `queries`), `error` (null, or why the method has no region).
 """
 
 from __future__ import annotations
@@ -29,7 +30,7 @@ from certroa.errors import ConfigError
 SCHEMA = "certroa.results/1"
 TOP_KEYS = ("schema", "case", "n", "state_names", "seed", "smoke", "settings", "methods", "truth", "timings")
 METHOD_KEYS = ("status", "kind", "region", "slices", "slices_stderr", "mean_pct", "grid", "box_pct", "box_stderr",
-               "queries", "history", "summary", "truth", "error")
+               "queries", "history", "summary", "truth", "audit", "error")
 #: statuses a method entry may carry: a Region's, or why there is no region
 METHOD_STATUSES = ("verified", "refuted", "inconclusive", "estimated", "failed")
 COMPARISON_KEYS = ("truth_pct", "claimed_pct", "coverage_pct", "false_inclusion_pct", "n_points", "n_false")

@@ -6,7 +6,9 @@ Writes into the run directory (docs/outputs.md): `results.json` (schema `certroa
 (loadable by `certroa.load_region`), `truth/*.npz` (with `truth=True`), `tables.md`, `figures/*.png`.
 
 Stages run in this order: the oracle is built; the certificates (`lqr`, `quadratic`, `neural`); the expansion
-(`proposed`, grown from the best verified certificate); Monte-Carlo evaluation on the shared per-slice samples;
+(`proposed`, grown from the union of the verified certificates); Monte-Carlo evaluation on the shared per-slice
+samples; the audit of `audit_methods` (fresh uniform samples of each region labelled by the oracle, the
+Clopper-Pearson bound on its unstable fraction; these simulations are counted apart from the expansion's queries);
 the ground truth (slice grids + box samples) and each method's coverage and false inclusion; tables; figures.
 A method that fails is recorded (`failed`, with the error) and the run goes on.
 """
@@ -24,6 +26,7 @@ from tqdm.auto import tqdm
 from certroa.certificates import sep_neighbourhood
 from certroa.errors import CertroaError, ConfigError
 from certroa.evaluation import TruthMap, compare_box, compare_slice, evaluate_region, mean_pct, slices_of
+from certroa.evaluation.audit import audit_region
 from certroa.oracle import SimulationOracle, truth_box, truth_slice
 from certroa.pipeline import results
 from certroa.pipeline.config import PipelineConfig
@@ -124,8 +127,20 @@ def run_pipeline(case, out, config: PipelineConfig | None = None, impls: dict | 
                              box_samples=config.run.box_samples)
         methods[name] = {"status": o.region.status, "kind": o.region.kind, "region": str(path.relative_to(out_dir)),
                          **ev, "queries": o.queries, "history": o.history, "summary": o.summary, "truth": None,
-                         "error": None}
+                         "audit": None, "error": None}
     timings["stages"]["evaluation"] = time.perf_counter() - t0
+
+    if config.run.audit_samples > 0:
+        t0 = time.perf_counter()
+        for name in config.run.audit_methods:
+            if name in outputs:
+                # early stable exit only into the foundation's SEP ellipsoid, never into the region under audit
+                methods[name]["audit"] = audit_region(
+                    outputs[name].region, oracle, config.run.audit_samples, config.run.audit_confidence,
+                    seed=int(config.run.seed), safe_region=sep_neighbourhood(system)).to_dict()
+                _log(f"  audit {name}: eps <= {methods[name]['audit']['eps']:.3g} "
+                     f"({methods[name]['audit']['unstable']} unstable of {config.run.audit_samples})", config)
+        timings["stages"]["audit"] = time.perf_counter() - t0
 
     truth_doc, maps, box = None, {}, None
     if config.run.truth:

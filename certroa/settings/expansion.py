@@ -1,87 +1,111 @@
 """`ExpansionSettings`: every number of the probabilistic expansion (paper Sections III-C, III-D).
 
-Paper presets (NOTES.md): beta = 3, gamma = 0.9, N_a = 50, N_m = 40, q = 0.1, xi = 0.85,
-eps_sigma = 0.05, d_div = 0.15.  The paper leaves the rest open; certroa's choices are documented
-field by field below.  Lengths are in the SEP-shifted state units; `domain_scale` and `far_scale`
-are multiples of the case's evaluation window half-width `w` (`System.evaluation.window`).
+Two presets (`preset` records which one a run started from):
+
+* `default` (certroa's): labels along stable *and* unstable trajectories, ARD kernel, the projected (sparse)
+  posterior of all the data, frontier acquisition in the whole box with a variance-reduction batch
+  (`certroa.active.acquisition`), core samples on the core's boundary.  Measured in
+  `benchmarks/results/expansion.md`.
+* `paper` (`ExpansionSettings.paper()`, or `preset = "paper"` in a case file's `[expansion]` table): the paper's
+  method as written: isotropic SE kernel, exact GP on at most `max_points` points, inheritance from stable
+  trajectories only, UGFS (eqs. fitness, rankweight, probe, bandwidth) with the `d_div` batch rule.  The paper
+  presets beta = 3, gamma = 0.9, N_a = 50, N_m = 40, q = 0.1, xi = 0.85, eps_sigma = 0.05, d_div = 0.15 (NOTES.md)
+  are in both.
+
+Lengths: `domain_scale`, `far_scale` and `lengthscale_bounds` are multiples of the case's evaluation window
+half-width `w` (`System.evaluation.window`), so the defaults carry over to a case file with another window;
+`thin_radius` and `d_div` are in state units (the paper's `d_div`).
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-from typing import ClassVar
+from dataclasses import dataclass, fields
+from typing import ClassVar, Literal
 
 from certroa.settings.base import Settings, ranged
+
+Preset = Literal["default", "paper"]
+
+#: what `preset = "paper"` sets (every other field keeps its default)
+PAPER = {"preset": "paper", "target": "label", "gamma": 0.9, "acquisition": "ugfs", "surrogate": "exact",
+         "ard": False, "n_traj_unstable": 0, "n_core_boundary": 0, "max_points": 1500}
 
 
 @dataclass(frozen=True)
 class ExpansionSettings(Settings):
-    """Settings of the GP expansion loop, the UGFS explorer and the LCB readout.
+    """Settings of the GP expansion loop, the explorer and the LCB readout.
 
     Attributes:
-        beta, gamma: LCB readout `mu - beta sigma >= gamma` (paper presets 3, 0.9).
-        n_archive (N_a), n_probes (N_m), q, xi, eps_sigma, d_div: UGFS presets of Section III-D.
-        alpha: fixed GP observation noise = soft-label margin of eq. (gpmean).  It decides most of the
-            outcome: small alpha lets oracle labels dominate the pseudo-labels and
-            lets sigma collapse near data.  1e-4 is the default (best in Case I of the sensitivity study in
-            `benchmarks/results/expansion.md`); the 4-D and 6-D cases did better with 1e-5.
+        preset: `default` or `paper` (module docstring); only a record: the fields below are what runs.
+        beta, gamma: LCB readout `mu - beta sigma >= gamma` (paper presets 3, 0.9 on the 0/1 label); gamma is on
+            the target's scale (`entry_time`: y in [-1, 1], the ROA boundary at y = 0).
+        target: what the GP regresses: `label` (0/1, paper) or `entry_time` (the signed Zubov-type transform of
+            the oracle's decision time, `certroa.active.targets`).
+        acquisition: `frontier` (n-D frontier batch, `certroa.active.acquisition`) or `ugfs` (the paper's search).
+        n_archive (N_a), n_probes (N_m), q, xi, eps_sigma, d_div, iterations, n_init_probes: UGFS (Section III-D;
+            `iterations` rounds of N_m probes per round from `n_init_probes` uniform seeds plus the positives).
+            `eps_sigma` is also the stop rule's level for the frontier acquisition.
+        n_candidates: uniform box samples the frontier acquisition scores per round.
+        alpha: fixed GP observation noise = soft-label margin of eq. (gpmean); small alpha lets oracle labels
+            dominate the pseudo-labels and lets sigma collapse near data (sensitivity study in
+            `benchmarks/results/expansion.md`).
+        surrogate: `sparse` (projected posterior of every data point through `inducing` inducing states) or
+            `exact` (exact GP, data capped at `max_points`).
+        ard: one kernel length scale per coordinate.
+        inducing: inducing states of the sparse posterior (farthest-point choice, queries first); also the size of
+            the MLL fit's subset.  Cost per readout evaluation grows as `inducing^2`.
         batch (N_b): oracle queries per round.
-        n_traj (N_traj): points subsampled, equally spaced in time, along each stable trajectory (not given
-            by the paper; 150: the LCB readout needs sigma <= (1 - gamma)/beta, i.e. dense labels inside the
-            ROA, and inherited points are free; on Case I at 50 queries 150 gave 64.7 % against 42.9 % for 40,
-            with a steadier curve, benchmarks/RESULTS.md).
+        n_traj (N_traj): points subsampled, evenly in arc length, along each stable trajectory (inherited, free).
+        n_traj_unstable: the same along each unstable trajectory (points of an unstable path are unstable).
         q_s (Q_s): consecutive rounds with `max J < eps_sigma` that stop the loop (eq. stop).
-        min_rounds: rounds with queries that must happen before the stop rule may fire (guards the
-            first-fit pitfall: a first fit with a huge length scale makes every J tiny).
-        iterations: UGFS iterations (each N_m probes) per round.
-        n_init_probes: uniform samples of Omega_sr that, with the current positives, seed the archive.
-        slice_probes: fraction of those seeds drawn on the evaluation slice planes (`system.evaluation.slices`,
-            the other coordinates 0) instead of the whole box: the queries then concentrate where the ROA
-            is read out and reported.  0 = the paper's search over the whole Omega_sr.  0.5 keeps half of the
-            search on the whole box; measured on Case III (220 queries, quadratic core): 14.1 % (0), 18.8 %
-            (0.5), 20.5 % (1.0) mean slice ROA (benchmarks/RESULTS.md).  No effect when n = 2.
+        min_rounds: rounds with queries before the stop rule may fire (first-fit guard).
         budget: oracle query budget (a query = one simulated initial state; inherited points are free).
-        domain_scale: the search domain Omega_sr is the box `[-s, s]^n`, `s = domain_scale * w`, so it
-            covers every evaluation slice window; probes outside are radially projected onto it.
-        n_core: positive samples drawn from the verified core for D_0.
-        n_far, far_scale: negative pseudo-labels on the surface of the box `[-r, r]^n`,
-            `r = far_scale * w`, i.e. just outside Omega_sr (see `initial_data.far_field`).
-        thin_radius: an inherited point closer than this to a point already in the data is dropped;
-            the data set is then capped at `max_points` (oldest inherited points thinned first).
-        lengthscale_bounds, outputscale_bounds: box constraints of the MLL refit (the upper length
-            scale bound is the other half of the first-fit guard).
+        domain_scale: the search domain `Omega_sr = [-s, s]^n`, `s = domain_scale * w`.
+        n_core: uniform positive samples of the verified core for D_0 (plus the SEP).
+        n_core_boundary: positives just inside the core's boundary (its exit along random rays): the readout's
+            segments start there, so the LCB must clear the level there.
+        n_far, far_scale: negative pseudo-labels on the surface of `[-r, r]^n`, `r = far_scale * w` (outside
+            Omega_sr); inherited points beyond that box are dropped.
+        thin_radius, max_points: exact surrogate only: an inherited point closer than `thin_radius` to a point
+            already in the data is dropped, then the data are capped at `max_points` (densest inherited first).
+        lengthscale_bounds (in units of w), outputscale_bounds: box constraints of the MLL refit.
         fit_iters, fit_lr: Adam iterations and step of each MLL refit (warm-started from the last fit).
-        readout_base, readout_depth: the readout's quadtree on each slice plane starts from
-            `base x base` cells of `[-s, s]^2` and splits undecided cells `depth` times (raster
-            `base 2^depth` per axis; 32, 3 -> 256, cells of 2s/256).
-        history_every: the per-round ROA size of the history is computed (same raster as the readout)
-            every this many rounds and at the last round; other rounds record None.  It is the costly
-            part of a round (a rigorous readout of every slice).
-        readout_max_depth: bisection depth of the radial rule for states off every slice plane.
+        history_every, history_samples: every this many rounds (and at the last) the history measures the readout
+            on `history_samples` uniform points per slice and of the box (the coverage-against-queries curve);
+            other rounds record None.
+        readout_max_depth: bisection depth of the readout's segment certification.
         seed: seeds every random step of the loop.
     """
 
     table: ClassVar[str] = "expansion"
 
+    preset: Preset = "default"
     beta: float = ranged(3.0, gt=0)
-    gamma: float = ranged(0.9, gt=0, lt=1)
+    gamma: float = ranged(0.1, gt=0, lt=1)
+    target: Literal["label", "entry_time"] = "entry_time"
+    acquisition: Literal["frontier", "ugfs"] = "frontier"
     n_archive: int = ranged(50, ge=2)
     n_probes: int = ranged(40, gt=0)
     q: float = ranged(0.1, gt=0)
     xi: float = ranged(0.85, gt=0, lt=1)
     eps_sigma: float = ranged(0.05, gt=0)
     d_div: float = ranged(0.15, ge=0)
-    alpha: float = ranged(1e-4, gt=0)
-    batch: int = ranged(5, gt=0)
-    n_traj: int = ranged(150, ge=0)
-    q_s: int = ranged(2, gt=0)
-    min_rounds: int = ranged(1, ge=0)
     iterations: int = ranged(25, gt=0)
     n_init_probes: int = ranged(2000, ge=0)
-    slice_probes: float = ranged(0.5, ge=0, le=1)
+    n_candidates: int = ranged(20_000, gt=0)
+    alpha: float = ranged(1e-4, gt=0)
+    surrogate: Literal["sparse", "exact"] = "sparse"
+    ard: bool = True
+    inducing: int = ranged(1000, ge=2)
+    batch: int = ranged(10, gt=0)
+    n_traj: int = ranged(150, ge=0)
+    n_traj_unstable: int = ranged(30, ge=0)
+    q_s: int = ranged(2, gt=0)
+    min_rounds: int = ranged(1, ge=0)
     budget: int = ranged(220, gt=0)
     domain_scale: float = ranged(1.0, gt=0)
     n_core: int = ranged(30, ge=0)
+    n_core_boundary: int = ranged(200, ge=0)
     n_far: int = ranged(40, ge=0)
     far_scale: float = ranged(1.5, gt=0)
     thin_radius: float = ranged(0.03, ge=0)
@@ -90,11 +114,35 @@ class ExpansionSettings(Settings):
     outputscale_bounds: tuple[float, float] = ranged((0.05, 4.0), gt=0)
     fit_iters: int = ranged(60, gt=0)
     fit_lr: float = ranged(0.05, gt=0)
-    readout_base: int = ranged(32, gt=0)
-    readout_depth: int = ranged(3, ge=0)
     history_every: int = ranged(1, gt=0)
+    history_samples: int = ranged(2000, ge=0)
     readout_max_depth: int = ranged(14, ge=0)
     seed: int = 0
+
+    @classmethod
+    def paper(cls, **overrides) -> "ExpansionSettings":
+        """The paper's method (module docstring), with `overrides` on top."""
+        return cls(**{**PAPER, **overrides})
+
+    def override(self, **overrides) -> "ExpansionSettings":
+        """As `Settings.override`; `preset=` first sets that preset's values (those of `PAPER` for "paper", the
+        defaults for "default"), then the other overrides."""
+        preset = overrides.get("preset")
+        if preset is not None and preset != self.preset:
+            defaults = {f.name: f.default for f in fields(self)}
+            base = {k: (PAPER[k] if preset == "paper" else defaults[k]) for k in PAPER}
+            overrides = {**base, **{k: v for k, v in overrides.items() if v is not None}}
+        return super().override(**overrides)
+
+    @classmethod
+    def _read(cls, table: dict, problems: list[str], **context) -> dict:
+        if table.get("preset") == "paper":  # the paper's values under what the table sets itself
+            table = {**PAPER, **table}
+        if "slice_probes" in table:
+            table.pop("slice_probes")
+            problems.append("[expansion] slice_probes was removed: queries are no longer placed on the evaluation "
+                            "slice planes (the readout is one set in the whole state space); delete the key")
+        return table
 
     def _relations(self) -> list[str]:
         out = []

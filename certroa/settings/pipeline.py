@@ -29,6 +29,11 @@ class PipelineSettings(Settings):
         box_samples: uniform samples of the whole window hypercube for `box_pct` (0: skip).
         truth_grid: points per axis of each ground-truth slice map (oracle, `linspace(-w, w, k)`).
         truth_box: oracle-labelled uniform samples of the window hypercube.
+        audit_samples: uniform samples of a region labelled by the oracle for its audit (`certroa audit`): the
+            Clopper-Pearson bound on its unstable fraction; 13,816 reach eps = 1e-3 at confidence 1 - 1e-6 when
+            none is unstable.  0: no audit.  These simulations are not expansion queries and are counted apart.
+        audit_confidence: `1 - beta` of the audit bound.
+        audit_methods: the methods audited (default the proposed readout; a verified region has a proof instead).
         figures: draw the figures.
         figure_grid: points per axis of the boundary rasters in figures.
         n_jobs: oracle worker processes (1: serial, -1: all cores).
@@ -46,6 +51,9 @@ class PipelineSettings(Settings):
     box_samples: int = ranged(20_000, ge=0)
     truth_grid: int = ranged(101, ge=2)
     truth_box: int = ranged(2_000, ge=0)
+    audit_samples: int = ranged(13_816, ge=0)
+    audit_confidence: float = ranged(1 - 1e-6, gt=0, lt=1)
+    audit_methods: tuple[str, ...] = ("proposed",)
     figures: bool = True
     figure_grid: int = ranged(161, ge=2)
     n_jobs: int = ranged(1, ge=-1)
@@ -56,6 +64,9 @@ class PipelineSettings(Settings):
         unknown = [m for m in self.methods if m not in METHODS]
         if unknown or not self.methods:
             out.append(f"methods must be a non-empty subset of {list(METHODS)}, got {list(self.methods)}")
+        bad = [m for m in self.audit_methods if m not in METHODS]
+        if bad:
+            out.append(f"audit_methods must name methods of {list(METHODS)}, got {bad}")
         if self.n_jobs == 0:
             out.append("n_jobs must be >= 1 (worker processes) or -1 (all cores), got 0")
         return out
@@ -66,8 +77,9 @@ class PipelineSettings(Settings):
             table.pop("budget")
             problems.append("[pipeline] budget: the query budget is set in [expansion] budget (or by "
                             "`certroa run --budget`)")
-        if isinstance(table.get("methods"), str):  # "lqr,neural"
-            table["methods"] = tuple(s.strip() for s in table["methods"].split(","))
+        for key in ("methods", "audit_methods"):
+            if isinstance(table.get(key), str):  # "lqr,neural"
+                table[key] = tuple(s.strip() for s in table[key].split(",") if s.strip())
         return table
 
     def override(self, **overrides) -> "PipelineSettings":

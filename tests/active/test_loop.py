@@ -3,6 +3,7 @@
 from types import SimpleNamespace
 
 import numpy as np
+import pytest
 
 import certroa
 from certroa.active import ExpansionSettings, expand
@@ -18,22 +19,27 @@ class DiskOracle:
     def __init__(self):
         self.calls = 0
 
-    def label(self, X, safe_region=None, n_traj=0):
+    def label(self, X, safe_region=None, n_traj=0, n_traj_unstable=0):
         self.calls += 1
         X = np.asarray(X, float)
         labels = (np.linalg.norm(X, axis=1) < RADIUS).astype(np.int8)
         t = np.linspace(0.05, 0.95, n_traj) if n_traj else np.zeros(0)
         stable = np.flatnonzero(labels == 1)
         inherited = (X[stable, None, :] * t[None, :, None]).reshape(-1, X.shape[1])
-        return SimpleNamespace(labels=labels, inherited=inherited, inherited_from=np.repeat(stable, len(t)),
-                               queries=len(X))
+        frm = np.repeat(stable, len(t))
+        if n_traj_unstable:  # unstable states move outwards along their ray
+            u = np.linspace(1.05, 1.5, n_traj_unstable)
+            bad = np.flatnonzero(labels == 0)
+            inherited = np.vstack([inherited, (X[bad, None, :] * u[None, :, None]).reshape(-1, X.shape[1])])
+            frm = np.concatenate([frm, np.repeat(bad, len(u))])
+        return SimpleNamespace(labels=labels, inherited=inherited, inherited_from=frm, queries=len(X))
 
 
-def _settings(**kw):
-    base = dict(budget=15, batch=5, iterations=6, n_init_probes=300, n_core=20, n_far=16, n_traj=10,
-                fit_iters=25, readout_base=16, readout_depth=3, seed=7)
+def _settings(paper=False, **kw):
+    base = dict(budget=15, batch=5, iterations=6, n_init_probes=300, n_candidates=3000, n_core=20, n_core_boundary=20,
+                n_far=16, n_traj=10, fit_iters=25, inducing=200, history_samples=300, seed=7)
     base.update(kw)
-    return ExpansionSettings(**base)
+    return ExpansionSettings.paper(**base) if paper else ExpansionSettings(**base)
 
 
 def _system():
@@ -55,15 +61,17 @@ def test_stop_rule_counts_consecutive_calm_rounds_after_guard():
     assert rule.calm_round(0.0) and rule.stop
 
 
-def test_loop_accounts_queries_and_stays_inside_truth():
+@pytest.mark.parametrize("paper", [False, True])
+def test_loop_accounts_queries_and_stays_inside_truth(paper):
     oracle = DiskOracle()
-    res = expand(_system(), _core(), oracle, _settings())
+    res = expand(_system(), _core(), oracle, _settings(paper))
     h = res.history
     assert res.queries == h[-1]["queries_used"] == sum(len(r["labels"]) for r in h) <= 15
     assert h[0]["queries_used"] == 0 and h[0]["labels"] == []  # D_0 costs no oracle call
-    assert all(r["roa_percent"] is not None for r in h)
+    assert all(r["roa_percent"] is not None and r["box_pct"] is not None for r in h)
     for key in ("outputscale", "lengthscale", "max_J", "inherited", "points", "candidates"):
         assert key in h[-1]
+    assert res.readout.evidence["preset"] == ("paper" if paper else "default")
     X = np.random.default_rng(0).uniform(-1, 1, (20000, 2))
     inside = res.readout.contains(X)
     assert inside.mean() > 0.03  # it did expand beyond the core (area 0.15^2 pi / 4 = 1.8% of the window)
@@ -73,7 +81,7 @@ def test_loop_accounts_queries_and_stays_inside_truth():
 def test_first_fit_guard_queries_before_stopping():
     # a length scale forced huge makes every sigma tiny from the first fit on: without the guard the
     # stop rule would fire before any query
-    st = _settings(lengthscale_bounds=(3.0, 5.0), outputscale_bounds=(0.05, 0.06), q_s=1)
+    st = _settings(paper=True, lengthscale_bounds=(3.0, 5.0), outputscale_bounds=(0.05, 0.06), q_s=1)
     unguarded = expand(_system(), _core(), DiskOracle(), ExpansionSettings(**{**st.to_dict(), "min_rounds": 0,
                        "lengthscale_bounds": (3.0, 5.0), "outputscale_bounds": (0.05, 0.06)}))
     assert unguarded.queries == 0 and unguarded.stop_reason == "uncertainty"  # the pitfall itself

@@ -56,3 +56,16 @@ def test_cell_bounds_enclose_sampled_values(rng):
     U *= (r * np.sqrt(rng.uniform(0, 1, (40, 200, 1)))) / np.linalg.norm(U, axis=-1, keepdims=True)
     vals = post.lcb((C[:, None] + U).reshape(-1, 2), 3.0).reshape(40, 200)
     assert np.all(vals >= lo[:, None]) and np.all(vals <= hi[:, None])
+
+
+def test_ard_and_sparse_fit_use_every_point(rng):
+    X = rng.uniform(-1, 1, (1500, 2))
+    y = (np.abs(X[:, 0]) < 0.4).astype(float)  # depends on x1 only: ARD should make l2 the longer scale
+    gp = GPSurrogate(alpha=1e-3, fit_iters=150, fit_lr=0.1, ard=True, sparse=True, inducing=300)
+    post = gp.fit(X, y, first=np.arange(10))
+    assert gp.info["points"] == 1500 and gp.info["inducing"] == 300 and gp.info["fit_points"] == 300
+    rows = [np.flatnonzero((X == z).all(1))[0] for z in post.Z]
+    assert post.kind == "sparse" and np.all(np.isin(np.arange(10), rows))
+    assert gp.info["lengthscales"][1] > 2 * gp.info["lengthscales"][0]
+    m, _ = post.mean_std(np.array([[0.0, 0.5], [0.9, 0.0]]))
+    assert m[0] > 0.7 and m[1] < 0.3

@@ -1,18 +1,18 @@
-"""The proposed method of `certroa run`: GP + UGFS expansion of the best verified certificate, LCB readout."""
+"""The proposed method of `certroa run`: GP expansion of the largest proven region (the union of the verified
+certificates of the run), LCB readout."""
 
 from __future__ import annotations
 
 import sys
 
-import numpy as np
 from tqdm.auto import tqdm
 
-from certroa.active import expand
+from certroa.active import expand, is_verified
 from certroa.certificates import sep_neighbourhood
-from certroa.evaluation import evaluate_region, slices_of
 from certroa.pipeline.methods.output import MethodOutput
+from certroa.regions import Union
 
-#: verified cores the expansion may grow from, best first
+#: verified cores the expansion may grow from (members of the union, in this order)
 CORE_ORDER = ("neural", "quadratic", "lqr")
 
 
@@ -22,23 +22,27 @@ def _history_rows(history: list[dict]) -> list[dict]:
     rows = []
     for h in history:
         # rounds between `history_every` carry no ROA size (None)
-        mean = h.get("roa_mean")
+        mean, box = h.get("roa_mean"), h.get("box_pct")
         row = {"queries": int(h["queries_used"]), "mean_pct": None if mean is None else float(mean),
-               "slices_pct": [float(v) for v in (h.get("roa_percent") or [])]}
+               "slices_pct": [float(v) for v in (h.get("roa_percent") or [])],
+               "box_pct": None if box is None else float(box)}
         row.update({k: h[k] for k in keep if k in h})
         rows.append(row)
     return rows
 
 
-def choose_core(system, regions: dict, seed: int = 0, samples: int = 5_000):
-    """The verified core the expansion grows from: the verified region (among `CORE_ORDER`) with the largest mean
-    slice ROA size (a quick Monte Carlo with `samples` per slice; evaluation only, no oracle call), else the
-    foundation's verified SEP ellipsoid.  Returns `(name, region)`."""
-    cands = [(m, regions[m]) for m in CORE_ORDER if m in regions and regions[m].kind == "verified"]
+def choose_core(system, regions: dict, seed: int = 0):
+    """The verified core the expansion grows from: the union of every verified region of the run (among
+    `CORE_ORDER`; a union of proven subsets of the ROA is one, and it is at least as large as each), else the
+    foundation's verified SEP ellipsoid.  Returns `(name, region)`; `seed` is kept for callers (unused)."""
+    cands = [(m, regions[m]) for m in CORE_ORDER if m in regions and is_verified(regions[m], system)]
     if not cands:
         return "sep_neighbourhood", sep_neighbourhood(system)
-    sizes = [evaluate_region(r, slices_of(system), samples, seed)["mean_pct"] for _, r in cands]
-    return cands[int(np.argmax(sizes))]
+    if len(cands) == 1:
+        return cands[0]
+    name = "union(" + ",".join(m for m, _ in cands) + ")"
+    return name, Union([r for _, r in cands], name="core", kind="verified", status="verified",
+                       evidence={"members": [m for m, _ in cands]})
 
 
 def _query_bar(system, st, config):
@@ -49,8 +53,8 @@ def _query_bar(system, st, config):
     def update(row):
         bar.n = int(row["queries_used"])
         post = {"round": row["round"], "points": row["points"]}
-        if row.get("roa_mean") is not None:
-            post["roa_%"] = round(row["roa_mean"], 1)
+        if row.get("box_pct") is not None:
+            post["box_%"] = round(row["box_pct"], 2)
         bar.set_postfix(post)
         bar.refresh()
     return update, bar
@@ -67,7 +71,7 @@ def run_proposed(system, config, context) -> MethodOutput:
         bar.close()
     region = res.readout
     region.name = "proposed"
-    summary = {"core": core_name, "stop_reason": res.stop_reason, "rounds": len(res.history) - 1,
+    summary = {"core": core_name, "preset": st.preset, "stop_reason": res.stop_reason, "rounds": len(res.history) - 1,
                "hyperparameters": {k: v for k, v in region.evidence.get("hyperparameters", {}).items()
                                    if isinstance(v, (int, float))}}
     return MethodOutput(region=region, queries=int(res.queries), history=_history_rows(res.history),

@@ -1,0 +1,67 @@
+"""`certroa audit REGION --samples N [--confidence 1-beta] [--seed S]`: a statistical bound on the unstable fraction
+of a saved region (`certroa.evaluation.audit`).
+
+N states are drawn uniformly from the region (fixed before sampling: the file is read as it is), labelled by the
+case's oracle (early stable exit only into the foundation's SEP neighbourhood, never into the region under audit),
+and the Clopper-Pearson upper bound eps on the unstable fraction is reported: with probability at least
+1 - beta over the draw, at most a fraction eps of the region's volume is labelled unstable.  Use a seed that did
+not build the region.  Exit code 0 when no sampled state is unstable, 1 otherwise (2: bad input).
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+from certroa.commands.check import _case_of
+
+
+def _confidence(text: str) -> float:
+    """`0.999999` or `1-1e-6`."""
+    text = text.replace(" ", "")
+    if text.startswith("1-"):
+        return 1.0 - float(text[2:])
+    return float(text)
+
+
+def register(sub) -> None:
+    p = sub.add_parser("audit", help="Clopper-Pearson bound on the unstable fraction of a saved region (oracle labels "
+                       "of uniform samples)")
+    p.add_argument("region", help="region file written by `certroa run` (DIR/regions/<method>.npz) or Region.save")
+    p.add_argument("--samples", type=int, required=True, help="uniform samples N (13816: eps = 1e-3 at confidence "
+                   "1 - 1e-6 when none is unstable; `ln(1/beta) / eps` in general)")
+    p.add_argument("--confidence", type=_confidence, default=1 - 1e-6, help="1 - beta, e.g. 0.999999 or 1-1e-6 "
+                   "(default 1-1e-6)")
+    p.add_argument("--seed", type=int, default=1, help="sampling seed; must not be a seed that built the region")
+    p.add_argument("--case", default=None, help="case whose oracle labels the samples (default: the case of the "
+                   "run directory holding the region, or the one recorded in the region's evidence)")
+    p.add_argument("--n-jobs", type=int, default=1, help="oracle worker processes")
+    p.add_argument("--json", default=None, help="also write the result as JSON here")
+    p.set_defaults(func=run)
+
+
+def run(args) -> int:
+    from certroa.certificates import sep_neighbourhood
+    from certroa.errors import ConfigError
+    from certroa.evaluation.audit import audit_region
+    from certroa.oracle import SimulationOracle
+    from certroa.regions import load_region
+    from certroa.systems import load_case
+
+    region = load_region(args.region)
+    case = args.case or _case_of(Path(args.region)) or region.evidence.get("case")
+    if case is None:
+        raise ConfigError("no case known for the oracle: pass --case CASE")
+    system = load_case(case)
+    if system.n != region.n:
+        raise ConfigError(f"case {case!r} has n = {system.n}, the region n = {region.n}")
+    oracle = SimulationOracle(system, n_jobs=args.n_jobs)
+    res = audit_region(region, oracle, args.samples, args.confidence, seed=args.seed,
+                       safe_region=sep_neighbourhood(system))
+    print(f"region {region.name!r} (kind {region.kind}, status {region.status}), case {system.name}")
+    print(f"  {res.summary()}")
+    print(f"  drawn from the bounding box: {res.drawn} (the region fills about {100 * res.volume_fraction_of_box:.3g} "
+          f"% of it); oracle verdicts: {res.reasons}")
+    if args.json:
+        Path(args.json).write_text(json.dumps({"case": system.name, **res.to_dict()}, indent=1))
+    return 0 if res.unstable == 0 else 1
