@@ -28,6 +28,7 @@ Preset = Literal["default", "paper"]
 
 #: what `preset = "paper"` sets (every other field keeps its default)
 PAPER = {"preset": "paper", "target": "label", "gamma": 0.9, "acquisition": "ugfs", "surrogate": "exact",
+         "lengthscale_bounds": (0.02, 1.0),
          "ard": False, "n_traj_unstable": 0, "n_core_boundary": 0, "max_points": 1500}
 
 
@@ -56,7 +57,9 @@ class ExpansionSettings(Settings):
             the MLL fit's subset.  Cost per readout evaluation grows as `inducing^2`.
         batch (N_b): oracle queries per round.
         n_traj (N_traj): points subsampled, evenly in arc length, along each stable trajectory (inherited, free).
-        n_traj_unstable: the same along each unstable trajectory (points of an unstable path are unstable).
+        n_traj_unstable: the same along each unstable trajectory (points of an unstable path are unstable); those
+            beyond the far box are dropped, so most of a diverging path's points are lost: 100, not 30, leaves enough
+            next to the boundary to keep the readout inside it (Case I: 1.3 % false inclusion with 30, 0 with 100).
         q_s (Q_s): consecutive rounds with `max J < eps_sigma` that stop the loop (eq. stop).
         min_rounds: rounds with queries before the stop rule may fire (first-fit guard).
         budget: oracle query budget (a query = one simulated initial state; inherited points are free).
@@ -68,7 +71,10 @@ class ExpansionSettings(Settings):
             Omega_sr); inherited points beyond that box are dropped.
         thin_radius, max_points: exact surrogate only: an inherited point closer than `thin_radius` to a point
             already in the data is dropped, then the data are capped at `max_points` (densest inherited first).
-        lengthscale_bounds (in units of w), outputscale_bounds: box constraints of the MLL refit.
+        lengthscale_bounds (in units of w), outputscale_bounds: box constraints of the MLL refit.  The lower bound
+            0.1 w matters most: with dense labels next to the boundary the MLL shrinks the length scales to follow
+            the steep target there (to 0.03 w in Case I), sigma then rises everywhere between the data and the
+            readout shrinks (Case I, 50 queries: 0.78 coverage with 0.02 w, 0.98 with 0.1 w; results/expansion.md).
         fit_iters, fit_lr: Adam iterations and step of each MLL refit (warm-started from the last fit).
         history_every, history_samples: every this many rounds (and at the last) the history measures the readout
             on `history_samples` uniform points per slice and of the box (the coverage-against-queries curve);
@@ -99,7 +105,7 @@ class ExpansionSettings(Settings):
     inducing: int = ranged(1000, ge=2)
     batch: int = ranged(10, gt=0)
     n_traj: int = ranged(150, ge=0)
-    n_traj_unstable: int = ranged(30, ge=0)
+    n_traj_unstable: int = ranged(100, ge=0)
     q_s: int = ranged(2, gt=0)
     min_rounds: int = ranged(1, ge=0)
     budget: int = ranged(220, gt=0)
@@ -110,7 +116,7 @@ class ExpansionSettings(Settings):
     far_scale: float = ranged(1.5, gt=0)
     thin_radius: float = ranged(0.03, ge=0)
     max_points: int = ranged(1500, gt=0)
-    lengthscale_bounds: tuple[float, float] = ranged((0.02, 1.0), gt=0)
+    lengthscale_bounds: tuple[float, float] = ranged((0.1, 1.0), gt=0)
     outputscale_bounds: tuple[float, float] = ranged((0.05, 4.0), gt=0)
     fit_iters: int = ranged(60, gt=0)
     fit_lr: float = ranged(0.05, gt=0)

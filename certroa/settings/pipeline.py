@@ -30,8 +30,10 @@ class PipelineSettings(Settings):
         truth_grid: points per axis of each ground-truth slice map (oracle, `linspace(-w, w, k)`).
         truth_box: oracle-labelled uniform samples of the window hypercube.
         audit_samples: uniform samples of a region labelled by the oracle for its audit (`certroa audit`): the
-            Clopper-Pearson bound on its unstable fraction; 13,816 reach eps = 1e-3 at confidence 1 - 1e-6 when
-            none is unstable.  0: no audit.  These simulations are not expansion queries and are counted apart.
+            Clopper-Pearson bound on its unstable fraction.  13,816 reach eps = 1e-3 at confidence 1 - 1e-6 only
+            when none is unstable; 25,000 reach it with up to 4 unstable (a region whose unstable fraction is about
+            1e-4 then passes with probability about 0.9).  0: no audit.  These simulations are not expansion
+            queries and are counted apart.
         audit_confidence: `1 - beta` of the audit bound.
         audit_methods: the methods audited (default the proposed readout; a verified region has a proof instead).
         figures: draw the figures.
@@ -51,7 +53,7 @@ class PipelineSettings(Settings):
     box_samples: int = ranged(20_000, ge=0)
     truth_grid: int = ranged(101, ge=2)
     truth_box: int = ranged(2_000, ge=0)
-    audit_samples: int = ranged(13_816, ge=0)
+    audit_samples: int = ranged(25_000, ge=0)
     audit_confidence: float = ranged(1 - 1e-6, gt=0, lt=1)
     audit_methods: tuple[str, ...] = ("proposed",)
     figures: bool = True
