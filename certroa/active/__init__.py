@@ -11,11 +11,9 @@ from certroa.active.loop import ExpansionResult, build_readout, expand, measure
 from certroa.active.posterior import GPPosterior
 from certroa.active.readout import LCBReadout, certify_points_radial, core_exit
 from certroa.active.surrogate import GPSurrogate
-from certroa.active.trust import is_verified, require_verified
 from certroa.active.ugfs import bandwidth, frontier_search, information, project_radial, rank_weights, select_diverse
 from certroa.settings import ExpansionSettings
 
 __all__ = ["expand", "ExpansionResult", "ExpansionSettings", "GPSurrogate", "GPPosterior", "LCBReadout",
            "certify_points_radial", "core_exit", "build_readout", "measure", "LabelledData", "frontier_batch",
-           "frontier_search", "information", "rank_weights", "bandwidth", "project_radial", "select_diverse",
-           "is_verified", "require_verified"]
+           "frontier_search", "information", "rank_weights", "bandwidth", "project_radial", "select_diverse"]

@@ -28,8 +28,9 @@ from certroa.active.initial_data import core_boundary_samples, core_samples, far
 from certroa.active.readout import LCBReadout
 from certroa.active.surrogate import GPSurrogate
 from certroa.active.targets import entry_tau, regression_targets
-from certroa.active.trust import require_verified
 from certroa.active.ugfs import frontier_search
+from certroa.errors import ConfigError, VerificationError
+from certroa.regions.trust import require_verified
 from certroa.settings import ExpansionSettings
 
 
@@ -154,15 +155,21 @@ def expand(system, core, oracle, settings: ExpansionSettings | None = None, prog
 
     Args:
         system: the `System` (window, slices and `n` are taken from it).
-        core: verified core `Omega_base` (any verified Region; `certroa.active.trust`); positives of D_0 are drawn
-            from it, it is passed to the oracle as `safe_region` (early stable exit), and the readout contains it.
+        core: verified core `Omega_base` (a proven set of this system: `certroa.regions.trust.require_verified`);
+            positives of D_0 are drawn from it, it is passed to the oracle as `safe_region` (early stable exit),
+            and the readout contains it.
         oracle: see module docstring.
         settings: `ExpansionSettings` (default: `ExpansionSettings.from_system(system)`).
         progress: optional callable receiving each history row.
         observe: optional callable `observe(row, readout)` on every measured round (benchmarks: truth coverage).
     """
     st = settings or ExpansionSettings.from_system(system)
-    require_verified(core, system)
+    if core.n != system.n:
+        raise ConfigError(f"core lives in R^{core.n}, system in R^{system.n}")
+    try:  # the core is the oracle's safe region and the readout's anchor: a proven set of this system
+        require_verified(core, system, role="the expansion's core")
+    except VerificationError as exc:
+        raise ConfigError(str(exc)) from None
     t0 = time.perf_counter()
     torch.manual_seed(st.seed)
     rng = np.random.default_rng(st.seed)

@@ -14,9 +14,10 @@ from abc import ABC, abstractmethod
 
 import numpy as np
 
-from certroa.errors import ConfigError
+from certroa.errors import ConfigError, VerificationError
 from certroa.oracle.executors import map_ordered, process_pool, resolve_n_jobs
 from certroa.oracle.result import OracleResult
+from certroa.regions.trust import require_verified
 
 
 def _run_chunk(oracle: "Oracle", X: np.ndarray, safe_region, n_traj: int, n_traj_unstable: int = 0) -> OracleResult:
@@ -54,6 +55,11 @@ class Oracle(ABC):
         """JSON-able settings written into every result."""
         return {}
 
+    def proof_system(self):
+        """The System a `safe_region`'s proof record must be for (None: only the record's integrity is checked,
+        e.g. an external simulator without a System)."""
+        return getattr(self, "_system", None)
+
     # -- public call ----------------------------------------------------------------------------
     def label(self, X, *, safe_region=None, n_traj: int = 0, n_traj_unstable: int = 0,
               progress: bool = False) -> OracleResult:
@@ -61,11 +67,12 @@ class Oracle(ABC):
 
         Args:
             X: `(m, n)` float64 SEP-shifted initial states (a single `(n,)` state is accepted).
-            safe_region: a Region of kind `verified` that lies in the ROA (e.g. a verified certificate
-                sublevel set); a trajectory entering it is stable (early exit).  For a forward-invariant set
-                inside the eps_s ball (`sep_neighbourhood` in the paper cases) this is exactly the T_max label;
-                for a larger verified set it is the infinite-horizon verdict, which differs from the T_max label
-                only for a trajectory that enters so late that it is not yet within eps_s at T_max.
+            safe_region: a proven subset of the ROA (`certroa.regions.trust.require_verified` for the oracle's
+                system, e.g. a verified certificate sublevel set); a trajectory entering it is stable (early
+                exit).  For a forward-invariant set inside the eps_s ball (`sep_neighbourhood` in the paper
+                cases) this is exactly the T_max label; for a larger verified set it is the infinite-horizon
+                verdict, which differs from the T_max label only for a trajectory that enters so late that it is
+                not yet within eps_s at T_max.
             n_traj: states returned per stable trajectory (eq. inherit); they are not queries.
             n_traj_unstable: states returned per unstable trajectory (unstable like their initial state,
                 `certroa.oracle.inherit`); they are not queries either.
@@ -85,11 +92,12 @@ class Oracle(ABC):
             if not isinstance(k, (int, np.integer)) or isinstance(k, bool) or k < 0:
                 raise ConfigError(f"{name} must be a non-negative integer, got {k!r}")
         if safe_region is not None:
-            if getattr(safe_region, "kind", None) != "verified" or getattr(safe_region, "status", None) != "verified":
-                raise ConfigError("safe_region must be a Region of kind 'verified' (a proven subset of the ROA); "
-                                  f"got kind={getattr(safe_region, 'kind', None)!r}. Pass None to run to T_max")
-            if safe_region.n != self.n:
+            if getattr(safe_region, "n", self.n) != self.n:
                 raise ConfigError(f"safe_region lives in R^{safe_region.n}, the oracle in R^{self.n}")
+            try:
+                require_verified(safe_region, self.proof_system(), role="safe_region")
+            except VerificationError as exc:
+                raise ConfigError(f"{exc}. Pass None to run to T_max") from None
         rows = self.chunk_size
         if self.executor is None and self.n_jobs > 1:
             # Enough chunks to keep every local worker busy; chunking never changes a result.
@@ -126,4 +134,5 @@ class Oracle(ABC):
     def __getstate__(self):
         state = dict(self.__dict__)
         state["executor"], state["_pool"] = None, None  # workers label their chunk serially
+        state.pop("_system", None)  # trust is decided in the parent; a System does not pickle
         return state

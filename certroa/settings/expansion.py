@@ -8,9 +8,10 @@ Two presets (`preset` records which one a run started from):
   `benchmarks/results/expansion.md`.
 * `paper` (`ExpansionSettings.paper()`, or `preset = "paper"` in a case file's `[expansion]` table): the paper's
   method as written: isotropic SE kernel, exact GP on at most `max_points` points, inheritance from stable
-  trajectories only, UGFS (eqs. fitness, rankweight, probe, bandwidth) with the `d_div` batch rule.  The paper
-  presets beta = 3, gamma = 0.9, N_a = 50, N_m = 40, q = 0.1, xi = 0.85, eps_sigma = 0.05, d_div = 0.15 (NOTES.md)
-  are in both.
+  trajectories only, UGFS (eqs. fitness, rankweight, probe, bandwidth) with the `d_div` batch rule.  The paper's
+  numbers (Section IV of the paper, docs/model.md) beta = 3, N_a = 50, N_m = 40, q = 0.1, xi = 0.85,
+  eps_sigma = 0.05, d_div = 0.15 are in both; gamma is 0.9 on the paper's 0/1 label and 0.1 on the default's
+  entry-time scale (`certroa.active.targets`).
 
 Lengths: `domain_scale`, `far_scale` and `lengthscale_bounds` are multiples of the case's evaluation window
 half-width `w` (`System.evaluation.window`), so the defaults carry over to a case file with another window;

@@ -11,7 +11,7 @@ BETA, GAMMA = 3.0, 0.9
 
 
 def _core():
-    return Ball(0.1, 2, kind="verified", status="verified", name="core")
+    return Ball(0.1, 2, name="core")  # the readout uses its membership only (trust is the expansion's check)
 
 
 def _posterior(with_island=False):
@@ -62,7 +62,7 @@ def test_one_rule_on_and_off_a_plane():
     N = rng.standard_normal((200, 3))
     N = 0.8 * N / np.linalg.norm(N, axis=1, keepdims=True)
     post = GPPosterior.from_data(np.vstack([P, N]), np.r_[np.ones(len(P)), np.zeros(len(N))], 0.5, 0.2, 1e-3)
-    ro = LCBReadout(post, Ball(0.1, 3, kind="verified", status="verified"), 1.0, 2.0, 0.6)
+    ro = LCBReadout(post, Ball(0.1, 3), 1.0, 2.0, 0.6)  # the readout uses the core's membership only
     X = np.zeros((400, 3))
     X[:, :2] = rng.uniform(-0.8, 0.8, (400, 2))
     on = ro.contains(X)
@@ -72,9 +72,7 @@ def test_one_rule_on_and_off_a_plane():
 
 
 def test_core_exit_finds_a_core_point_near_the_boundary():
-    core = Union([Ball(0.3, 2, kind="verified", status="verified"),
-                  Ball(0.2, 2, center=[0.6, 0.0], kind="verified", status="verified")], kind="verified",
-                 status="verified")
+    core = Union([Ball(0.3, 2), Ball(0.2, 2, center=[0.6, 0.0])], kind="reference", status="estimated")
     X = np.array([[1.0, 0.0], [0.0, 1.0], [0.0, -0.2]])
     t, found = core_exit(core, X)
     assert found.all() and np.all(core.contains(X * t[:, None]))

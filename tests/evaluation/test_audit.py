@@ -42,7 +42,7 @@ def test_audit_bounds_a_known_unstable_fraction():
 
 
 def test_audit_command(tmp_path, capsys):
-    path = Ball(0.05, 2, name="tiny", kind="verified", status="verified").save(tmp_path / "tiny.npz")
+    path = Ball(0.05, 2, name="tiny", kind="reference", status="estimated").save(tmp_path / "tiny.npz")
     code = main(["audit", str(path), "--case", "case1", "--samples", "40", "--confidence", "1-1e-3", "--seed", "5",
                  "--json", str(tmp_path / "audit.json")])
     out = capsys.readouterr().out

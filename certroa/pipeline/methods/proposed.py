@@ -7,9 +7,10 @@ import sys
 
 from tqdm.auto import tqdm
 
-from certroa.active import expand, is_verified
+from certroa.active import expand
 from certroa.certificates import sep_neighbourhood
 from certroa.pipeline.methods.output import MethodOutput
+from certroa.pipeline.methods.trust import trusted
 from certroa.regions import Union
 
 #: verified cores the expansion may grow from (members of the union, in this order)
@@ -32,17 +33,18 @@ def _history_rows(history: list[dict]) -> list[dict]:
 
 
 def choose_core(system, regions: dict, seed: int = 0):
-    """The verified core the expansion grows from: the union of every verified region of the run (among
-    `CORE_ORDER`; a union of proven subsets of the ROA is one, and it is at least as large as each), else the
-    foundation's verified SEP ellipsoid.  Returns `(name, region)`; `seed` is kept for callers (unused)."""
-    cands = [(m, regions[m]) for m in CORE_ORDER if m in regions and is_verified(regions[m], system)]
+    """The verified core the expansion grows from: the union of every proven region of the run (`trusted`, among
+    `CORE_ORDER`; a union of proven subsets of the ROA is one, `Union.of_verified`, and it is at least as large as
+    each), else the foundation's verified SEP ellipsoid.  Returns `(name, region)`; `seed` is kept for callers
+    (unused)."""
+    cands = [(m, regions[m]) for m in CORE_ORDER if m in regions and trusted(regions[m], system)]
     if not cands:
         return "sep_neighbourhood", sep_neighbourhood(system)
     if len(cands) == 1:
         return cands[0]
     name = "union(" + ",".join(m for m, _ in cands) + ")"
-    return name, Union([r for _, r in cands], name="core", kind="verified", status="verified",
-                       evidence={"members": [m for m, _ in cands]})
+    return name, Union.of_verified([r for _, r in cands], system, name="core",
+                                   evidence={"members": [m for m, _ in cands]})
 
 
 def _query_bar(system, st, config):
