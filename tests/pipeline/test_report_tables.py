@@ -52,3 +52,16 @@ def test_with_truth_the_oracle_columns_appear(tmp_path):
     text = format_tables(doc)
     assert "Every method against the oracle" in text
     assert all(c.head in text for c in TRUTH_COLUMNS) and "Ground truth (oracle)" in text
+
+
+def test_the_proposed_readout_is_audited_apart_from_its_queries(no_truth):
+    doc = results.read(no_truth)
+    prop, lqr = doc["methods"]["proposed"], doc["methods"]["lqr"]
+    aud = prop["audit"]
+    # smoke size; the stand-in oracle is stable iff ||x|| < 0.7, so the readout's unstable share is known to exist
+    assert aud["samples"] == doc["settings"]["pipeline"]["audit_samples"] == 300
+    assert aud["unstable"] / aud["samples"] <= aud["eps"] <= 1 and aud["confidence"] == pytest.approx(1 - 1e-6)
+    assert prop["queries"] == 20 and lqr["audit"] is None  # audit samples are not queries; only audit_methods
+    assert "audit" in doc["timings"]["stages"]
+    row = next(ln for ln in (no_truth / "tables.md").read_text().splitlines() if ln.startswith("| Proposed"))
+    assert f"({aud['unstable']}/300)" in row
