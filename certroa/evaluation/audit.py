@@ -41,7 +41,9 @@ def samples_needed(eps: float, beta: float) -> int:
 
 def uniform_samples(region, count: int, rng: np.random.Generator, batch: int = 20_000,
                     max_draws: int = 50_000_000) -> tuple[np.ndarray, int]:
-    """`(X (count, n), drawn)`: `count` independent uniform states of `region` by rejection from its bounding box."""
+    """`(X (count, n), drawn)`: `count` independent uniform states of `region` by rejection from its bounding box;
+    `drawn` counts the box draws up to the last one accepted (`count / drawn` estimates the region's share of the
+    box)."""
     box = region.bounding_box()
     if box is None:
         raise ConfigError(f"region {region.name!r} gives no bounding box: it cannot be sampled uniformly")
@@ -52,9 +54,10 @@ def uniform_samples(region, count: int, rng: np.random.Generator, batch: int = 2
             raise ConfigError(f"only {got} of {count} samples of {region.name!r} after {drawn} draws from its "
                               "bounding box: the region fills almost none of it")
         X = rng.uniform(lo, hi, size=(batch, lo.size))
-        drawn += batch
-        X = X[contains_batched(region, X)]
-        out.append(X[: count - got])
+        idx = np.flatnonzero(contains_batched(region, X))
+        need = count - got
+        drawn += batch if idx.size < need else int(idx[need - 1]) + 1
+        out.append(X[idx[:need]])
         got += len(out[-1])
     return np.concatenate(out), drawn
 

@@ -59,8 +59,9 @@ class ExpansionSettings(Settings):
         batch (N_b): oracle queries per round.
         n_traj (N_traj): points subsampled, evenly in arc length, along each stable trajectory (inherited, free).
         n_traj_unstable: the same along each unstable trajectory (points of an unstable path are unstable); those
-            beyond the far box are dropped, so most of a diverging path's points are lost: 100, not 30, leaves enough
-            next to the boundary to keep the readout inside it (Case I: 1.3 % false inclusion with 30, 0 with 100).
+            beyond the far box are dropped, so most of a diverging path's points are lost: 100 leaves more of them
+            next to the boundary than 30 (a development choice, not separately measured in
+            benchmarks/results/expansion.md).
         q_s (Q_s): consecutive rounds with `max J < eps_sigma` that stop the loop (eq. stop).
         min_rounds: rounds with queries before the stop rule may fire (first-fit guard).
         budget: oracle query budget (a query = one simulated initial state; inherited points are free).

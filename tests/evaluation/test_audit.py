@@ -22,6 +22,7 @@ def test_uniform_samples_fill_the_region(rng):
     ball = Ball(0.5, 3, center=[0.2, 0.0, 0.0])
     X, drawn = uniform_samples(ball, 4000, rng)
     assert X.shape == (4000, 3) and ball.contains(X).all() and drawn >= 4000
+    assert abs(4000 / drawn - np.pi / 6) < 0.03  # the ball's share of its bounding cube, from the draws used
     np.testing.assert_allclose(X.mean(0), [0.2, 0.0, 0.0], atol=0.03)
     # uniform in a ball of radius R: P(|x - c| <= R/2) = 1/8
     assert abs(np.mean(np.linalg.norm(X - [0.2, 0, 0], axis=1) <= 0.25) - 0.125) < 0.02
