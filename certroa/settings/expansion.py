@@ -75,8 +75,9 @@ class ExpansionSettings(Settings):
             already in the data is dropped, then the data are capped at `max_points` (densest inherited first).
         lengthscale_bounds (in units of w), outputscale_bounds: box constraints of the MLL refit.  The lower bound
             0.1 w matters most: with dense labels next to the boundary the MLL shrinks the length scales to follow
-            the steep target there (to 0.03 w in Case I), sigma then rises everywhere between the data and the
-            readout shrinks (Case I, 50 queries: 0.78 coverage with 0.02 w, 0.98 with 0.1 w; results/expansion.md).
+            the steep target there (to 0.05 w in Case I), sigma then rises everywhere between the data and the
+            readout shrinks (Case I, 50 queries, seed 0: 0.92 coverage with 0.02 w, 0.98 with 0.1 w;
+            benchmarks/results/expansion.md).
         fit_iters, fit_lr: Adam iterations and step of each MLL refit (warm-started from the last fit).
         history_every, history_samples: every this many rounds (and at the last) the history measures the readout
             on `history_samples` uniform points per slice and of the box (the coverage-against-queries curve);
