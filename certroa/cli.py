@@ -14,6 +14,7 @@ import sys
 import traceback
 
 from certroa.commands import (
+    audit,
     cases,
     check,
     export,
@@ -29,7 +30,7 @@ from certroa.commands import (
 )
 from certroa.errors import CertroaError
 
-COMMANDS = (cases, init, validate, info, run, report, check, recheck, truth, verify, export, import_case)
+COMMANDS = (cases, init, validate, info, run, report, check, audit, recheck, truth, verify, export, import_case)
 #: the exit codes of every sub-command (module docstring)
 EXIT_CODES = {"success": 0, "refuted": 1, "bad_input": 2, "failed": 3, "internal": 4, "interrupted": 130}
 

@@ -71,7 +71,7 @@ def member_g(region, x):
     fn = REGION_FUNCTIONS.get(region.type_name)
     if fn is None:
         raise ConfigError(f"a {region.type_name} region has no closed-form membership for --format casadi"
-                          + (" (the GP readout's cells are certified on rasters)" if region.type_name ==
+                          + (" (the GP readout certifies segments by adaptive bisection)" if region.type_name ==
                              "lcb_readout" else "") + "; export it with --format json or --format python")
     return fn(region, x)
 

@@ -20,25 +20,23 @@ Format (schema `certroa.export/1`, docs/export.schema.json): `{"schema", "region
                          phi a tanh MLP (weights W_k, biases b_k, linear last layer)
     expression_sublevel  {x = M y : lo <= y <= hi, V(y) <= c}, V a CasADi instruction list (`tape`), M `coords`
     union                any member contains x
-    lcb_readout          the GP readout: core, or a certified raster cell on a stored slice plane, or the radial
-                         rule off the planes (mu - beta sigma >= gamma certified along the segment to the core)
+    lcb_readout          the GP readout: the core, or a state of [-s, s]^n whose segment from the core's last point
+                         on its ray is certified in {mu - beta sigma >= gamma} (one rule for every state)
 
 Every rule repeats certroa's `contains` operation for operation, so the answer is the same bit for bit for every
-type except `lcb_readout` off the slice planes, where the GP's Cholesky factor is recomputed here (round-off
-differences of ~1e-15 could flip only a state whose bound is that close to gamma).  A region read back by this
-file proves nothing by itself: `certroa recheck` proves it again for a given system.
+type except `lcb_readout`, whose GP posterior (Cholesky factor, or the projected one's eigendecomposition) is
+recomputed here (round-off differences of ~1e-15 could flip only a state whose bound is that close to gamma).
+A region read back by this file proves nothing by itself: `certroa recheck` proves it again for a given system.
 """
 
 from __future__ import annotations
 
-import base64
 import json
 import sys
 
 import numpy as np
 
 SCHEMA = "certroa.export/1"
-PLANE_TOL = 1e-12
 ROUNDOFF = 1e-6
 _EPS = np.finfo(np.float64).eps
 
@@ -189,70 +187,110 @@ def _union(node, X):
 
 
 # -- the GP readout ------------------------------------------------------------------------------------------
+_JITTER = 1e-6  # certroa.active.posterior.JITTER: part of the projected posterior's model
+_EXIT_GRID, _EXIT_REFINE = 32, 12  # certroa.active.readout: the core-exit search along a ray
+
+
+def _kern(A, B, s2):
+    """SE kernel of already scaled states (unit length scale)."""
+    return s2 * np.exp(-0.5 * _dist(A, B) ** 2)
+
+
 class _GP:
-    """Closed-form posterior of the SE-kernel GP (certroa.active.posterior), recomputed from its data."""
+    """The posterior of certroa.active.posterior recomputed from its data: `mu = sum a_i k(., z_i)`,
+    `sigma^2 = s2 - ||W k_Z||^2`, ARD SE kernel; exact (`Z = X`, `W = L^-1`) or projected onto inducing states `Z`
+    (`W = diag(sqrt(1 - 1/lam)) U^T Lz^-1`, `U diag(lam) U^T = I + A A^T`, `A = Lz^-1 K_ZX / sqrt(alpha)`)."""
 
     def __init__(self, gp: dict):
-        self.X, y = _arr(gp["X"]), _arr(gp["y"])
-        self.s2, self.l, self.alpha = float(gp["outputscale"]), float(gp["lengthscale"]), float(gp["alpha"])
-        K = self._k(_dist(self.X, self.X))
-        L = np.linalg.cholesky(K + self.alpha * np.eye(len(y)))
-        self.Li = _forward_inverse(L)
-        self.a = self.Li.T @ (self.Li @ y)
+        X, y = _arr(gp["X"]), _arr(gp["y"])
+        self.ls = np.broadcast_to(np.asarray(gp["lengthscales"], np.float64), (X.shape[1],)).copy()
+        self.s2, alpha = float(gp["outputscale"]), float(gp["alpha"])
+        s2 = self.s2
+        Xs = X / self.ls
+        if gp.get("kind", "exact") == "sparse":
+            Zs = _arr(gp["Z"]) / self.ls
+            m = Zs.shape[0]
+            Lz = np.linalg.cholesky(_kern(Zs, Zs, s2) + _JITTER * s2 * np.eye(m))
+            Lz_inv = np.linalg.solve(Lz, np.eye(m))
+            AAt, Ay = np.zeros((m, m)), np.zeros(m)
+            for i in range(0, Xs.shape[0], 4096):
+                A = Lz_inv @ _kern(Zs, Xs[i:i + 4096], s2) / np.sqrt(alpha)
+                AAt += A @ A.T
+                Ay += A @ y[i:i + 4096]
+            lam, U = np.linalg.eigh(np.eye(m) + AAt)
+            lam = np.clip(lam, 1.0, None)
+            self.a = Lz_inv.T @ (U @ ((U.T @ Ay) / lam)) / np.sqrt(alpha)
+            self.W = np.sqrt(1.0 - 1.0 / lam)[:, None] * (U.T @ Lz_inv)
+            self.var_err = 64 * _EPS * s2 * (m * np.sqrt(1 + m / _JITTER) + float(lam.max()))
+        else:
+            Zs, M = Xs, Xs.shape[0]
+            L = np.linalg.cholesky(_kern(Xs, Xs, s2) + alpha * np.eye(M))
+            self.W = np.linalg.solve(L, np.eye(M))
+            self.a = self.W.T @ (self.W @ y)
+            self.var_err = 64 * _EPS * M * s2 * np.sqrt(1 + M * s2 / alpha)
+        self.Zs = Zs
         self.abs_a = np.abs(self.a)
-        self.rkhs = float(np.sqrt(max(self.a @ K @ self.a, 0.0))) * (1 + 1e-9)
+        self.rkhs = float(np.sqrt(max(self.a @ _kern(Zs, Zs, s2) @ self.a, 0.0))) * (1 + 1e-9)
 
-    def _k(self, D):
-        return self.s2 * np.exp(-0.5 * D**2 / self.l**2)
+    def mean(self, X, batch: int = 8192):
+        Xs = X / self.ls
+        out = [_kern(Xs[i:i + batch], self.Zs, self.s2) @ self.a for i in range(0, Xs.shape[0], batch)]
+        return np.concatenate(out) if out else np.zeros(0)
 
-    def mean_std(self, C, batch: int = 4096):
-        mus, sds = [], []
-        for i in range(0, C.shape[0], batch):
-            Ks = self._k(_dist(C[i:i + batch], self.X))
-            V = Ks @ self.Li.T
-            mus.append(Ks @ self.a)
-            sds.append(np.sqrt(np.clip(self.s2 - np.sum(V * V, axis=1), 0.0, None)))
-        return (np.concatenate(mus), np.concatenate(sds)) if mus else (np.zeros(0), np.zeros(0))
+    def lcb(self, X, beta, batch: int = 4096):
+        Xs, out = X / self.ls, []
+        for i in range(0, Xs.shape[0], batch):
+            Ks = _kern(Xs[i:i + batch], self.Zs, self.s2)
+            V = Ks @ self.W.T
+            out.append(Ks @ self.a - beta * np.sqrt(np.clip(self.s2 - np.sum(V * V, axis=1), 0.0, None)))
+        return np.concatenate(out) if out else np.zeros(0)
 
     def cell_bounds(self, C, r, beta, basis, batch: int = 1024):
-        """Lower and upper bounds of mu - beta sigma over cells (certroa.active.cell_bounds, its formulas)."""
-        m, n = C.shape
+        """Lower and upper bounds of mu - beta sigma over the cells `{c + B h : ||h|| <= r}`
+        (certroa.active.cell_bounds, its formulas, in the scaled coordinates x / l)."""
+        m = C.shape[0]
         r = np.broadcast_to(np.asarray(r, np.float64), (m,)).copy()
         B = np.asarray(basis, np.float64)
+        D_ = 1.0 / self.ls
+        if B.ndim == 2:
+            B, sv, _ = np.linalg.svd(D_[:, None] * B, full_matrices=False)
+            stretch = np.full(m, sv[0])
+        else:
+            B, sv, _ = np.linalg.svd(D_[None, :, None] * B, full_matrices=False)
+            stretch = sv[:, 0]
+        C, r = C / self.ls, r * stretch
         per_cell, k = B.ndim == 3, B.shape[-1]
-        l, s2, X, a, Li = self.l, self.s2, self.X, self.a, self.Li
-        first = float(self.abs_a.sum()) * s2 * np.exp(-0.5) / l
+        s2, X, a, Li = self.s2, self.Zs, self.a, self.W
+        first = float(self.abs_a.sum()) * s2 * np.exp(-0.5)
         M = X.shape[0]
-        kappa = 1 + M * s2 / self.alpha
-        slack = (beta * np.sqrt(64 * _EPS * M * s2 * np.sqrt(kappa)) + 64 * _EPS * M * s2 * float(self.abs_a.sum())
-                 + ROUNDOFF)
+        slack = beta * np.sqrt(self.var_err) + 64 * _EPS * M * s2 * float(self.abs_a.sum()) + ROUNDOFF
         lows, highs = [], []
         for i in range(0, m, batch):
             Ci, ri = C[i:i + batch], r[i:i + batch]
             Bi = B[i:i + batch] if per_cell else B
             D = _dist(Ci, X)
-            Ks = self._k(D)
+            Ks = s2 * np.exp(-0.5 * D**2)
             mu = Ks @ a
             V = Ks @ Li.T
             sd = np.sqrt(np.clip(s2 - np.sum(V * V, axis=1), 0.0, None))
             Z = Ci[:, None, :] - X[None]
             P = np.einsum("bmn,bnk->bmk", Z, Bi) if per_cell else Z @ Bi
             w = Ks * a
-            g = -np.einsum("bm,bmk->bk", w, P) / l**2
-            H = np.einsum("bm,bmi,bmj->bij", w, P, P) / l**4 - mu[:, None, None] * np.eye(k) / l**2
-            u_lo = np.clip(D - ri[:, None], 0.0, None) / l
-            u_hi = (D + ri[:, None]) / l
-            T = (s2 / l**3) * ((np.exp(-0.5 * u_lo**2) * _m(u_hi)) @ self.abs_a)
+            g = -np.einsum("bm,bmk->bk", w, P)
+            H = np.einsum("bm,bmi,bmj->bij", w, P, P) - mu[:, None, None] * np.eye(k)
+            u_lo = np.clip(D - ri[:, None], 0.0, None)
+            u_hi = D + ri[:, None]
+            T = s2 * ((np.exp(-0.5 * u_lo**2) * _m(u_hi)) @ self.abs_a)
             Hn = np.abs(np.linalg.eigvalsh(H)).max(-1)
             taylor = ri * np.linalg.norm(g, axis=1) + 0.5 * ri**2 * Hn + ri**3 / 6 * T
-            dk = np.sqrt(2 * s2 * (1 - np.exp(-0.5 * ri**2 / l**2)))
+            dk = np.sqrt(2 * s2 * (1 - np.exp(-0.5 * ri**2)))
             dmu = np.minimum(np.minimum(ri * first, taylor), self.rkhs * dk)
-            G = -(Ks[:, :, None] * P) / l**2
+            G = -(Ks[:, :, None] * P)
             b_, M_ = G.shape[0], G.shape[1]
-            W = (Li @ G.transpose(1, 0, 2).reshape(M_, b_ * k)).reshape(M_, b_, k)  # L^-1 G in one product
-            S = s2 / l**2 * np.eye(k) - np.einsum("mbi,mbj->bij", W, W)
+            W = (Li @ G.transpose(1, 0, 2).reshape(M_, b_ * k)).reshape(Li.shape[0], b_, k)  # W G in one product
+            S = s2 * np.eye(k) - np.einsum("mbi,mbj->bij", W, W)
             lam = np.clip(np.linalg.eigvalsh(S).max(-1), 0.0, None)
-            dsig = np.minimum(dk, ri * np.sqrt(lam) + 0.5 * np.sqrt(3 * s2) * ri**2 / l**2)
+            dsig = np.minimum(dk, ri * np.sqrt(lam) + 0.5 * np.sqrt(3 * s2) * ri**2)
             lows.append(mu - dmu - beta * (sd + dsig) - slack)
             highs.append(mu + dmu - beta * np.clip(sd - dsig, 0.0, None) + slack)
         return (np.concatenate(lows), np.concatenate(highs)) if lows else (np.zeros(0), np.zeros(0))
@@ -262,41 +300,43 @@ def _dist(A, B) -> np.ndarray:
     return np.sqrt(np.clip(np.sum(A * A, 1)[:, None] + np.sum(B * B, 1)[None, :] - 2 * A @ B.T, 0.0, None))
 
 
-def _forward_inverse(L) -> np.ndarray:
-    """Inverse of a lower-triangular L by forward substitution (numpy has no triangular solver)."""
-    n = L.shape[0]
-    Li = np.zeros_like(L)
-    for i in range(n):
-        e = np.zeros(n)
-        e[i] = 1.0
-        Li[i] = (e - L[i, :i] @ Li[:i]) / L[i, i]
-    return Li
-
-
 def _m(u):
     return np.where(u <= 1, 3 * u - u**3, np.where(u <= 2, 2.0, u**3 - 3 * u))
 
 
-def rasters(enc) -> np.ndarray:
-    """The readout's `(S, G, G)` bool rasters from their base64 packbits encoding."""
-    packed = np.frombuffer(base64.b64decode(enc["data"]), dtype=np.uint8).reshape(enc["packed_shape"])
-    return np.unpackbits(packed, axis=-1, count=enc["shape"][-1]).astype(bool).reshape(enc["shape"])
+def _core_exit(core, X):
+    """certroa.active.readout.core_exit: `(t, found)`, `t x` in the core as far out along the ray as found."""
+    m = X.shape[0]
+    t, found = np.zeros(m), np.zeros(m, dtype=bool)
+    for k in range(_EXIT_GRID):
+        tk = k / _EXIT_GRID
+        inside = contains(core, X * tk)
+        t = np.where(inside, tk, t)
+        found |= inside
+    lo, hi = t.copy(), np.minimum(t + 1.0 / _EXIT_GRID, 1.0)
+    for _ in range(_EXIT_REFINE):
+        mid = 0.5 * (lo + hi)
+        inside = contains(core, X * mid[:, None])
+        lo, hi = np.where(inside, mid, lo), np.where(inside, hi, mid)
+    return lo, found
 
 
 def _radial(node, gp, X):
     """certroa.active.readout.certify_points_radial: the segment from the core to x certified piece by piece."""
     s, beta, gamma, depth = float(node["half_width"]), float(node["beta"]), float(node["gamma"]), node["max_depth"]
-    m = X.shape[0]
-    ok = np.all(np.abs(X) <= s, axis=1)
-    if m:
-        mu, sd = gp.mean_std(X)
-        ok &= mu - beta * sd >= gamma
-    t_star = np.zeros(m)
-    for t in (np.arange(65) / 64.0)[1:]:
-        t_star = np.where(contains(node["core"], X * t), t, t_star)
-    live = np.flatnonzero(ok)
-    pts, a, b = live, t_star[live], np.ones(live.size)
+    ok = np.zeros(X.shape[0], dtype=bool)
+    live = np.flatnonzero(np.all(np.abs(X) <= s, axis=1))
+    if live.size:
+        live = live[gp.mean(X[live]) >= gamma]
+    if live.size:
+        live = live[gp.lcb(X[live], beta) >= gamma]
+    if live.size == 0:
+        return ok
+    t_c, found = _core_exit(node["core"], X[live])
+    live, t_c = live[found], t_c[found]
+    ok[live] = True
     norms = np.linalg.norm(X, axis=1)
+    pts, a, b = live, t_c, np.ones(live.size)
     for _ in range(depth + 1):
         if pts.size == 0:
             break
@@ -315,7 +355,7 @@ _GP_CACHE: dict = {}
 
 
 def _gp_of(node) -> _GP:
-    """The node's GP, built once per node (the Cholesky factor is the costly part)."""
+    """The node's GP, built once per node (the factorisation is the costly part)."""
     hit = _GP_CACHE.get(id(node))
     if hit is None or hit[0] is not node:
         hit = _GP_CACHE[id(node)] = (node, _GP(node["gp"]))
@@ -323,23 +363,10 @@ def _gp_of(node) -> _GP:
 
 
 def _readout(node, X):
+    """The core, or a state of [-s, s]^n whose segment from the core is certified in the LCB set (one rule for
+    every state, on and off any slice plane)."""
     out = contains(node["core"], X)
-    on_any = np.zeros(X.shape[0], dtype=bool)
-    s, n = float(node["half_width"]), node["n"]
-    rasters_, tol = rasters(node["rasters"]), float(node.get("plane_tol", PLANE_TOL))
-    for k, (i0, i1) in enumerate(node["pairs"]):
-        others = np.ones(n, dtype=bool)
-        others[[i0, i1]] = False
-        on = np.all(np.abs(X[:, others]) <= tol, axis=1)
-        on_any |= on
-        G = rasters_[k].shape[0]
-        inside = on & (np.abs(X[:, i0]) <= s) & (np.abs(X[:, i1]) <= s)
-        ia = np.clip(((X[inside, i0] + s) / (2 * s) * G).astype(int), 0, G - 1)
-        ib = np.clip(((X[inside, i1] + s) / (2 * s) * G).astype(int), 0, G - 1)
-        hit = np.zeros(X.shape[0], dtype=bool)
-        hit[np.flatnonzero(inside)] = rasters_[k][ia, ib]
-        out |= hit
-    rest = np.flatnonzero(~on_any & ~out)
+    rest = np.flatnonzero(~out)
     if rest.size:
         out[rest] = _radial(node, _gp_of(node), X[rest])
     return out

@@ -5,12 +5,10 @@
 A new region type (e.g. the flow helper's boxes) adds one function with `@exporter("its_type_name")` here, one
 membership rule in `evaluator.CONTAINS`, one entry in docs/export.schema.json, and, to be read back as a certroa
 region, one importer in `importer.IMPORTERS`.  Floats are JSON numbers (Python writes the shortest text that
-reads back to the same float64), except the bit-packed rasters of the readout (base64).
+reads back to the same float64).
 """
 
 from __future__ import annotations
-
-import base64
 
 import numpy as np
 
@@ -94,15 +92,12 @@ def _union(r) -> dict:
 
 @exporter("lcb_readout")
 def _readout(r) -> dict:
-    from certroa.active.readout import PLANE_TOL
-
     post = r.posterior
-    packed = np.packbits(np.asarray(r.rasters, bool), axis=-1)
-    return {"gp": {"X": _list(post.X), "y": _list(post.y), "outputscale": float(post.outputscale),
-                   "lengthscale": float(post.lengthscale), "alpha": float(post.alpha),
-                   "kernel": "s2 exp(-||x - x'||^2 / (2 l^2)), noise alpha"},
-            "core": region_node(r.core), "pairs": np.asarray(r.pairs, int).tolist(),
-            "rasters": {"encoding": "numpy packbits along the last axis, base64", "shape": list(r.rasters.shape),
-                        "packed_shape": list(packed.shape), "data": base64.b64encode(packed.tobytes()).decode()},
-            "half_width": float(r.half_width), "beta": float(r.beta), "gamma": float(r.gamma),
-            "max_depth": int(r.max_depth), "plane_tol": float(PLANE_TOL)}
+    gp = {"kind": post.kind, "X": _list(post.X), "y": _list(post.y), "outputscale": float(post.outputscale),
+          "lengthscales": _list(post.lengthscales), "alpha": float(post.alpha),
+          "kernel": "s2 exp(-sum_d (x_d - x'_d)^2 / (2 l_d^2)), noise alpha"}
+    if post.kind == "sparse":
+        gp["Z"] = _list(post.Z)
+        gp["jitter"] = "Kzz + 1e-6 s2 I (part of the projected posterior's model)"
+    return {"gp": gp, "core": region_node(r.core), "half_width": float(r.half_width), "beta": float(r.beta),
+            "gamma": float(r.gamma), "max_depth": int(r.max_depth)}

@@ -90,10 +90,13 @@ def _readout(node):
     from certroa.active.readout import LCBReadout
 
     gp = node["gp"]
-    post = GPPosterior.from_data(gp["X"], gp["y"], gp["outputscale"], gp["lengthscale"], gp["alpha"])
-    region = LCBReadout(post, native_region(node["core"]), node["pairs"], evaluator.rasters(node["rasters"]),
-                        node["half_width"], node["beta"], node["gamma"], node["max_depth"],
-                        name=node.get("name", "lcb_readout"))
+    ls = gp.get("lengthscales", gp.get("lengthscale"))
+    if gp.get("kind", "exact") == "sparse":
+        post = GPPosterior.from_sparse(gp["X"], gp["y"], gp["Z"], gp["outputscale"], ls, gp["alpha"])
+    else:
+        post = GPPosterior.from_data(gp["X"], gp["y"], gp["outputscale"], ls, gp["alpha"])
+    region = LCBReadout(post, native_region(node["core"]), node["half_width"], node["beta"], node["gamma"],
+                        node["max_depth"], name=node.get("name", "lcb_readout"))
     region.kind, region.status = _REF["kind"], _REF["status"]  # a file is no estimate certroa made
     return region
 

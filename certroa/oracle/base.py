@@ -1,6 +1,6 @@
 """`Oracle`: the one interface every labeller implements (simulation, external EMT tool, lab bench).
 
-A subclass implements `_label_chunk(X, safe_region, n_traj) -> OracleResult` for an `(c, n)` chunk of
+A subclass implements `_label_chunk(X, safe_region, n_traj, n_traj_unstable=0) -> OracleResult` for an `(c, n)` chunk of
 initial states.  `label` validates the input once, cuts it into chunks of `chunk_size` rows, runs them
 serially, on a local process pool (`n_jobs`) or on any `concurrent.futures.Executor` (e.g. Dask), and
 joins the results in chunk order.  A subclass whose chunks are independent per state (every certroa oracle)
@@ -20,8 +20,10 @@ from certroa.oracle.result import OracleResult
 from certroa.regions.trust import require_verified
 
 
-def _run_chunk(oracle: "Oracle", X: np.ndarray, safe_region, n_traj: int) -> OracleResult:
-    return oracle._label_chunk(X, safe_region, n_traj)
+def _run_chunk(oracle: "Oracle", X: np.ndarray, safe_region, n_traj: int, n_traj_unstable: int = 0) -> OracleResult:
+    if n_traj_unstable:
+        return oracle._label_chunk(X, safe_region, n_traj, n_traj_unstable)
+    return oracle._label_chunk(X, safe_region, n_traj)  # a subclass written before n_traj_unstable existed
 
 
 class Oracle(ABC):
@@ -46,8 +48,9 @@ class Oracle(ABC):
 
     # -- subclass hooks -------------------------------------------------------------------------
     @abstractmethod
-    def _label_chunk(self, X: np.ndarray, safe_region, n_traj: int) -> OracleResult:
-        """Labels of an `(c, n)` float64 chunk; `inherited_from` indexes rows of this chunk."""
+    def _label_chunk(self, X: np.ndarray, safe_region, n_traj: int, n_traj_unstable: int = 0) -> OracleResult:
+        """Labels of an `(c, n)` float64 chunk; `inherited_from` indexes rows of this chunk.  A subclass that hands
+        back no points of unstable trajectories may omit `n_traj_unstable` (it is only passed when > 0)."""
 
     def settings_dict(self) -> dict:
         """JSON-able settings written into every result."""
@@ -59,7 +62,8 @@ class Oracle(ABC):
         return getattr(self, "_system", None)
 
     # -- public call ----------------------------------------------------------------------------
-    def label(self, X, *, safe_region=None, n_traj: int = 0, progress: bool = False) -> OracleResult:
+    def label(self, X, *, safe_region=None, n_traj: int = 0, n_traj_unstable: int = 0,
+              progress: bool = False) -> OracleResult:
         """Label the rows of `X`.
 
         Args:
@@ -71,6 +75,8 @@ class Oracle(ABC):
                 verdict, which differs from the T_max label only for a trajectory that enters so late that it is
                 not yet within eps_s at T_max.
             n_traj: states returned per stable trajectory (eq. inherit); they are not queries.
+            n_traj_unstable: states returned per unstable trajectory (unstable like their initial state,
+                `certroa.oracle.inherit`); they are not queries either.
             progress: progress bar over chunks on a terminal.
 
         Returns:
@@ -83,8 +89,9 @@ class Oracle(ABC):
             raise ConfigError(f"initial states must be an (m, {self.n}) array, got shape {X.shape}")
         if not np.all(np.isfinite(X)):
             raise ConfigError("initial states contain NaN or inf")
-        if not isinstance(n_traj, (int, np.integer)) or n_traj < 0:
-            raise ConfigError(f"n_traj must be a non-negative integer, got {n_traj!r}")
+        for name, k in (("n_traj", n_traj), ("n_traj_unstable", n_traj_unstable)):
+            if not isinstance(k, (int, np.integer)) or isinstance(k, bool) or k < 0:
+                raise ConfigError(f"{name} must be a non-negative integer, got {k!r}")
         if safe_region is not None:
             if getattr(safe_region, "n", self.n) != self.n:
                 raise ConfigError(f"safe_region lives in R^{safe_region.n}, the oracle in R^{self.n}")
@@ -96,7 +103,8 @@ class Oracle(ABC):
         if self.n_jobs > 1:
             # Enough chunks to keep every worker busy; chunking never changes a result.
             rows = max(1, min(rows, -(-X.shape[0] // self.n_jobs)))
-        chunks = [(self, X[i:i + rows], safe_region, int(n_traj)) for i in range(0, X.shape[0], rows)]
+        chunks = [(self, X[i:i + rows], safe_region, int(n_traj), int(n_traj_unstable))
+                  for i in range(0, X.shape[0], rows)]
         parts = map_ordered(_run_chunk, chunks, self._executor(len(chunks)), progress=progress,
                             weights=[len(c[1]) for c in chunks])
         return OracleResult.concatenate(parts, self.n, self.settings_dict())

@@ -9,7 +9,8 @@ Two tables:
 * Every method: status, queries, sizes and wall time; with `--truth` also coverage of and false inclusion in
   the true ROA (without it those columns are left out, never printed as dashes).
 
-Columns of the second table are a list of `Column` specs (`METHOD_COLUMNS`, `TRUTH_COLUMNS`): a new metric is
+Columns of the second table are a list of `Column` specs (`METHOD_COLUMNS`, `TRUTH_COLUMNS`, `TAIL_COLUMNS` with
+the audit bound and the wall time): a new metric is
 one line there.  The proposed method is named with the verified core it grew from.
 """
 
@@ -95,7 +96,16 @@ TRUTH_COLUMNS = [
     Column("box coverage (%)", lambda d, n, m: _box(m, "coverage_pct")),
     Column("box false incl. (%)", lambda d, n, m: _box(m, "false_inclusion_pct"), 3),
 ]
-TAIL_COLUMNS = [Column("wall (s)", _wall, 1)]
+def _audit(doc, name, m):
+    aud = m.get("audit")
+    if aud:
+        return f"{aud['eps']:.2g} ({aud['unstable']}/{aud['samples']})"
+    return "proof" if m.get("status") == "verified" else "—"
+
+
+AUDIT_NOTE = ("audit eps = Clopper-Pearson upper bound on the region's unstable fraction (unstable / samples; "
+              "confidence in results.json; its simulations are not queries).")
+TAIL_COLUMNS = [Column("audit eps", _audit), Column("wall (s)", _wall, 1)]
 
 
 def _cell(doc, paper, method, slice_name=None) -> str:

@@ -24,8 +24,10 @@ this n), `missing` when it has not run: interrupted, or still running),
 ({"x1,x3": pct}), `slices_stderr`, `mean_pct`, `grid` (exact-grid variant with bracket, or null), `box_pct`,
 `box_stderr`, `queries` (oracle queries, null where they do not apply), `history` (per expansion round, or
 null), `summary` (selected evidence), `truth` (null, or {"slices": {name: comparison}, "box": comparison}),
-`error` (null, or why the method has no region), and `proof` (null, or the kind and digest of the region's proof
-record; `kind` is `verified` only when that record holds for the run's system).
+`audit` (null, or `certroa.evaluation.audit.AuditResult.to_dict()`: samples, unstable, confidence, eps, seed,
+...; its samples are oracle simulations apart from `queries`), `error` (null, or why the method has no region),
+and `proof` (null, or the kind and digest of the region's proof record; `kind` is `verified` only when that record
+holds for the run's system).
 """
 
 from __future__ import annotations
@@ -44,7 +46,7 @@ METHOD_KEYS = ("status", "kind", "region", "slices", "slices_stderr", "mean_pct"
 METHOD_STATUSES = ("verified", "refuted", "inconclusive", "estimated", "failed", "skipped", "missing")
 #: keys every run writes but older files may lack
 OPTIONAL_TOP_KEYS = ("system", "complete", "provenance")
-OPTIONAL_METHOD_KEYS = ("proof",)
+OPTIONAL_METHOD_KEYS = ("proof", "audit")
 #: blocks that differ between two runs with the same settings and seed
 VOLATILE_KEYS = ("timings", "provenance")
 COMPARISON_KEYS = ("truth_pct", "claimed_pct", "coverage_pct", "false_inclusion_pct", "n_points", "n_false")

@@ -6,9 +6,11 @@ Writes into the run directory (docs/outputs.md): `results.json` (schema `certroa
 (loadable by `certroa.load_region`), `truth/*.npz` (with `truth=True`), `tables.md`, `figures/*.png`.
 
 Stages run in this order: the oracle is built; the certificates (`lqr`, `quadratic`, `neural`, then `flow` into
-their union when asked); the expansion (`proposed`, grown from the best verified certificate; with `flow`, the share
-of its readout that the flow region proves is stated in its summary, `proven_by_flow`); Monte-Carlo evaluation on
-the shared per-slice samples; the ground truth (slice grids + box samples) and each method's coverage and false
+their union when asked); the expansion (`proposed`, grown from the union of the verified certificates; with `flow`,
+the share of its readout that the flow region proves is stated in its summary, `proven_by_flow`); Monte-Carlo
+evaluation on the shared per-slice samples; the audit of `audit_methods` (fresh uniform samples of each region
+labelled by the oracle, the Clopper-Pearson bound on its unstable fraction; these simulations are counted apart from
+the expansion's queries); the ground truth (slice grids + box samples) and each method's coverage and false
 inclusion; tables; figures.
 A method that fails is recorded (`failed`, with the error) and the run goes on; one that cannot finish on this
 system (a verifier over its cell budget at this dimension, `certificates.budget`) is `skipped`, with the reason.
@@ -32,6 +34,7 @@ from certroa.certificates import sep_neighbourhood
 from certroa.errors import CertroaError, ConfigError
 from certroa.evaluation import TruthMap, compare_box, compare_slice, evaluate_region, mean_pct, slices_of
 from certroa.executors import ExecutorHandle, open_executor
+from certroa.evaluation.audit import audit_region
 from certroa.oracle import SimulationOracle, truth_box, truth_slice
 from certroa.pipeline import results
 from certroa.pipeline.config import PipelineConfig
@@ -60,8 +63,8 @@ def _entry(system, name: str, o, config, out_dir: Path, slices, samples: int) ->
                          box_samples=config.run.box_samples)
     proof = None if region.proof is None else {"kind": region.proof.kind, "digest": region.proof.digest()}
     return {"status": region.status, "kind": region.kind, "region": str(path.relative_to(out_dir)), **ev,
-            "queries": o.queries, "history": o.history, "summary": o.summary, "truth": None, "error": None,
-            "proof": proof}
+            "queries": o.queries, "history": o.history, "summary": o.summary, "truth": None, "audit": None,
+            "error": None, "proof": proof}
 
 
 def _run_method(system, config, impl, name, context, timings, out_dir):
@@ -242,9 +245,28 @@ def _flow_share(methods: dict, outputs: dict, config, slices, samples: int) -> N
     methods["proposed"]["summary"] = {**(methods["proposed"].get("summary") or {}), "proven_by_flow": share}
 
 
+def _audit(system, config, doc, outputs, oracle) -> None:
+    """The audit of `audit_methods` (`certroa.evaluation.audit`): fresh uniform samples of each finished region,
+    labelled by the oracle; the Clopper-Pearson bound on its unstable fraction.  A resumed entry keeps its audit."""
+    if config.run.audit_samples <= 0:
+        return
+    t0 = time.perf_counter()
+    for name in config.run.audit_methods:
+        entry = doc["methods"].get(name) or {}
+        if name not in outputs or entry.get("status") in ("failed", "missing") or entry.get("audit"):
+            continue
+        # early stable exit only into the foundation's SEP ellipsoid, never into the region under audit
+        aud = audit_region(outputs[name].region, oracle, config.run.audit_samples, config.run.audit_confidence,
+                           seed=int(config.run.seed), safe_region=sep_neighbourhood(system))
+        entry["audit"] = aud.to_dict()
+        _log(f"  audit {name}: eps <= {aud.eps:.3g} ({aud.unstable} unstable of {aud.samples})", config)
+    doc["timings"]["stages"]["audit"] = time.perf_counter() - t0
+
+
 def _finish(system, config, doc, outputs, oracle, out_dir, slices) -> None:
     """Truth (and each method's comparison with it), then the figures."""
     timings, maps = doc["timings"], {}
+    _audit(system, config, doc, outputs, oracle)
     if config.run.truth:
         t0 = time.perf_counter()
         # early stable exit only into the foundation's SEP ellipsoid: never into a region under test, so a

@@ -15,7 +15,7 @@ import pytest
 
 import certroa
 from certroa.active.posterior import GPPosterior
-from certroa.active.readout import LCBReadout, certify_slice
+from certroa.active.readout import LCBReadout
 from certroa.certificates.expression.region import ExpressionSublevel
 from certroa.cli import main
 from certroa.export import EXPORTERS, export_document, load_export, write_export
@@ -38,15 +38,17 @@ def expression_region():
                               evidence={"method": "test", "level": 0.4})
 
 
-def readout_region():
-    """A real LCB readout in 3-D: one slice plane (raster), the rest by the radial rule."""
+def readout_region(sparse=True):
+    """A real LCB readout in 3-D (ARD length scales; the projected posterior through 40 inducing states, or the
+    exact one): the same segment rule on and off the coordinate planes."""
     rng = np.random.default_rng(3)
-    X = rng.uniform(-1, 1, (80, 3))
+    X = rng.uniform(-1, 1, (120, 3))
     y = (np.linalg.norm(X, axis=1) < 0.8).astype(float)
-    post = GPPosterior.from_data(X, y, outputscale=0.5, lengthscale=0.4, alpha=1e-3)
+    ls = [0.35, 0.45, 0.4]
+    post = (GPPosterior.from_sparse(X, y, X[:40], outputscale=0.5, lengthscale=ls, alpha=1e-3) if sparse else
+            GPPosterior.from_data(X, y, outputscale=0.5, lengthscale=ls, alpha=1e-3))
     core = QuadraticSublevel(np.eye(3), 0.04, name="core")
-    raster = certify_slice(post, core, (0, 2), 1.0, 1.0, 0.5, base=16, depth=2)
-    return LCBReadout(post, core, [(0, 2)], raster[None], 1.0, 1.0, 0.5, max_depth=6, name="readout")
+    return LCBReadout(post, core, 1.0, 1.0, 0.5, max_depth=6, name="readout")
 
 
 def regions() -> dict:
@@ -62,6 +64,7 @@ def regions() -> dict:
         "expression_sublevel": expression_region(),
         "union": Union([Ball(0.3, 3), Union([Box([0, 0, 0], [0.5, 0.5, 0.5]), QuadraticSublevel(P, 0.1)])]),
         "lcb_readout": readout_region(),
+        "lcb_readout_exact": readout_region(sparse=False),
     }
 
 
@@ -70,7 +73,7 @@ def points(region, seed=0) -> np.ndarray:
     rng = np.random.default_rng(seed)
     X = rng.uniform(-1.1, 1.1, (N_POINTS, region.n))
     if region.n > 2:
-        X[: N_POINTS // 4, 1] = 0.0  # on the readout's (x1, x3) plane
+        X[: N_POINTS // 4, 1] = 0.0  # on the (x1, x3) plane (a slice plane: the readout's rule is the same there)
     return X
 
 
@@ -98,7 +101,7 @@ for name in sys.argv[2:]:
 
 
 def test_every_region_type_is_covered():
-    assert set(regions()) == set(EXPORTERS) == set(evaluator_module.CONTAINS)
+    assert set(regions()) - {"lcb_readout_exact"} == set(EXPORTERS) == set(evaluator_module.CONTAINS)
 
 
 def test_exported_sets_evaluated_without_certroa_equal_contains(exported):
@@ -111,7 +114,7 @@ def test_exported_sets_evaluated_without_certroa_equal_contains(exported):
         assert np.array_equal(mine, theirs), f"{name}: {np.sum(mine != theirs)} states differ"
     r, X = regs["lcb_readout"], np.load(d / "lcb_readout_X.npy")
     beyond = r.contains(X) & ~r.core.contains(X)
-    assert beyond[X[:, 1] == 0].any() and beyond[X[:, 1] != 0].any()  # both rules (raster, radial) were used
+    assert beyond[X[:, 1] == 0].any() and beyond[X[:, 1] != 0].any()  # the rule beyond the core, on and off a plane
 
 
 def test_the_evaluator_imports_only_numpy_and_the_standard_library():

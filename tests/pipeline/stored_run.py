@@ -6,7 +6,7 @@ import numpy as np
 
 import certroa
 from certroa.active.posterior import GPPosterior
-from certroa.active.readout import LCBReadout, certify_slice
+from certroa.active.readout import LCBReadout
 from certroa.oracle import FunctionOracle, OracleSettings
 from certroa.pipeline import MethodOutput, PipelineConfig, run_pipeline
 from certroa.regions import QuadraticSublevel
@@ -20,15 +20,13 @@ def disc_oracle(n: int):
 
 
 def readout(system, core, points: int = 120, seed: int = 0) -> LCBReadout:
-    """A real LCB readout (GP on disc labels, certified rasters on every slice of `system`)."""
+    """A real LCB readout (GP on disc labels; its one segment rule on and off the slices)."""
     rng = np.random.default_rng(seed)
     w = system.evaluation.window
     X = rng.uniform(-w, w, (points, system.n))
     y = (np.linalg.norm(X, axis=1) < TRUE_R).astype(float)
     post = GPPosterior.from_data(X, y, outputscale=0.5, lengthscale=0.35, alpha=1e-3)
-    pairs = list(system.evaluation.slices)
-    rasters = np.stack([certify_slice(post, core, p, w, 1.0, 0.5, base=8, depth=2) for p in pairs])
-    return LCBReadout(post, core, pairs, rasters, w, 1.0, 0.5, max_depth=6, name="proposed")
+    return LCBReadout(post, core, w, 1.0, 0.5, max_depth=6, name="proposed")
 
 
 def impls():

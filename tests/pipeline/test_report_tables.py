@@ -7,7 +7,7 @@ import pytest
 from stored_run import make_run
 
 from certroa.pipeline import results
-from certroa.pipeline.report import METHOD_COLUMNS, TRUTH_COLUMNS, format_tables
+from certroa.pipeline.report import METHOD_COLUMNS, TAIL_COLUMNS, TRUTH_COLUMNS, format_tables
 
 
 @pytest.fixture(scope="module")
@@ -24,7 +24,7 @@ def test_without_truth_there_is_no_table_of_dashes(no_truth):
     rows = [ln for ln in text.splitlines() if ln.startswith("| LQR")]
     assert rows and all(ln.count("—") <= 2 for ln in rows)  # queries (none for a certificate) and nothing else empty
     head = text.split("| Method |")[1].splitlines()[0].strip(" |").split(" | ")
-    assert head == [c.head for c in METHOD_COLUMNS] + ["wall (s)"]
+    assert head == [c.head for c in METHOD_COLUMNS + TAIL_COLUMNS]  # the audit bound, then the wall time
 
 
 def test_the_core_and_what_lqr_means_are_said(no_truth):
@@ -52,3 +52,16 @@ def test_with_truth_the_oracle_columns_appear(tmp_path):
     text = format_tables(doc)
     assert "Every method against the oracle" in text
     assert all(c.head in text for c in TRUTH_COLUMNS) and "Ground truth (oracle)" in text
+
+
+def test_the_proposed_readout_is_audited_apart_from_its_queries(no_truth):
+    doc = results.read(no_truth)
+    prop, lqr = doc["methods"]["proposed"], doc["methods"]["lqr"]
+    aud = prop["audit"]
+    # smoke size; the stand-in oracle is stable iff ||x|| < 0.7, so the readout's unstable share is known to exist
+    assert aud["samples"] == doc["settings"]["pipeline"]["audit_samples"] == 300
+    assert aud["unstable"] / aud["samples"] <= aud["eps"] <= 1 and aud["confidence"] == pytest.approx(1 - 1e-6)
+    assert prop["queries"] == 20 and lqr["audit"] is None  # audit samples are not queries; only audit_methods
+    assert "audit" in doc["timings"]["stages"]
+    row = next(ln for ln in (no_truth / "tables.md").read_text().splitlines() if ln.startswith("| Proposed"))
+    assert f"({aud['unstable']}/300)" in row
