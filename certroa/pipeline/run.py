@@ -33,8 +33,8 @@ from tqdm.auto import tqdm
 from certroa.certificates import sep_neighbourhood
 from certroa.errors import CertroaError, ConfigError
 from certroa.evaluation import TruthMap, compare_box, compare_slice, evaluate_region, mean_pct, slices_of
-from certroa.executors import ExecutorHandle, open_executor
 from certroa.evaluation.audit import audit_region
+from certroa.executors import ExecutorHandle, open_executor
 from certroa.oracle import SimulationOracle, truth_box, truth_slice
 from certroa.pipeline import results
 from certroa.pipeline.config import PipelineConfig
