@@ -23,8 +23,9 @@ A region is judged against simulation, never against the certifier's own claim:
    largest level whose set holds no sampled `Vdot >= 0`; `report.margin = c_lim - c` says how close the proof came
    to it (a verifier change that lets a level pass above it, e.g. the level times 1.1, is refuted).  This is rule 4
    with more samples, next to the level set.
-6. `LCBReadout` (kind probabilistic): its claim for states off the slice planes (the n-D radial rule) is checked:
-   the LCB `mu - beta sigma` is `>= gamma` at `dense` points of each segment `[t* x, x]` the rule accepted.
+6. `LCBReadout` (kind probabilistic): its claim for states outside its core (the one radial rule) is checked:
+   `t_c x` is in the core and the LCB `mu - beta sigma` is `>= gamma` at `dense` points of each segment
+   `[t_c x, x]` the rule accepted.
 A region type without a Lyapunov function (a flow certificate, a `Ball`, a `Union`) gets rules 1-3.  The oracle's
 early stable exit never uses the region under test (the SEP neighbourhood itself is checked by running to T_max).
 Samples are drawn by rejection from `region.bounding_box()`, seeded; boundary samples by bisection between a
@@ -42,6 +43,7 @@ from pathlib import Path
 import numpy as np
 
 from certroa.active import LCBReadout
+from certroa.active.readout import core_exit
 from certroa.certificates import PRODUCTION, QuadraticCandidate, sep_neighbourhood
 from certroa.certificates.expression import ExpressionCandidate, ExpressionSublevel
 from certroa.certificates.neural import NeuralCandidate, NeuralSublevel
@@ -249,18 +251,15 @@ def _safe_region(system, region: Region):
 
 
 def radial_segments_hold(region: LCBReadout, X: np.ndarray, dense: int = 256, limit: int = 300) -> int:
-    """Rule 6: for the states of X the readout holds by its radial rule (inside, off every slice plane, outside
-    the core; at most `limit`), the LCB is `>= gamma` at `dense` points of `[t* x, x]`, `t*` the largest `k/64` with
-    `t x` in the core (`certroa.active.readout`); returns how many states were checked."""
+    """Rule 6: for the states of X the readout holds by its radial rule (inside, outside the core; at most
+    `limit`), `t_c x` is in the core and the LCB is `>= gamma` at `dense` points of `[t_c x, x]`, `t_c` the core
+    exit the rule starts from (`certroa.active.readout.core_exit`); returns how many states were checked."""
     X = np.asarray(X, float)
-    on_plane = np.zeros(X.shape[0], bool)
-    for k in range(len(region.pairs)):
-        on_plane |= region._on_plane(X, k)
-    R = X[region.contains(X) & ~on_plane & ~region.core.contains(X)][:limit]
+    R = X[region.contains(X) & ~region.core.contains(X)][:limit]
     post, beta, gamma = region.posterior, region.beta, region.gamma
-    for x in R:
-        ts = np.arange(65) / 64.0
-        t_star = max([0.0] + [t for t in ts[1:] if region.core.contains((t * x)[None])[0]])
+    t_c, found = core_exit(region.core, R) if len(R) else (np.zeros(0), np.zeros(0, bool))
+    for x, t_star, f in zip(R, t_c, found, strict=True):
+        assert f and region.core.contains((t_star * x)[None])[0], f"{region.name}: the segment to {x} leaves no core"
         T = np.linspace(t_star, 1.0, dense)
         lcb = post.lcb(T[:, None] * x[None], beta)
         assert np.all(np.abs(x) <= region.half_width), f"{region.name}: {x} outside [-s, s]^n is held"

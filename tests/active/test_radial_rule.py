@@ -1,6 +1,7 @@
 """The readout's n-D radial rule against dense sampling along the segments it accepts, in 3-D and 4-D (issue #20).
 
-A state x off the slice planes is in the readout iff the segment `[t* x, x]` is certified piece by piece: every
+A state x outside the core is in the readout iff the segment `[t_c x, x]` (`t_c x` the core exit the rule starts
+from, `core_exit`) is certified piece by piece: every
 piece `[a, b]` of the parameter is a ball of radius `(b - a) ||x|| / 2` around its midpoint on the ray, with a
 rigorous LCB lower bound `>= gamma`.  Two checks of an accepted x, at 400 points y of its segment:
 * coverage: y lies in a recorded certified ball (`Recorder` keeps every `cell_bounds` call of the rule);
@@ -64,10 +65,8 @@ def accept_undecided(post, core, X, half_width, beta, gamma, max_depth=14):
     m = X.shape[0]
     ok = np.all(np.abs(X) <= half_width, axis=1)
     ok &= post.lcb(X, beta) >= gamma if m else ok
-    ts = np.arange(65) / 64.0
-    t_star = np.zeros(m)
-    for t in ts[1:]:
-        t_star = np.where(core.contains(X * t), t, t_star)
+    t_star, found = readout_module.core_exit(core, X)
+    ok &= found
     live = np.flatnonzero(ok)
     pts, a, b = live, t_star[live], np.ones(live.size)
     norms = np.linalg.norm(X, axis=1)
@@ -85,7 +84,7 @@ def accept_undecided(post, core, X, half_width, beta, gamma, max_depth=14):
 
 
 def states(n, m=40, seed=1):
-    """`(m, n)` states at radii 0.15 .. 0.6 in random directions (off the slice planes)."""
+    """`(m, n)` states at radii 0.15 .. 0.6 in random directions."""
     rng = np.random.default_rng(seed)
     U = rng.normal(size=(m, n))
     return U / np.linalg.norm(U, axis=1)[:, None] * rng.uniform(0.15, 0.6, (m, 1))
@@ -93,7 +92,7 @@ def states(n, m=40, seed=1):
 
 def readout(n, max_depth=14):
     core = Ball(0.1, n, name="core")  # the radial rule reads only its `contains`, never its proof
-    return LCBReadout(posterior(n), core, [(0, 1)], np.zeros((1, 2, 2), bool), 1.0, BETA, GAMMA, max_depth=max_depth)
+    return LCBReadout(posterior(n), core, 1.0, BETA, GAMMA, max_depth=max_depth)
 
 
 def uncovered(rec: Recorder, ro: LCBReadout, X: np.ndarray, dense: int = 400) -> int:
@@ -105,7 +104,8 @@ def uncovered(rec: Recorder, ro: LCBReadout, X: np.ndarray, dense: int = 400) ->
     for x in X:
         u = x / np.linalg.norm(x)
         on_ray = np.abs(d @ u - 1) < 1e-12
-        t_star = max([0.0] + [t for t in np.arange(1, 65) / 64 if ro.core.contains((t * x)[None])[0]])
+        t_star = readout_module.core_exit(ro.core, x[None])[0][0]
+        assert ro.core.contains((t_star * x)[None])[0]  # the segment starts in the core
         Y = np.linspace(t_star, 1.0, dense)[:, None] * x
         dist = np.linalg.norm(Y[:, None] - C[on_ray][None], axis=2)
         bad += int(not np.all(np.any(dist <= r[on_ray][None] * (1 + 1e-9), axis=1)))
