@@ -21,7 +21,40 @@ class NeuralSettings(Settings):
         widths: neurons per hidden layer of phi (paper Case I: 16 per layer, two hidden layers).
         out: output dimension of phi (None: `max(n, widths[-1])`).
         eps: weight of `eps ||x||^2` in V (positive definiteness, bounded sublevel sets).
-        R: radius of the verification ball B_R (paper Case I: 0.5; Cases II/III not given by the paper).
+        R: radius of the verification ball B_R (training states, the sphere level c*, the domain box
+            `[-R, R]^n`); None (default): chosen from the warm-start set E, `R = R_scale * e`, e the largest
+            half-width of E's bounding box, so the box always holds the set the certificate starts from (a fixed
+            radius can cap a certificate below its quadratic: the paper's Case I preset 0.5 did).  A number:
+            that first radius.  Either way R then grows (`R_growth`) while the proven level is limited by it.
+        R_scale: first radius over the warm-start set's largest half-width (R = None).
+        R_growth: factor by which R grows while the proven level is limited by the box: when the level that
+            verified is the sphere level `min_{||x|| = R} V` itself (the lyapunov training's set fills B_R), or
+            reaches 0.9 of the sampled `min V` on the faces of `[-R, R]^n` (zubov training).
+        R_rounds: growth rounds at most (each trains on, from the previous network, and verifies again).
+        R_max: largest radius (None: `sqrt(n)` times the evaluation window, the ball through the window box's
+            corners: nothing beyond it is measured).
+        union: return `S ∪ E`, the neural set S and the verified warm-start set E it excludes (both proven, so
+            the union lies in the ROA; a `Union` of kind verified with both members' evidence), so the
+            certificate is never smaller than its warm start; with no neural level proven, E alone.  False: the
+            neural set S alone (a `NeuralSublevel`).
+        training: how V is trained: "lyapunov" (the loss of `train.py`: decrease margin on B_R and a fill term
+            towards the sphere level) or "zubov" (`zubov.py`: values `W = 1 - exp(-V)` fitted to the Zubov
+            function of simulated trajectories, `W(x0) = 1 - exp(-mu int ||x||^2 dt)` for stable states and 1 for
+            unstable ones, plus the Zubov PDE residual `grad W . f + mu ||x||^2 (1 - W)` on collocation points;
+            Liu et al., Automatica 2025).  Both are then verified the same way (CEGIS rounds, bisection).
+        zubov_mu: mu of the Zubov function (scales V = mu int ||x||^2 dt).
+        zubov_trajectories: initial states simulated for the Zubov targets (uniform in `[-R, R]^n`, labelled by
+            the oracle; redrawn when R grows).
+        zubov_collocation: collocation states of the PDE residual per resample (uniform in `[-R, R]^n`).
+        zubov_pde_weight: weight of the PDE residual against the trajectory-value fit.
+        zubov_dt: step of the fixed-step RK4 that integrates `int ||x||^2 dt` along each trajectory (None: 0.1 /
+            the largest |eigenvalue| of A, at most 0.05 s); the targets are training data only, never a proof.
+        zubov_level_quantile: the first level tried is this quantile of V over the oracle-unstable training
+            states (below it almost no unstable state lies in `{V <= c}`), capped by the sampled minimum of V on
+            the faces of `[-R, R]^n`; the verifier then proves it or the bisection goes below.
+        bounds: the neural cell bounds of the verifier: "affine" (first-order Taylor models, `affine.py`),
+            "crown" (backward linear bound propagation, `crown.py`) or "affine+crown" (both computed per cell,
+            the tighter kept: both are sound).
         seed: seed of the initial weights and of every sample drawn in training.
         samples: training states drawn uniformly in B_R (redrawn every `resample` steps).
         sphere_samples: states drawn on the sphere ||x|| = R for the soft minimum of V there.
@@ -60,7 +93,20 @@ class NeuralSettings(Settings):
     widths: tuple[int, ...] = ranged((16, 16), ge=1)
     out: int | None = ranged(None, ge=1)
     eps: float = ranged(1e-3, gt=0)
-    R: float = ranged(0.5, gt=0)
+    R: float | None = ranged(None, gt=0)
+    R_scale: float = ranged(1.5, gt=0)
+    R_growth: float = ranged(1.5, gt=1)
+    R_rounds: int = ranged(3, ge=0)
+    R_max: float | None = ranged(None, gt=0)
+    union: bool = True
+    training: Literal["lyapunov", "zubov"] = "lyapunov"
+    zubov_mu: float = ranged(0.1, gt=0)
+    zubov_trajectories: int = ranged(3000, ge=10)
+    zubov_collocation: int = ranged(4096, ge=1)
+    zubov_pde_weight: float = ranged(1.0, ge=0)
+    zubov_dt: float | None = ranged(None, gt=0)
+    zubov_level_quantile: float = ranged(0.01, ge=0, le=1)
+    bounds: Literal["affine", "crown", "affine+crown"] = "affine"
     seed: int = 0
     samples: int = ranged(8192, ge=1)
     sphere_samples: int = ranged(1024, ge=1)

@@ -43,7 +43,9 @@ from certroa.certificates.candidate import CellBounds
 from certroa.certificates.levels import level_on_sphere_lower_bound
 from certroa.certificates.neural.candidate import NeuralCandidate
 from certroa.certificates.neural.region import NeuralSublevel
+from certroa.certificates.neural import radius
 from certroa.certificates.neural.train import Trainer, falsify, sphere_samples
+from certroa.certificates.neural.zubov import ZubovTrainer, face_minimum, zubov_data
 from certroa.certificates.quadratic import certify_quadratic
 from certroa.certificates.sep_neighbourhood import lyapunov_matrix, sep_neighbourhood
 from certroa.certificates.verifier import verify_level
@@ -52,6 +54,10 @@ from certroa.regions import Ball, QuadraticSublevel
 from certroa.settings import CertificateSettings, NeuralSettings, VerifierSettings
 
 CEX_PER_CELL = 16
+BOUNDS_TEXT = {"affine": "first-order Taylor models of V, grad V, f and Vdot (neural/affine.py)",
+               "crown": "backward linear bound propagation of V and Vdot (neural/crown.py)",
+               "affine+crown": "the tighter of first-order Taylor models and backward linear bound propagation "
+                               "(neural/affine.py, neural/crown.py)"}
 
 
 class _ValuesOnly:
@@ -186,7 +192,7 @@ def _cex_states(verdict, rng, per_cell: int) -> np.ndarray:
     return np.vstack(pts) if pts else np.zeros((0, 0))
 
 
-def certify_neural(system, **kwargs) -> NeuralSublevel:
+def certify_neural(system, **kwargs):
     """Train, verify and return the neural base ROA (see module docstring and `_certify` for the arguments).
 
     numpy's BLAS is held to one thread meanwhile: the batches are many small matrix products, for which
@@ -202,8 +208,8 @@ def certify_neural(system, **kwargs) -> NeuralSublevel:
 
 def _certify(system, *, settings: NeuralSettings | None = None, P=None, exclude=None,
              verifier: VerifierSettings | None = None, cell_test=None, progress: bool = True, curve_path=None,
-             **overrides) -> NeuralSublevel:
-    """Train, verify and return the neural base ROA.
+             oracle=None, **overrides):
+    """Train, verify and return the neural base ROA, growing R while the proven level is limited by it.
 
     Args:
         system: the `System`.
@@ -218,7 +224,11 @@ def _certify(system, *, settings: NeuralSettings | None = None, P=None, exclude=
             needs it).
         progress: tqdm bars while training.
         curve_path: where to save the training curve (`.npz`), or None.
+        oracle: the oracle of the zubov training's targets (None: `SimulationOracle(system)`).
         **overrides: any `NeuralSettings` field.
+
+    Returns:
+        `S ∪ E` (`radius.compose`, setting `union`), or the `NeuralSublevel` S alone.
     """
     torch.set_num_threads(1)
     s = (settings or NeuralSettings.from_system(system)).override(**overrides)
@@ -230,26 +240,72 @@ def _certify(system, *, settings: NeuralSettings | None = None, P=None, exclude=
     # roundoff 1e-9 (not 1e-12): float64 gradients of a network can lose more digits than a quadratic form
     vs = verifier or VerifierSettings(max_cells=s.verify_max_cells, roundoff=1e-9)
     rng = np.random.default_rng(s.seed + 1)
-    box = (-s.R * np.ones(system.n), s.R * np.ones(system.n))
+    R_max = radius.largest(system, s)
+    R = min(s.R if s.R is not None else radius.initial(exclude, s), R_max)
+    clock, trainer, tried, best = _Clock(), None, [], None
+    for k in range(s.R_rounds + 1):
+        sk = s.override(R=R)
+        with clock("train"):
+            trainer = _trainer(system, sk, P, trainer, exclude, oracle, rng, progress)
+            trainer.train(desc=f"{system.name} neural V (R = {R:.3g})")
+        region = _attempt(system, sk, trainer, exclude, exclusion_info, vs, rng, cell_test, progress, clock)
+        region.evidence["exclusion_time_s"] = t_ex
+        tried.append(radius.summary(region))
+        best = radius.better(best, region, exclude, rng)
+        if not (region.kind == "verified" and radius.limited(region)) or R >= R_max:
+            break
+        R = min(R * s.R_growth, R_max)
+    if curve_path is not None:
+        trainer.log.save(curve_path)
+    best.evidence["radius_rounds"] = tried
+    for phase in ("train", "verify"):  # every round's time, not only the kept one's
+        best.evidence[f"{phase}_time_s"], best.evidence[f"{phase}_cpu_s"] = clock.wall[phase], clock.cpu[phase]
+    return radius.compose(system, best, exclude, exclusion_info, s)
 
-    clock = _Clock()
-    with clock("train"):
-        trainer = Trainer(system, s, P, progress=progress)
-        trainer.train(desc=f"{system.name} neural V")
+
+def _trainer(system, s, P, previous, exclude, oracle, rng, progress):
+    """The trainer of radius `s.R`: a new one (warm start P) in the first round, else the previous one trained on
+    (its settings' R replaced; the zubov targets redrawn on the new box)."""
+    if previous is None:
+        if s.training == "lyapunov":
+            return Trainer(system, s, P, progress=progress)
+        t = ZubovTrainer(system, s, P, progress=progress)
+    else:
+        t = previous
+        t.s = s
+        if s.training == "lyapunov":
+            return t
+    if oracle is None:
+        from certroa.oracle import SimulationOracle
+
+        oracle = SimulationOracle(system)
+    stop = exclude if isinstance(exclude, QuadraticSublevel) else None
+    t.set_data(zubov_data(system, s, s.R, rng, oracle, stop=stop))
+    return t
+
+
+def _attempt(system, s, trainer, exclude, exclusion_info, vs, rng, cell_test, progress, clock):
+    """CEGIS rounds and the level bisection at the radius `s.R` with the trained `trainer`; a `NeuralSublevel`."""
     history = []
     verdict, history = None, []
+    box = (-s.R * np.ones(system.n), s.R * np.ones(system.n))
     for rnd in range(s.cegis_rounds + 1):
-        cand = NeuralCandidate(trainer.net.arrays())
+        cand = NeuralCandidate(trainer.net.arrays(), bounds=s.bounds)
         clock.start("verify")
-        c_ub = float(cand.value(sphere_samples(rng, 100 * s.sphere_samples, system.n, s.R)).min())
         c_lb = 0.0
-        if system.n <= s.sphere_bound_max_n:
-            c_lb, c_ub = level_on_sphere_lower_bound(_ValuesOnly(cand), s.R, rel_tol=0.01, max_cells=s.sphere_cells)
-        # the level tried: the guaranteed c* when the bound is tight, else the sphere value found (still sound:
-        # the verifier proves V > c on the faces of [-R, R]^n; only the "inside B_R" reading is then lost)
-        c_try = c_lb if c_lb >= 0.95 * c_ub else c_ub
+        if s.training == "zubov":  # below the unstable training states, capped by the box's faces
+            c_ub = face_minimum(cand, s.R, rng)
+            c_try = trainer.first_level(cand)
+        else:
+            c_ub = float(cand.value(sphere_samples(rng, 100 * s.sphere_samples, system.n, s.R)).min())
+            if system.n <= s.sphere_bound_max_n:
+                c_lb, c_ub = level_on_sphere_lower_bound(_ValuesOnly(cand), s.R, rel_tol=0.01,
+                                                         max_cells=s.sphere_cells)
+            # the level tried: the guaranteed c* when the bound is tight, else the sphere value found (still sound:
+            # the verifier proves V > c on the faces of [-R, R]^n; only the "inside B_R" reading is then lost)
+            c_try = c_lb if c_lb >= 0.95 * c_ub else c_ub
         last = rnd == s.cegis_rounds
-        X = falsify(cand.net, system, c_try, s.R, rng, s.falsify_samples)
+        X = falsify(cand.net, system, c_try, s.R, rng, s.falsify_samples, box=s.training == "zubov")
         if X.shape[0] and not last:  # cheap sampled counterexamples first: no verifier call needed
             history.append({"round": rnd, "c_star": c_lb, "c_try": c_try, "status": "falsified",
                             "states": int(X.shape[0])})
@@ -293,20 +349,16 @@ def _certify(system, *, settings: NeuralSettings | None = None, P=None, exclude=
                 box = vbox
         clock.stop()
 
-    if curve_path is not None:
-        trainer.log.save(curve_path)
     net = trainer.net.arrays()
     final = best if best is not None else verdict
-    evidence = {"method": "neural Lyapunov, first-order Taylor models through the network + shared verifier",
+    evidence = {"method": f"neural Lyapunov ({s.training} training), {BOUNDS_TEXT[s.bounds]} + shared verifier",
                 "level": best_c, "c_star": c_lb, "c_star_upper": c_ub, "inside_ball": bool(best_c <= c_lb),
-                "R": s.R, "widths": list(s.widths),
+                "c_limit": c_ub, "R": s.R, "widths": list(s.widths), "training": s.training,
+                "bounds_setting": s.bounds,
                 "cells": final.n_cells, "cells_proven": final.n_proven, "cells_proven_direct": final.n_proven_direct,
-                "depth": final.depth_reached, "bounds": "first-order Taylor models of V, grad V, f and Vdot per cell "
-                "(neural/affine.py), per-cell multipliers for the level and the exclusion, tight domain box "
-                "proven by the verifier's face check",
-                "exclude": exclusion_info, "exclusion_time_s": t_ex,
-                "train_time_s": clock.wall["train"], "verify_time_s": clock.wall["verify"],
-                "train_cpu_s": clock.cpu["train"], "verify_cpu_s": clock.cpu["verify"],
+                "depth": final.depth_reached, "bounds": f"{BOUNDS_TEXT[s.bounds]} per cell, per-cell multipliers "
+                "for the level and the exclusion, tight domain box proven by the verifier's face check",
+                "exclude": exclusion_info,
                 "history": history, "settings": s.to_dict(), "verdict": final.evidence()}
     lo, hi = box if best is not None else (-s.R * np.ones(system.n), s.R * np.ones(system.n))
     evidence["domain_box"] = [np.asarray(lo).tolist(), np.asarray(hi).tolist()]

@@ -23,6 +23,7 @@ import torch
 from tqdm.auto import tqdm
 
 from certroa.certificates.neural.network import LyapunovNet
+from certroa.errors import ConfigError
 from certroa.settings import NeuralSettings
 
 
@@ -63,6 +64,9 @@ class Trainer:
     """
 
     def __init__(self, system, settings: NeuralSettings, P: np.ndarray | None = None, progress: bool = True):
+        if settings.R is None:
+            raise ConfigError("Trainer needs a radius: NeuralSettings(R=...) (certify_neural chooses one from the "
+                              "warm-start set when R is None)")
         self.system, self.s, self.progress = system, settings, progress
         n = system.n
         torch.manual_seed(settings.seed)
@@ -152,11 +156,14 @@ class Trainer:
         return self.log
 
 
-def falsify(net, system, c: float, R: float, rng: np.random.Generator, m: int, chunk: int = 20000) -> np.ndarray:
-    """States of `{V <= c}` in B_R where `Vdot >= 0`, among `m` uniform draws (a cheap search, not a proof)."""
+def falsify(net, system, c: float, R: float, rng: np.random.Generator, m: int, chunk: int = 20000,
+            box: bool = False) -> np.ndarray:
+    """States of `{V <= c}` in B_R (or, with `box`, in `[-R, R]^n`) where `Vdot >= 0`, among `m` uniform draws (a
+    cheap search, not a proof)."""
     bad = []
     for k in range(0, m, chunk):
-        X = ball_samples(rng, min(chunk, m - k), system.n, R)
+        size = min(chunk, m - k)
+        X = rng.uniform(-R, R, (size, system.n)) if box else ball_samples(rng, size, system.n, R)
         X = X[net.value(X) <= c]
         if X.shape[0]:
             g = np.einsum("mi,mi->m", net.grad(X), system.f(X))

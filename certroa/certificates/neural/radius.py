@@ -1,0 +1,89 @@
+"""The verification radius R of the neural certificate, and the certificate that is never worse than its warm start.
+
+* `initial`: R from the warm-start set E (the verified quadratic the training starts from and the verifier
+  excludes), `R = R_scale * e` with e the largest half-width of E's bounding box, so `[-R, R]^n` always holds E.
+  (A fixed radius caps a certificate: Case I's paper preset R = 0.5 proved 16 % of the window where R = 1.0
+  proves 55 %, and on a user's SMIB loading R = 0.5 gave 24 % against the quadratic's 65 %.)
+* `limited`: the proven level is limited by the box, not by the decrease condition: it reaches 0.9 of
+  `c_limit`, the sampled `min V` on the sphere `||x|| = R` (lyapunov training) or on the faces of `[-R, R]^n`
+  (zubov training).  `certify_neural` then grows R by `R_growth` and trains on, up to `R_rounds` times and
+  `largest` (`R_max`, default `sqrt(n)` times the evaluation window).
+* `better`: of two verified attempts the larger set (Monte Carlo in the hull of their boxes, union with E).
+* `compose`: `S ∪ E` as one `Union` of kind verified: S proven by the verifier with E excluded, E proven by its
+  own verifier call (its evidence travels with it), so every state of the union lies in the ROA.  With no neural
+  level proven, the union holds E alone: the certificate is never smaller than the set it started from.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from certroa.regions import QuadraticSublevel, Union
+
+#: fraction of the box-limited level above which a proven level counts as limited by the box
+LIMITED = 0.9
+
+
+def largest(system, s) -> float:
+    """`R_max`: the setting, else `sqrt(n)` times the evaluation window (the ball through the window's corners)."""
+    return float(s.R_max) if s.R_max is not None else float(np.sqrt(system.n) * system.evaluation.window)
+
+
+def half_widths(E) -> np.ndarray:
+    """`(n,)` half-widths of E's bounding box (ellipsoid `x^T P x <= c`: `sqrt(c (P^-1)_ii)`; ball: its radius)."""
+    if isinstance(E, QuadraticSublevel):
+        return np.sqrt(float(E.c) * np.diag(np.linalg.inv(np.asarray(E.P, float))))
+    lo, hi = E.bounding_box()
+    return 0.5 * (np.asarray(hi) - np.asarray(lo))
+
+
+def initial(E, s) -> float:
+    """First radius: `R_scale` times the largest half-width of the warm-start set E."""
+    return float(s.R_scale * np.max(half_widths(E)))
+
+
+def limited(region) -> bool:
+    """The proven level of a neural attempt is limited by the box (module docstring)."""
+    ev = region.evidence
+    return bool(ev.get("level", 0.0) >= LIMITED * float(ev.get("c_limit", np.inf)))
+
+
+def summary(region) -> dict:
+    """One JSON-able line per radius round."""
+    ev = region.evidence
+    return {"R": ev["R"], "status": region.status, "level": ev["level"], "c_limit": ev.get("c_limit"),
+            "limited_by_box": limited(region) if region.kind == "verified" else False, "cells": ev.get("cells")}
+
+
+def better(best, region, E, rng: np.random.Generator, samples: int = 40_000):
+    """The larger of two attempts (a verified one beats any other); Monte Carlo of `S ∪ E` in the hull of both
+    boxes, the later attempt on a tie.  A search choice only: whichever is kept is proven."""
+    if best is None or (region.kind == "verified" and best.kind != "verified"):
+        return region
+    if region.kind != "verified":
+        return best
+    lo = np.minimum(best.lo, region.lo)
+    hi = np.maximum(best.hi, region.hi)
+    X = rng.uniform(lo, hi, (samples, lo.size))
+    inE = E.contains(X)
+    a, b = np.sum(best.contains(X) | inE), np.sum(region.contains(X) | inE)
+    return region if b >= a else best
+
+
+def compose(system, S, E, exclusion_info: dict, s):
+    """The returned certificate: `S ∪ E` (setting `union`, E a verified quadratic warm-start set), else S."""
+    if not s.union or not isinstance(E, QuadraticSublevel) or E.kind != "verified":
+        return S
+    members = [S, E] if S.kind == "verified" else [E]
+    ev = S.evidence
+    evidence = {"method": "neural sublevel set ∪ its verified warm-start set (both proven by the shared verifier)",
+                "members": ["neural" if m is S else "warm start" for m in members],
+                "neural_status": S.status, "neural_kind": S.kind,
+                "level": ev.get("level"), "R": ev.get("R"), "c_star": ev.get("c_star"), "cells": ev.get("cells"),
+                "training": ev.get("training"), "exclude": exclusion_info,
+                "radius_rounds": ev.get("radius_rounds"),
+                **{k: ev[k] for k in ("train_time_s", "verify_time_s", "train_cpu_s", "verify_cpu_s",
+                                      "exclusion_time_s") if k in ev}}
+    if S.kind != "verified":  # the neural attempt itself, kept for the record (its region is not a member)
+        evidence["neural_attempt"] = {k: ev[k] for k in ("history", "level", "R", "verdict") if k in ev}
+    return Union(members, name=f"{system.name}_neural", kind="verified", status="verified", evidence=evidence)
