@@ -25,6 +25,8 @@ SMOKE_STAGES = {
     "expansion": {"iterations": 5, "n_init_probes": 300, "fit_iters": 20, "batch": 5, "history_every": 3,
                   "n_traj": 40, "budget": 30},
     "certificate": {"max_cells": 100_000, "rel_tol": 0.25, "sdp_rounds": 2, "bracket_samples": 5_000},
+    "sos": {"degree": 2, "iterations": 2, "bisection_steps": 4, "verify_max_cells": 50_000, "verify_rel_tol": 0.25,
+            "box_levels": (1.0,)},
 }
 
 __all__ = ["PipelineConfig", "METHODS", "SMOKE", "SMOKE_STAGES"]

@@ -7,7 +7,8 @@ from pathlib import Path
 
 from certroa.evaluation.paper import PAPER_QUERIES, paper_value
 
-NAMES = {"lqr": "LQR", "quadratic": "Quadratic (opt.)", "neural": "Neural (Lipschitz)", "proposed": "Proposed"}
+NAMES = {"lqr": "LQR", "quadratic": "Quadratic (opt.)", "sos": "SOS", "neural": "Neural (Lipschitz)",
+         "proposed": "Proposed"}
 
 
 def _f(v, nd: int = 2) -> str:

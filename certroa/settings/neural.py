@@ -47,6 +47,8 @@ class NeuralSettings(Settings):
             the oracle; redrawn when R grows).
         zubov_collocation: collocation states of the PDE residual per resample (uniform in `[-R, R]^n`).
         zubov_pde_weight: weight of the PDE residual against the trajectory-value fit.
+        zubov_residual: "relative" (default: the PDE residual divided by `mu ||x||^2`, scale-free near the SEP,
+            `zubov.py`) or "absolute" (the published form).
         zubov_dt: step of the fixed-step RK4 that integrates `int ||x||^2 dt` along each trajectory (None: 0.1 /
             the largest |eigenvalue| of A, at most 0.05 s); the targets are training data only, never a proof.
         zubov_level_quantile: the first level tried is this quantile of V over the oracle-unstable training
@@ -104,6 +106,7 @@ class NeuralSettings(Settings):
     zubov_trajectories: int = ranged(3000, ge=10)
     zubov_collocation: int = ranged(4096, ge=1)
     zubov_pde_weight: float = ranged(1.0, ge=0)
+    zubov_residual: Literal["relative", "absolute"] = "relative"
     zubov_dt: float | None = ranged(None, gt=0)
     zubov_level_quantile: float = ranged(0.01, ge=0, le=1)
     bounds: Literal["affine", "crown", "affine+crown"] = "affine"

@@ -11,7 +11,7 @@ from typing import ClassVar
 
 from certroa.settings.base import Settings, ranged
 
-METHODS = ("lqr", "quadratic", "neural", "proposed")
+METHODS = ("lqr", "quadratic", "sos", "neural", "proposed")
 
 
 @dataclass(frozen=True)

@@ -12,10 +12,11 @@ import numpy as np
 from certroa.certificates.candidate import Candidate, CellBounds
 from certroa.certificates.neural import affine as af
 from certroa.certificates.neural import bounds as nb
+from certroa.certificates.neural import crown as cr
 from certroa.certificates.neural.network import NetworkArrays
 from certroa.errors import ConfigError
 
-_BOUNDS = ("affine", "interval", "both")
+_BOUNDS = ("affine", "interval", "both", "crown", "affine+crown")
 
 
 class NeuralCandidate(Candidate):
@@ -27,7 +28,10 @@ class NeuralCandidate(Candidate):
         bounds: what the verifier's cell test uses: "affine" (first-order Taylor models, `affine.py`: about 3x
             tighter Lie bounds than intervals on Case II cells and cheaper, no Hessian enclosure; the verifier's
             Lipschitz fallback is then off), "interval" (`bounds.py`: interval enclosures of V, grad V, Hess V,
-            the centred-form Lie bound and the Lipschitz fallback) or "both" (the smaller of the two).
+            the centred-form Lie bound and the Lipschitz fallback), "both" (the smaller of those two), "crown"
+            (backward linear bound propagation through the network and its JVP, `crown.py`, min-combined with
+            the JVP Taylor model it starts from; no Hessian enclosure, no Lipschitz fallback) or "affine+crown"
+            (the smaller of "affine" and "crown" per cell; both are sound).
     """
 
     def __init__(self, net: NetworkArrays, chunk: int = 4096, bounds: str = "affine"):
@@ -62,11 +66,14 @@ class NeuralCandidate(Candidate):
         los, his = [], []
         for L, H in self._chunks(lo, hi):
             a, b = np.full(L.shape[0], -np.inf), np.full(L.shape[0], np.inf)
-            if self.bounds != "interval":
+            if self.bounds in ("affine", "both", "affine+crown"):
                 a, b = af.value_bounds(self.net, L, H)
-            if self.bounds != "affine":
+            if self.bounds in ("interval", "both"):
                 iv = nb.value_interval(self.net, L, H)
                 a, b = np.maximum(a, iv.lo), np.minimum(b, iv.hi)
+            if self.bounds in ("crown", "affine+crown"):
+                cl, ch = cr.value_bounds(self.net, L, H)
+                a, b = np.maximum(a, cl), np.minimum(b, ch)
             los.append(a)
             his.append(b)
         if not los:
@@ -81,10 +88,12 @@ class NeuralCandidate(Candidate):
 
     def _lie(self, system, L, H, enc, level, exclude):
         out = np.full(L.shape[0], np.inf)
-        if self.bounds != "interval":
+        if self.bounds in ("affine", "both", "affine+crown"):
             out = af.lie_upper(self.net, system, L, H, level=level, exclude=exclude)
-        if self.bounds != "affine":
+        if self.bounds in ("interval", "both"):
             out = np.minimum(out, nb.lie_upper(self.net, system, L, H, enc, level=level, exclude=exclude))
+        if self.bounds in ("crown", "affine+crown"):
+            out = np.minimum(out, cr.lie_upper(self.net, system, L, H, level=level, exclude=exclude))
         return out
 
     def bounds_and_lie(self, system, lo, hi, level=None, exclude=None, lie: bool = True):
@@ -92,7 +101,7 @@ class NeuralCandidate(Candidate):
         affine bounds only, none at all: grad/Hess sups are then reported as inf (no Lipschitz fallback)."""
         parts, direct = [], []
         for L, H in self._chunks(lo, hi):
-            if self.bounds == "affine":
+            if self.bounds in ("affine", "crown", "affine+crown"):
                 inf = np.full(L.shape[0], np.inf)
                 parts.append((-inf, inf, inf, inf))
                 enc = None

@@ -18,10 +18,14 @@ first, then the verifier on the annulus beyond it):
    training data only, never part of a proof.  Unstable states get W = 1.
 2. Loss per step on collocation states X_c (uniform in the box) and the data (X_d, W_d):
 
-       L = mean (W(X_d) - W_d)^2 + zubov_pde_weight * mean ((1 - W) (grad V . f + mu ||x||^2))^2 (X_c)
+       L = mean (W(X_d) - W_d)^2 + zubov_pde_weight * mean ((1 - W) (grad V . f + mu ||x||^2) / s(x))^2 (X_c)
            + cex_weight * mean relu(grad V . f / V + rate)(counterexamples),
 
-   the last term the CEGIS feedback of the verifier, as in the lyapunov training.
+   the last term the CEGIS feedback of the verifier, as in the lyapunov training.  `s(x) = 1` is the published
+   residual (`zubov_residual = "absolute"`); the default `s(x) = mu ||x||^2` ("relative") makes it scale-free:
+   near the SEP both terms of the residual are O(|x|^2), so the absolute form leaves V's decrease there
+   unconstrained, and measured on Case I (R = 1, 1500 steps) 3 % of the sampled states of the trained set,
+   at |x| = 0.16 - 0.38, had `Vdot >= 0`.
 3. The first level tried is a low quantile of V over the unstable training states (`zubov_level_quantile`),
    capped by the sampled minimum of V on the box's faces; every level is then proven by the shared verifier.
 """
@@ -136,7 +140,11 @@ class ZubovTrainer(Trainer):
             self.opt.zero_grad()
             fit = ((1.0 - torch.exp(-self.net(Xd)) - Wd) ** 2).mean()
             v, g = self.net.value_and_grad(Xp)
-            pde = (torch.exp(-v) * ((g * Fp).sum(1) + s.zubov_mu * (Xp * Xp).sum(1))) ** 2
+            w2 = s.zubov_mu * (Xp * Xp).sum(1)
+            res = (g * Fp).sum(1) + w2
+            if s.zubov_residual == "relative":  # scale-free near the SEP, where both terms are O(|x|^2)
+                res = res / (w2 + 1e-12)
+            pde = (torch.exp(-v) * res) ** 2
             loss = fit + s.zubov_pde_weight * pde.mean()
             if Xc is not None:
                 loss = loss + s.cex_weight * self._decrease(Xc, Fc)[0].mean()

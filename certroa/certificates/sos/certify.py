@@ -53,6 +53,7 @@ def poly_to_casadi(V: Poly, z) -> ca.SX:
 
 def propose_sos(system, s: SOSSettings, progress: bool = False) -> tuple[Recast, SOSResult, Poly, Poly]:
     """Steps 1-2: `(recast, result, V0, p)`."""
+    s = s.resolved(system.n)
     R = recast(system)
     Tinv = np.linalg.inv(R.T)
     P_x = lyapunov_matrix(system.A, np.eye(system.n))
@@ -114,9 +115,10 @@ def certify_sos(system, degree: int | None = None, settings: SOSSettings | None 
     Kind `verified` only when the verifier proved a level; else kind `reference` with status `inconclusive` /
     `refuted` (or level 0 when no SOS proposal was made, e.g. a program too large: see `evidence["sos"]`).
     """
-    s = settings or SOSSettings()
+    s = settings or SOSSettings.from_system(system)
     if degree is not None:
         s = replace(s, degree=int(degree))
+    s = s.resolved(system.n)
     t0, p0 = time.perf_counter(), time.process_time()
     R, res, V0, _ = propose_sos(system, s, progress)
     sos_info = {"degree": s.degree, "status": res.status, "beta": res.beta, "sizes": res.sizes,

@@ -2,6 +2,7 @@
 
     lqr        quadratic V from the linearisation, largest verified level   (certroa.certificates)
     quadratic  optimised quadratic V (SDP), largest verified level          (certroa.certificates)
+    sos        SOS Lyapunov polynomial (SDP proposal), proven by the verifier (certroa.certificates.sos)
     neural     neural Lyapunov V, verified base ROA                         (certroa.certificates.neural)
     proposed   GP + UGFS expansion of the best verified certificate, LCB readout (certroa.active)
 
@@ -13,8 +14,10 @@ from certroa.pipeline.methods.neural import run_neural
 from certroa.pipeline.methods.output import MethodOutput
 from certroa.pipeline.methods.proposed import CORE_ORDER, choose_core, run_proposed
 from certroa.pipeline.methods.quadratic import run_lqr, run_quadratic
+from certroa.pipeline.methods.sos import run_sos
 
-METHOD_IMPLS = {"lqr": run_lqr, "quadratic": run_quadratic, "neural": run_neural, "proposed": run_proposed}
+METHOD_IMPLS = {"lqr": run_lqr, "quadratic": run_quadratic, "sos": run_sos, "neural": run_neural,
+                "proposed": run_proposed}
 
-__all__ = ["METHOD_IMPLS", "MethodOutput", "CORE_ORDER", "choose_core", "run_lqr", "run_quadratic", "run_neural",
+__all__ = ["METHOD_IMPLS", "MethodOutput", "CORE_ORDER", "choose_core", "run_lqr", "run_quadratic", "run_sos", "run_neural",
            "run_proposed"]
