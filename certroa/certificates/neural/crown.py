@@ -314,16 +314,17 @@ def value_bounds(net: NetworkArrays, lo, hi) -> tuple[np.ndarray, np.ndarray]:
     return np.maximum(-up[:, 0], 0.0), up[:, 1]
 
 
-def lie_upper(net: NetworkArrays, system, lo, hi, level: float | None = None, exclude=None) -> np.ndarray:
+def lie_upper(net: NetworkArrays, system, lo, hi, level: float | None = None, exclude=None,
+              combine: bool = True) -> np.ndarray:
     """`(m,)` guaranteed upper bounds of `Vdot` over each box, or over its part in `{V <= level}` outside E (the
     multiplier objectives of `affine.lie_upper`, the candidates from the JVP Taylor model's slopes); the smaller
-    of the backward bound and the JVP Taylor model itself."""
+    of the backward bound and the JVP Taylor model itself (`combine`; else the backward bound alone)."""
     lo, hi, z, w = _cells(lo, hi)
     m = z.shape[0]
     fw = forward(net, system, lo, hi, z, w, lie=True)
     x = fw.x
     Vd = af.add(af.total(af.mul(fw.r, fw.u, w), 1, w), af.total(af.mul(x, fw.F, w), 1, w), w, 2.0, 2.0 * net.eps)
-    best = Vd.upper(w)
+    best = Vd.upper(w) if combine else np.full(m, np.inf)
     terms, slopes = [], []
     V = None
     if level is not None:
