@@ -21,7 +21,8 @@ Relaxations (each valid on the node inputs' ranges, which come from the forward 
   centre (g - tangent in [min(0, m_lo rho^2 / 2), max(0, m_hi rho^2 / 2)]) or the chord (g - chord in
   [-max(0, m_hi) rho^2 / 2, max(0, -m_lo) rho^2 / 2]), per side the one with the smaller offset: exact on
   pieces where g is convex or concave;
-* product p q: the centre plane `c_q p + c_p q - c_p c_q +- rho_p rho_q`;
+* product p q (elementwise, k entries, coefficients Lambda): `c_q p + c_p q - c_p c_q` plus a second-order bound
+  of `sum_j Lambda_j dp_j dq_j` from the Taylor models of p and q (`_Pass.product`);
 * square p^2 (convex): the chord above, the tangent at the centre below (exact both);
 * the exclusion's quadratic form and the level term enter as in `affine.lie_upper` (per-cell multipliers
   `Vdot + l (c - V) + m (q_E - c_E)`, `l, m >= 0`), so all objectives of a cell share one backward pass.
@@ -121,6 +122,16 @@ def relax_square(lo, hi) -> Relax:
                  bU + 16 * _EPS * (mag * mag + np.abs(aU) * mag) + _TINY)
 
 
+def quad_max(S: np.ndarray, w: np.ndarray) -> np.ndarray:
+    """`(m, K)` upper bound of `d^T S d` over `|d_i| <= w_i` (S `(m, K, n, n)` symmetric): the diagonal where
+    positive, `|S_ij| w_i w_j` off it; rounded up."""
+    diag = np.einsum("mkii,mi->mk", np.maximum(S, 0.0), w * w)
+    off = np.einsum("mkij,mi,mj->mk", np.abs(S), w, w) - np.einsum("mkii,mi->mk", np.abs(S), w * w)
+    n = w.shape[1]
+    return (diag + np.maximum(off, 0.0)) * (1 + (n * n + 8) * _EPS) + (n * n + 8) * _EPS * np.einsum(
+        "mkii,mi->mk", np.abs(S), w * w) + _TINY
+
+
 def _range(u: af.Aff, w) -> tuple[np.ndarray, np.ndarray]:
     return u.lower(w), u.upper(w)
 
@@ -151,16 +162,26 @@ class _Pass:
         self.slack += 4 * _EPS * np.sum(np.abs(b) + np.abs(out) * mag[:, None], -1)
         return out
 
-    def product(self, L: np.ndarray, p: tuple, q: tuple) -> tuple[np.ndarray, np.ndarray]:
-        """`Lambda_y` through `y = p * q` elementwise (centre plane); p, q are `(lo, hi)` ranges `(m, k)`."""
-        cp, rp = 0.5 * (p[0] + p[1]), 0.5 * (p[1] - p[0])
-        cq, rq = 0.5 * (q[0] + q[1]), 0.5 * (q[1] - q[0])
-        off = rp * rq * (1 + 1e-12) + 16 * _EPS * (np.abs(cp * cq) + np.abs(cp) * rq + np.abs(cq) * rp) + _TINY
+    def product(self, L: np.ndarray, p: af.Aff, q: af.Aff, w: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """`Lambda_y` `(m, K, k)` through `y = p * q` elementwise, p and q known by Taylor models over the cell:
+        `p q = c_q p + c_p q - c_p c_q + dp dq` exactly (`dp = p - c_p = g_p . d + eps_p`), and over all k
+        entries `sum_j Lambda_j dp_j dq_j <= max_d d^T S d + sum_j |Lambda_j| (s_p e_q + e_p s_q + e_p e_q)_j`,
+        `S = sym(sum_j Lambda_j g_p,j g_q,j^T)`: second order, so products whose deviations cancel across j cost
+        less than `sum_j |Lambda_j| rho_p rho_q` (the centre plane, measured 14x looser on Case III cells)."""
+        cp, cq = p.c, q.c
         Lp, Lq = L * cq[:, None], L * cp[:, None]
-        self.const += np.sum(-L * (cp * cq)[:, None] + np.abs(L) * off[:, None], -1)
-        magp, magq = np.maximum(np.abs(p[0]), np.abs(p[1])), np.maximum(np.abs(q[0]), np.abs(q[1]))
-        self.slack += 4 * _EPS * np.sum(np.abs(Lp) * magp[:, None] + np.abs(Lq) * magq[:, None]
-                                        + np.abs(L) * np.abs(cp * cq)[:, None], -1)
+        self.const -= np.einsum("mkj,mj->mk", L, cp * cq)
+        S = np.einsum("mkj,mji,mjl->mkil", L, p.g, q.g)
+        S = 0.5 * (S + np.swapaxes(S, -1, -2))
+        self.const += quad_max(S, w)
+        sp, sq = p.spread(w), q.spread(w)
+        self.const += np.einsum("mkj,mj->mk", np.abs(L), sp * q.e + p.e * sq + p.e * q.e)
+        n = w.shape[1]
+        mag = np.einsum("mkj,mji,mjl->mkil", np.abs(L), np.abs(p.g), np.abs(q.g))
+        self.slack += (2 * n + p.g.shape[1] + 16) * _EPS * (np.einsum("mkil,mi,ml->mk", mag, w, w)
+                                                               + np.einsum("mkj,mj->mk", np.abs(L), np.abs(cp * cq)))
+        magp, magq = np.abs(cp) + sp + p.e, np.abs(cq) + sq + q.e
+        self.slack += 4 * _EPS * np.sum(np.abs(Lp) * magp[:, None] + np.abs(Lq) * magq[:, None], -1)
         return Lp, Lq
 
     def affine(self, L: np.ndarray, u: af.Aff) -> np.ndarray:
@@ -227,17 +248,6 @@ def _mag(u: af.Aff, w) -> np.ndarray:
     return np.maximum(np.abs(lo), np.abs(hi))
 
 
-def _sig_range(fw: Forward, k: int, w):
-    """Range of sech^2(z_k): its Taylor model's, intersected with [0, 1] and with 1 - tanh(range z_k)^2."""
-    lo, hi = _range(fw.sig[k], w)
-    zl, zh = _range(fw.z[k], w)
-    t = Interval(zl, zh).tanh()
-    tl = np.minimum(np.abs(t.lo), np.abs(t.hi))
-    tl = np.where((t.lo <= 0) & (t.hi >= 0), 0.0, tl)
-    th = np.maximum(np.abs(t.lo), np.abs(t.hi))
-    return np.maximum(lo, np.maximum(0.0, 1.0 - th * th * (1 + 1e-12) - 1e-15)), np.minimum(hi, 1.0 - tl * tl + 1e-15)
-
-
 def _value_chain(net, fw: Forward, ps: _Pass, Lr: np.ndarray, Lz_extra: list, w) -> np.ndarray:
     """Backward from `Lambda_r` (plus coefficients already on each z_k from the JVP chain) to `Lambda_x`."""
     L = len(net.Ws)
@@ -266,14 +276,13 @@ def objective_upper(net: NetworkArrays, system, fw: Forward, z, w, alpha: np.nda
     rng_x = (z - w, z + w)
     if fw.u is not None and np.any(alpha != 0):
         p = net.Ws[-1].shape[0]
-        Lr_u, Lu = ps.product(np.broadcast_to(2.0 * alpha[:, :, None], (m, K, p)), rng_r, _range(fw.u, w))
+        Lr_u, Lu = ps.product(np.broadcast_to(2.0 * alpha[:, :, None], (m, K, p)), fw.r, fw.u, w)
         Lr += Lr_u
-        Lx_F, LF = ps.product(np.broadcast_to(2.0 * net.eps * alpha[:, :, None], (m, K, n)), rng_x,
-                              _range(fw.F, w))
+        Lx_F, LF = ps.product(np.broadcast_to(2.0 * net.eps * alpha[:, :, None], (m, K, n)), fw.x, fw.F, w)
         Lx += Lx_F
         Ls = ps.linear(Lu, net.Ws[-1], _mag(fw.s[-1], w))
         for k in range(L - 2, -1, -1):
-            Lsig, Lt = ps.product(Ls, _sig_range(fw, k, w), _range(fw.t[k], w))
+            Lsig, Lt = ps.product(Ls, fw.sig[k], fw.t[k], w)
             zl, zh = _range(fw.z[k], w)
             Lz_extra[k] = Lz_extra[k] + ps.unary(Lsig, relax_sech2(zl, zh), _mag(fw.z[k], w))
             Ls = ps.linear(Lt, net.Ws[k], _mag(fw.s[k - 1] if k > 0 else fw.F, w))

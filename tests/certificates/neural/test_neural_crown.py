@@ -90,11 +90,10 @@ def _drop_curvature(lo, hi, g, dg, ddg_range):
     return cr.Relax(a, b, a, b)
 
 
-def _centre_plane_without_offset(self, L, p, q):
-    """Mutant of `_Pass.product`: the centre plane without its +-rho_p rho_q offset."""
-    cp, cq = 0.5 * (p[0] + p[1]), 0.5 * (q[0] + q[1])
-    self.const += np.sum(-L * (cp * cq)[:, None], -1)
-    return L * cq[:, None], L * cp[:, None]
+def _centre_plane_without_offset(self, L, p, q, w):
+    """Mutant of `_Pass.product`: `c_q p + c_p q - c_p c_q` without the bound of the second-order term dp dq."""
+    self.const -= np.einsum("mkj,mj->mk", L, p.c * q.c)
+    return L * q.c[:, None], L * p.c[:, None]
 
 
 RELAXATIONS = {"tanh": (cr.relax_tanh, np.tanh), "sech2": (cr.relax_sech2, lambda v: 1.0 - np.tanh(v) ** 2),
