@@ -12,9 +12,10 @@ A region is judged against simulation, never against the certifier's own claim:
    `n_boundary` samples of it next to its boundary (where a wrong margin shows first).  The oracle's early
    "stable" exit uses only an independently verified set (`sep_neighbourhood(system)`), never the region.
 4. kind `verified` and a Lyapunov sublevel set (`QuadraticSublevel`, `NeuralSublevel`): `Vdot = grad V . f < 0` at
-   every sample of the proven set `{V <= c}` outside the verifier's exclusion set.  One sampled `Vdot >= 0`
-   refutes the verifier's decrease claim itself, which no oracle label can (a set may lie in the ROA while its
-   decrease claim is false).
+   every sample of the proven set `{V <= c}` outside the verifier's exclusion set; for a `Union` of kind verified
+   (e.g. the neural certificate `S ∪ E`), the same for every member that is one, at the samples inside it.
+   One sampled `Vdot >= 0` refutes the verifier's decrease claim itself, which no oracle label can (a set may lie
+   in the ROA while its decrease claim is false).
 Samples are drawn by rejection from `region.bounding_box()`, seeded; boundary samples by bisection between a
 sample inside and a sample of the (enlarged) box outside the region, so they lie inside it.
 """
@@ -31,7 +32,7 @@ import numpy as np
 from certroa.certificates import PRODUCTION, QuadraticCandidate, sep_neighbourhood
 from certroa.certificates.neural import NeuralCandidate, NeuralSublevel
 from certroa.oracle import SimulationOracle
-from certroa.regions import Ball, QuadraticSublevel, Region, load_region
+from certroa.regions import Ball, QuadraticSublevel, Region, Union, load_region
 
 
 @dataclass
@@ -179,9 +180,16 @@ def check_certifier(system, region: Region, *, n: int = 10_000, n_boundary: int 
     report.labels, report.reasons = np.asarray(res.labels), np.asarray(res.reasons)
     bad = both[report.labels != 1]
     assert report.n_unstable == 0, f"{report.n_unstable} sampled states of {region.name} are unstable, e.g. {bad[:3]}"
-    V = lyapunov_function(region)
-    if V is not None:
-        Z, report.lie = sampled_lie(system, V, both, recorded_exclusion(region) if exclude is None else exclude)
-        assert report.n_violating == 0, (f"Vdot >= 0 at {report.n_violating} sampled states of {region.name}, e.g. "
-                                         f"{Z[report.lie >= 0][:3]}: the verifier's decrease claim is false")
+    parts = [(region, exclude)] if not isinstance(region, Union) else [(m, None) for m in region.members]
+    lies = []
+    for part, ex in parts:
+        V = lyapunov_function(part)
+        if V is None:
+            continue
+        Y = both if part is region else both[part.contains(both)]
+        Z, lie = sampled_lie(system, V, Y, recorded_exclusion(part) if ex is None else ex)
+        lies.append(lie)
+        assert np.sum(lie >= 0) == 0, (f"Vdot >= 0 at {int(np.sum(lie >= 0))} sampled states of {part.name}, e.g. "
+                                       f"{Z[lie >= 0][:3]}: the verifier's decrease claim is false")
+    report.lie = np.concatenate(lies) if lies else None
     return report

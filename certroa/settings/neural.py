@@ -23,16 +23,17 @@ class NeuralSettings(Settings):
         eps: weight of `eps ||x||^2` in V (positive definiteness, bounded sublevel sets).
         R: radius of the verification ball B_R (training states, the sphere level c*, the domain box
             `[-R, R]^n`); None (default): chosen from the warm-start set E, `R = R_scale * e`, e the largest
-            half-width of E's bounding box, so the box always holds the set the certificate starts from (a fixed
-            radius can cap a certificate below its quadratic: the paper's Case I preset 0.5 did).  A number:
+            half-width of E's bounding box (zubov training: at least the evaluation window), so the box always
+            holds the set the certificate starts from (a fixed radius can cap a certificate below its quadratic:
+            the paper's Case I preset 0.5 did).  A number:
             that first radius.  Either way R then grows (`R_growth`) while the proven level is limited by it.
         R_scale: first radius over the warm-start set's largest half-width (R = None).
         R_growth: factor by which R grows while the proven level is limited by the box: when the level that
             verified is the sphere level `min_{||x|| = R} V` itself (the lyapunov training's set fills B_R), or
             reaches 0.9 of the sampled `min V` on the faces of `[-R, R]^n` (zubov training).
         R_rounds: growth rounds at most (each trains on, from the previous network, and verifies again).
-        R_max: largest radius (None: `sqrt(n)` times the evaluation window, the ball through the window box's
-            corners: nothing beyond it is measured).
+        R_max: largest radius (None: `2 sqrt(n)` times the evaluation window: a ROA reaching beyond the window
+            needs a box beyond it, on whose faces V > c can be proven).
         union: return `S ∪ E`, the neural set S and the verified warm-start set E it excludes (both proven, so
             the union lies in the ROA; a `Union` of kind verified with both members' evidence), so the
             certificate is never smaller than its warm start; with no neural level proven, E alone.  False: the
@@ -46,7 +47,9 @@ class NeuralSettings(Settings):
         zubov_trajectories: initial states simulated for the Zubov targets (uniform in `[-R, R]^n`, labelled by
             the oracle; redrawn when R grows).
         zubov_collocation: collocation states of the PDE residual per resample (uniform in `[-R, R]^n`).
-        zubov_pde_weight: weight of the PDE residual against the trajectory-value fit.
+        zubov_pde_weight: weight of the PDE residual against the trajectory-value fit (Case I, R = 1, 1500 steps:
+            0.1 fits W with RMS error 0.079 and its sampled decrease-safe set covers 71 % of the window; 1.0:
+            0.12 and 69 %).
         zubov_residual: "relative" (default: the PDE residual divided by `mu ||x||^2`, scale-free near the SEP,
             `zubov.py`) or "absolute" (the published form).
         zubov_dt: step of the fixed-step RK4 that integrates `int ||x||^2 dt` along each trajectory (None: 0.1 /
@@ -103,12 +106,12 @@ class NeuralSettings(Settings):
     union: bool = True
     training: Literal["lyapunov", "zubov"] = "lyapunov"
     zubov_mu: float = ranged(0.1, gt=0)
-    zubov_trajectories: int = ranged(3000, ge=10)
+    zubov_trajectories: int = ranged(6000, ge=10)
     zubov_collocation: int = ranged(4096, ge=1)
-    zubov_pde_weight: float = ranged(1.0, ge=0)
+    zubov_pde_weight: float = ranged(0.1, ge=0)
     zubov_residual: Literal["relative", "absolute"] = "relative"
     zubov_dt: float | None = ranged(None, gt=0)
-    zubov_level_quantile: float = ranged(0.01, ge=0, le=1)
+    zubov_level_quantile: float = ranged(0.0, ge=0, le=1)
     bounds: Literal["affine", "crown", "affine+crown"] = "affine"
     seed: int = 0
     samples: int = ranged(8192, ge=1)

@@ -41,9 +41,9 @@ from tqdm.auto import tqdm
 
 from certroa.certificates.candidate import CellBounds
 from certroa.certificates.levels import level_on_sphere_lower_bound
+from certroa.certificates.neural import radius
 from certroa.certificates.neural.candidate import NeuralCandidate
 from certroa.certificates.neural.region import NeuralSublevel
-from certroa.certificates.neural import radius
 from certroa.certificates.neural.train import Trainer, falsify, sphere_samples
 from certroa.certificates.neural.zubov import ZubovTrainer, face_minimum, zubov_data
 from certroa.certificates.quadratic import certify_quadratic
@@ -241,9 +241,9 @@ def _certify(system, *, settings: NeuralSettings | None = None, P=None, exclude=
     vs = verifier or VerifierSettings(max_cells=s.verify_max_cells, roundoff=1e-9)
     rng = np.random.default_rng(s.seed + 1)
     R_max = radius.largest(system, s)
-    R = min(s.R if s.R is not None else radius.initial(exclude, s), R_max)
+    R = min(s.R if s.R is not None else radius.initial(system, exclude, s), R_max)
     clock, trainer, tried, best = _Clock(), None, [], None
-    for k in range(s.R_rounds + 1):
+    for _ in range(s.R_rounds + 1):
         sk = s.override(R=R)
         with clock("train"):
             trainer = _trainer(system, sk, P, trainer, exclude, oracle, rng, progress)

@@ -7,7 +7,7 @@
 * `limited`: the proven level is limited by the box, not by the decrease condition: it reaches 0.9 of
   `c_limit`, the sampled `min V` on the sphere `||x|| = R` (lyapunov training) or on the faces of `[-R, R]^n`
   (zubov training).  `certify_neural` then grows R by `R_growth` and trains on, up to `R_rounds` times and
-  `largest` (`R_max`, default `sqrt(n)` times the evaluation window).
+  `largest` (`R_max`, default `2 sqrt(n)` times the evaluation window).
 * `better`: of two verified attempts the larger set (Monte Carlo in the hull of their boxes, union with E).
 * `compose`: `S ∪ E` as one `Union` of kind verified: S proven by the verifier with E excluded, E proven by its
   own verifier call (its evidence travels with it), so every state of the union lies in the ROA.  With no neural
@@ -25,8 +25,9 @@ LIMITED = 0.9
 
 
 def largest(system, s) -> float:
-    """`R_max`: the setting, else `sqrt(n)` times the evaluation window (the ball through the window's corners)."""
-    return float(s.R_max) if s.R_max is not None else float(np.sqrt(system.n) * system.evaluation.window)
+    """`R_max`: the setting, else `2 sqrt(n)` times the evaluation window (twice the ball through the window's
+    corners: a ROA reaching beyond the window needs a box beyond it, on whose faces V > c can be proven)."""
+    return float(s.R_max) if s.R_max is not None else float(2.0 * np.sqrt(system.n) * system.evaluation.window)
 
 
 def half_widths(E) -> np.ndarray:
@@ -37,9 +38,12 @@ def half_widths(E) -> np.ndarray:
     return 0.5 * (np.asarray(hi) - np.asarray(lo))
 
 
-def initial(E, s) -> float:
-    """First radius: `R_scale` times the largest half-width of the warm-start set E."""
-    return float(s.R_scale * np.max(half_widths(E)))
+def initial(system, E, s) -> float:
+    """First radius: `R_scale` times the largest half-width of the warm-start set E; for zubov training at least
+    the evaluation window (its targets come from the oracle anywhere, so the box it is fitted on starts at the
+    window the user asked about)."""
+    R = float(s.R_scale * np.max(half_widths(E)))
+    return max(R, float(system.evaluation.window)) if s.training == "zubov" else R
 
 
 def limited(region) -> bool:

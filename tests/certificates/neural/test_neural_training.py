@@ -8,7 +8,7 @@ from certroa.certificates.sep_neighbourhood import lyapunov_matrix
 
 
 def _trainer(system, seed=0, **kw):
-    kw = {"widths": (8, 8), "samples": 1024, "sphere_samples": 256, "steps": 120, "warm_steps": 150, **kw}
+    kw = {"R": 0.5, "widths": (8, 8), "samples": 1024, "sphere_samples": 256, "steps": 120, "warm_steps": 150, **kw}
     s = NeuralSettings.from_system(system, seed=seed, **kw)
     return Trainer(system, s, lyapunov_matrix(system.A, np.eye(system.n)), progress=False)
 

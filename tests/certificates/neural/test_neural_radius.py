@@ -1,0 +1,91 @@
+"""The neural certificate is never worse than its warm start: R from the warm-start set, grown while the proven
+level is limited by the box, and the union `S ∪ E` of kind verified (both proven) through the certifier contract."""
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import certroa
+from certroa.certificates import VerifierSettings, certify_quadratic, lqr_matrix, verify_level
+from certroa.certificates.neural import NeuralCandidate, NeuralSettings, NeuralSublevel, certify_neural, radius
+from certroa.regions import QuadraticSublevel, Union
+from certroa.testing import check_certifier
+
+DATA = Path(__file__).resolve().parents[2] / "data"
+USER = Path(__file__).resolve().parents[3] / "benchmarks" / "cases"
+
+
+def test_initial_radius_holds_the_warm_start_set(cases, rng):
+    system = cases["case2"]
+    E = QuadraticSublevel(np.diag([4.0, 1.0, 9.0, 2.0]), 0.5, kind="verified", status="verified")
+    s = NeuralSettings(training="lyapunov")
+    R = radius.initial(system, E, s)
+    X = rng.standard_normal((20_000, 4))
+    X = X / np.sqrt(np.einsum("mi,ij,mj->m", X, E.P, X))[:, None] * np.sqrt(E.c)  # on the boundary of E
+    assert np.max(np.abs(X)) <= R / s.R_scale * (1 + 1e-9) and np.max(np.abs(X)) > 0.95 * R / s.R_scale
+    assert radius.initial(system, E, NeuralSettings(training="zubov")) >= system.evaluation.window
+    assert radius.largest(system, s) == pytest.approx(2 * np.sqrt(4) * system.evaluation.window)
+
+
+def test_limited_reads_the_box_limited_level():
+    class Fake:
+        def __init__(self, level, c_limit):
+            self.evidence = {"level": level, "c_limit": c_limit}
+    assert radius.limited(Fake(0.95, 1.0)) and not radius.limited(Fake(0.5, 1.0))
+
+
+def _stored_union(system):
+    S = certroa.load_region(DATA / "neural_case1_R1.npz")
+    info = S.evidence["exclude"]
+    E = QuadraticSublevel(np.asarray(info["P"]), info["c"])
+    if info.get("type") != "quadratic_sublevel":
+        pytest.skip("stored certificate was not verified with a quadratic exclusion")
+    # E itself is re-proven here (its own decrease outside the SEP neighbourhood), as certify_quadratic did
+    from certroa.certificates import QuadraticCandidate, sep_neighbourhood
+
+    v = verify_level(system, QuadraticCandidate(E.P), E.c, exclude=sep_neighbourhood(system),
+                     settings=VerifierSettings(max_cells=1_000_000))
+    assert v.proven
+    E = QuadraticSublevel(E.P, E.c, kind="verified", status="verified",
+                          evidence={"exclusion": {"P": sep_neighbourhood(system).P.tolist(),
+                                                  "c": float(sep_neighbourhood(system).c)}})
+    return S, E
+
+
+def test_union_with_the_warm_start_passes_the_contract(cases):
+    system = cases["case1"]
+    S, E = _stored_union(system)
+    U = radius.compose(system, S, E, {"how": "given"}, NeuralSettings())
+    assert isinstance(U, Union) and U.kind == "verified" and U.evidence["members"] == ["neural", "warm start"]
+    report = check_certifier(system, U, n=4_000, n_boundary=1_000)
+    assert report.n_unstable == 0 and report.lie is not None
+    X = np.random.default_rng(0).uniform(-1, 1, (20_000, 2))
+    assert np.all(U.contains(X) == (S.contains(X) | E.contains(X)))
+    # no neural level proven: the union is E alone, still of kind verified; union=False gives S itself
+    ref = NeuralSublevel(S.net, S.c, S.lo, S.hi, kind="reference", status="inconclusive", evidence=dict(S.evidence))
+    U0 = radius.compose(system, ref, E, {"how": "given"}, NeuralSettings())
+    assert U0.kind == "verified" and len(U0.members) == 1 and np.all(U0.contains(X) == E.contains(X))
+    assert radius.compose(system, S, E, {}, NeuralSettings(union=False)) is S
+
+
+@pytest.mark.slow
+def test_user_smib_certificate_is_at_least_its_quadratic(rng):
+    # the loading a new user tried (issue 17): default R would have capped the neural set below the quadratic
+    system = certroa.load_case(USER / "smib_user.toml")
+    q = certify_quadratic(system, lqr_matrix(system), settings=system.settings.certificate.override(rel_tol=0.1))
+    region = certify_neural(system, P=q.P, exclude=q, widths=(8, 8), steps=300, warm_steps=150, samples=2048,
+                            sphere_samples=256, cegis_rounds=1, levels=3, verify_max_cells=200_000,
+                            falsify_samples=20_000, R_rounds=1, progress=False)
+    assert isinstance(region, Union) and region.kind == "verified"
+    X = rng.uniform(-0.8, 0.8, (20_000, 2))
+    assert np.all(region.contains(X[q.contains(X)]))
+    rounds = region.evidence["radius_rounds"]
+    assert rounds[0]["R"] == pytest.approx(min(radius.initial(system, q, NeuralSettings()),
+                                               radius.largest(system, NeuralSettings())))
+    if region.evidence["neural_status"] == "verified":  # the neural member re-verifies on its own
+        S = region.members[0]
+        v = verify_level(system, NeuralCandidate(S.net), S.c, exclude=q, domain=(S.lo, S.hi),
+                         settings=VerifierSettings(max_cells=1_000_000, roundoff=1e-9))
+        assert v.proven
+    check_certifier(system, region, n=3_000, n_boundary=500)
