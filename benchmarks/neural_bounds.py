@@ -1,4 +1,4 @@
-"""Benchmark: the neural verifier's cell bounds on one stored certificate (same level, exclusion and domain; one run,
+r"""Benchmark: the neural verifier's cell bounds on one stored certificate (same level, exclusion and domain; one run,
 ratios within it): interval, first-order Taylor models (`affine.py`) and backward linear bound propagation
 (`crown.py`), with and without the per-cell multipliers.
 
@@ -21,7 +21,13 @@ import time
 import numpy as np
 
 import certroa
-from certroa.certificates import VerifierSettings, verify_level
+from certroa.certificates import (
+    QuadraticCandidate,
+    VerifierSettings,
+    certificate_region,
+    sep_neighbourhood,
+    verify_level,
+)
 from certroa.certificates.neural import NeuralCandidate, NeuralSublevel
 from certroa.regions import QuadraticSublevel, Union
 
@@ -62,10 +68,11 @@ def compare_cells(system, region, E, k: int, seed: int = 0) -> None:
     cand = NeuralCandidate(region.net)
     top = np.array([cand.lie(system, rng.uniform(lo[j], hi[j], (300, lo.shape[1]))).max() for j in range(lo.shape[0])])
     rows = {}
-    for name, fn in (("Taylor models (affine.py)", lambda m: af.lie_upper(region.net, system, lo, hi, *m)),
-                     ("CROWN backward pass alone", lambda m: cr.lie_upper(region.net, system, lo, hi, *m, combine=False)),
-                     ("CROWN, min with its JVP Taylor model (crown.py)", lambda m: cr.lie_upper(region.net, system, lo,
-                                                                                                  hi, *m))):
+    net = region.net
+    for name, fn in (("Taylor models (affine.py)", lambda m: af.lie_upper(net, system, lo, hi, *m)),
+                     ("CROWN backward pass alone", lambda m: cr.lie_upper(net, system, lo, hi, *m, combine=False)),
+                     ("CROWN, min with its JVP Taylor model (crown.py)",
+                      lambda m: cr.lie_upper(net, system, lo, hi, *m))):
         c = time.process_time()
         plain = fn((None, None))
         t = time.process_time() - c
@@ -96,7 +103,11 @@ def main() -> None:
     if isinstance(region, Union):  # a certificate S ∪ E of certify_neural: its neural member
         region = next(m for m in region.members if isinstance(m, NeuralSublevel))
     info = region.evidence["exclude"]
-    E = QuadraticSublevel(np.asarray(info["P"]), info["c"], kind="verified", status="verified")
+    # the exclusion must be a proven set (issue #14): the stored one is re-verified (not timed)
+    P = QuadraticSublevel(np.asarray(info["P"]), info["c"]).P
+    E = certificate_region(P, verify_level(system, QuadraticCandidate(P), float(info["c"]),
+                                           exclude=sep_neighbourhood(system),
+                                           settings=VerifierSettings(max_cells=args.max_cells)), method="exclusion")
     print(f"{args.case}, level {region.c:.4g}, domain half-width {float(np.max(region.hi)):.3g}, "
           f"max_cells {args.max_cells}\n")
     if args.cells:

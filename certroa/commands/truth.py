@@ -24,8 +24,17 @@ from certroa.systems import load_case
 
 
 def register(sub) -> None:
-    p = sub.add_parser("truth", help="ground-truth oracle labels of a slice grid or of box samples")
-    p.add_argument("case", help="case name (case1, case2, case3) or path to a TOML case file")
+    from certroa.commands import add_command
+
+    p = add_command(
+        sub, "truth", "ground-truth oracle labels of a slice grid or of box samples",
+        "Label states with the oracle (time-domain simulation and the paper's rule: stable iff the trajectory "
+        "stays inside the rho_max ball and ends within eps_s of the SEP): a grid on a 2-D slice through the SEP "
+        "(--slice) or uniform samples of the whole window box (--box). The labels are written as .npz; --png also "
+        "draws the slice.",
+        [("certroa truth case2 --slice x1,x3 --grid 201 --out map.npz --png", "one slice of Case II, drawn"),
+         ("certroa truth case3 --box 100000 --out box.npz --n-jobs 2", "box samples on two worker processes")])
+    p.add_argument("case", help="case name (`certroa cases`) or path to a TOML case file")
     what = p.add_mutually_exclusive_group(required=True)
     what.add_argument("--slice", help="coordinate pair, e.g. x1,x3 (other coordinates at 0)")
     what.add_argument("--box", type=int, metavar="N", help="label N uniform samples of the window hypercube")
@@ -34,12 +43,13 @@ def register(sub) -> None:
     p.add_argument("--png", nargs="?", const=True, default=None, metavar="PATH",
                    help="also draw the slice (default path: OUT with .png)")
     p.add_argument("--window", type=float, default=None,
-                   help="half-width w of the window [-w, w] (default: the case file's [evaluation] window, 0.8)")
+                   help="half-width w of the window [-w, w] (default: the case's [evaluation] window)")
     p.add_argument("--seed", type=int, default=0, help="seed of the box samples (default 0)")
     p.add_argument("--n-jobs", type=int, default=1, help="local worker processes (-1: all cores)")
     p.add_argument("--chunk-size", type=int, default=8192, help="most initial states per work unit")
     p.add_argument("--dask", metavar="ADDRESS", default=None, help="run on the Dask scheduler at ADDRESS")
-    p.add_argument("--t-max", type=float, default=None, help="horizon in s (default: the decay-rate rule)")
+    p.add_argument("--t-max", type=float, default=None, help="horizon in s (default: the case's [oracle] "
+                   "t_max, else the decay-rate rule)")
     p.add_argument("--no-safe-region", action="store_true", help="simulate every state to T_max or divergence")
     p.set_defaults(func=run)
 
@@ -59,12 +69,11 @@ def run(args) -> int:
     from certroa.oracle import OracleSettings, SimulationOracle, truth_box, truth_slice
     from certroa.oracle.executors import dask_executor
 
+    out, png = output_paths(args)  # checked before any simulation
     system = load_case(args.case)
     settings = OracleSettings.from_system(system, **({"t_max": args.t_max} if args.t_max else {}))
     client, executor = dask_executor(args.dask) if args.dask else (None, None)
     safe = None if args.no_safe_region else sep_neighbourhood(system)
-    out = Path(args.out)
-    out.parent.mkdir(parents=True, exist_ok=True)
     t0 = time.perf_counter()
     with SimulationOracle(system, settings, executor=executor, n_jobs=args.n_jobs,
                           chunk_size=args.chunk_size) as oracle:
@@ -89,30 +98,35 @@ def run(args) -> int:
     print(f"{system.name}: {res.queries} states labelled in {elapsed:.1f} s "
           f"({res.queries / max(elapsed, 1e-9):.0f} /s), stable {res.labels.mean():.4f}, "
           f"T_max {res.settings['t_max']:.4g} s; {res.reason_counts()} -> {out}")
-    if args.png and args.slice:
-        png = out.with_suffix(".png") if args.png is True else Path(args.png)
+    if png is not None:
         _draw(tm, system, png)
         print(f"drawn -> {png}")
-    elif args.png:
-        raise ConfigError("--png draws a slice; use it with --slice")
     return 0
 
 
+def output_paths(args) -> tuple[Path, Path | None]:
+    """`(npz, png or None)` as they will be written (numpy appends `.npz`), checked before any work."""
+    out = Path(args.out)
+    if out.is_dir():
+        raise ConfigError(f"--out {args.out!r} is a directory; give a file name such as map.npz")
+    if out.suffix != ".npz":
+        out = out.with_name(out.name + ".npz")
+    if args.png and not args.slice:
+        raise ConfigError("--png draws a slice; use it with --slice")
+    png = None if not args.png else (out.with_suffix(".png") if args.png is True else Path(args.png))
+    for path in (out, png):
+        if path is None:
+            continue
+        try:
+            path.parent.mkdir(parents=True, exist_ok=True)
+        except OSError as exc:
+            raise ConfigError(f"cannot create the directory of {str(path)!r} ({exc.strerror}); give a writable "
+                              "path") from None
+    return out, png
+
+
 def _draw(tm, system, path: Path) -> None:
-    import matplotlib
+    from certroa.evaluation.plots import axis_labels, plot_truth_map
 
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    a, b = tm.pair
-    fig, ax = plt.subplots(figsize=(4.5, 4))
-    w, half = tm.window, (tm.axis[1] - tm.axis[0]) / 2
-    # labels[i, j] has x_a = axis[i] on the horizontal axis: transpose for imshow's [row=y, col=x].
-    ax.imshow(tm.labels.T, origin="lower", extent=(-w - half, w + half, -w - half, w + half), cmap="RdYlGn",
-              vmin=0, vmax=1, interpolation="nearest")
-    ax.set_xlabel(system.state_names[a])
-    ax.set_ylabel(system.state_names[b])
-    ax.set_title(f"{system.name} oracle truth ({tm.labels.mean() * 100:.1f}% stable)")
-    fig.tight_layout()
-    fig.savefig(path, dpi=120)
-    plt.close(fig)
+    plot_truth_map(tm, path, state_labels=axis_labels(system.state_names, system.state_units),
+                   title=f"{system.name}: oracle truth ({tm.labels.mean() * 100:.1f} % of the grid stable)")

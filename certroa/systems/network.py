@@ -4,7 +4,7 @@ Per unit i (paper eqs. swing1-Pe):   delta_i' = w_i,   M_i w_i' = P_i - Pe_i - D
     Pe_i = sum_j E_i E_j (G_ij cos d_ij + B_ij sin d_ij),   Y = G + jB the admittance at the unit nodes:
     the unit-to-unit lines (plus optional shunts), or, for a case with buses, the bus network of lines,
     transformers, loads and shunts Kron-reduced to the units' internal EMF nodes (`kron.py`,
-    docs/networks.md).  COI reduction (appendix, with the P_j^e correction of NOTES.md):
+    docs/networks.md).  COI reduction (the paper's appendix with P_j^e in the sum, docs/model.md):
     M_i nu_i' = (P_i - Pe_i - D_i nu_i) - (M_i / M_T) sum_j (P_j - Pe_j - D_j nu_j),  i < N,
     Dd_N = -sum_{i<N} M_i Dd_i / M_N,   nu_N = -sum_{i<N} M_i nu_i / M_N.
 State `x = [Dd_1..Dd_{N-1}, nu_1..nu_{N-1}]`, angles measured from the post-fault SEP.
@@ -105,7 +105,8 @@ def validate(units: list[Unit], lines: list[Line], name: str, buses: list[Bus] |
     ratios = np.array([u.D / u.M for u in units])
     if np.ptp(ratios) > 1e-9 * max(1.0, float(np.max(np.abs(ratios)))):
         raise ModelError(f"{name}: damping-to-inertia ratios D_i/M_i differ ({np.round(ratios, 6).tolist()}); the "
-                         "COI-reduced model is autonomous only for a uniform ratio (NOTES.md). Use equal D_i/M_i.")
+                         "COI-reduced model is autonomous only for a uniform ratio (docs/model.md section 2). "
+                         "Use equal D_i/M_i.")
 
 
 def _validate_buses(units: list[Unit], buses: list[Bus], name: str) -> list[int]:
@@ -176,7 +177,7 @@ def _recover_last(units, v):
 
 
 def find_sep(units, G, B, name: str, tol: float = 1e-12, max_iter: int = 100) -> np.ndarray:
-    """COI angles of the post-fault SEP (N,), by damped Newton from zero angles (NOTES.md)."""
+    """COI angles of the post-fault SEP (N,), by damped Newton from zero angles (docs/model.md section 2)."""
     N = len(units)
     th = ca.SX.sym("th", N - 1)
     full = [th[i] for i in range(N - 1)]
@@ -228,14 +229,16 @@ def network(units: list[Unit], lines: list[Line], name: str = "network",
     dd_abs.append(_recover_last(units, dd) + sep[-1])
     nu_full = nu + [_recover_last(units, nu)]
     f = ca.vertcat(*nu, *_reduced_rhs(units, G, B, dd_abs, nu_full))
-    names = [f"x{i + 1} (dd{i + 1})" for i in range(N - 1)] + [f"x{N + i} (nu{i + 1})" for i in range(N - 1)]
+    names = [f"Δδ{i + 1}" for i in range(N - 1)] + [f"ν{i + 1}" for i in range(N - 1)]
+    state_units = ["rad"] * (N - 1) + ["rad/s"] * (N - 1)  # delta' = omega with t in s: omega in rad/s
     meta = {"kind": "network", "N": N,
             "units": [u.__dict__ for u in units], "lines": [ln.__dict__ for ln in lines],
             "sep_angles": sep.tolist(), "sep_label": "COI angles of the SEP (rad)",
             "Y": {"G": G.tolist(), "B": B.tolist()}}
     if buses is not None:
         meta["buses"] = [b.__dict__ for b in buses]
-    return System(x, f, name, state_names=names, evaluation=evaluation, meta=meta, settings=settings)
+    return System(x, f, name, state_names=names, evaluation=evaluation, meta=meta, settings=settings,
+                  state_units=state_units)
 
 
 def recover_full_state(system: System, X: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

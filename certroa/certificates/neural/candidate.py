@@ -39,6 +39,12 @@ class NeuralCandidate(Candidate):
             raise ConfigError(f"bounds must be one of {_BOUNDS}, got {bounds!r}")
         self.net, self.n, self.chunk, self.bounds = net, net.n, int(chunk), bounds
 
+    def identity(self) -> dict:
+        """`{"type": "neural", "digest", "bounds"}`: the digest of the weights, biases and eps
+        (`NetworkArrays.digest`) and the cell-bound strategy, so `certroa recheck` re-proves a level with the same
+        sound bounds it was proven with (another strategy may be looser and leave it inconclusive)."""
+        return {"type": "neural", "digest": self.net.digest(), "bounds": self.bounds}
+
     def value(self, X: np.ndarray) -> np.ndarray:
         return self.net.value(np.asarray(X, float))
 

@@ -9,9 +9,10 @@
   (zubov training).  `certify_neural` then grows R by `R_growth` and trains on, up to `R_rounds` times and
   `largest` (`R_max`, default `2 sqrt(n)` times the evaluation window).
 * `better`: of two verified attempts the larger set (Monte Carlo in the hull of their boxes, union with E).
-* `compose`: `S ∪ E` as one `Union` of kind verified: S proven by the verifier with E excluded, E proven by its
-  own verifier call (its evidence travels with it), so every state of the union lies in the ROA.  With no neural
-  level proven, the union holds E alone: the certificate is never smaller than the set it started from.
+* `compose`: `S ∪ E` as one `Union` of kind verified (`Union.of_verified`): S proven by the verifier with E
+  excluded, E proven by its own verifier call; each member passes `certroa.regions.trust` and the union's proof
+  record has their records as children, so every state of the union lies in the ROA.  With no neural level
+  proven, the union holds E alone: the certificate is never smaller than the set it started from.
 """
 
 from __future__ import annotations
@@ -19,6 +20,7 @@ from __future__ import annotations
 import numpy as np
 
 from certroa.regions import QuadraticSublevel, Union
+from certroa.regions.trust import check
 
 #: fraction of the box-limited level above which a proven level counts as limited by the box
 LIMITED = 0.9
@@ -74,11 +76,16 @@ def better(best, region, E, rng: np.random.Generator, samples: int = 40_000):
     return region if b >= a else best
 
 
+def _proven(region, system) -> bool:
+    """Trusted as a proven subset of the ROA: its proof record holds for `system` (`certroa.regions.trust`)."""
+    return bool(check(region, system).ok)
+
+
 def compose(system, S, E, exclusion_info: dict, s):
-    """The returned certificate: `S ∪ E` (setting `union`, E a verified quadratic warm-start set), else S."""
-    if not s.union or not isinstance(E, QuadraticSublevel) or E.kind != "verified":
+    """The returned certificate: `S ∪ E` (setting `union`, E a proven quadratic warm-start set), else S."""
+    if not s.union or not isinstance(E, QuadraticSublevel) or not _proven(E, system):
         return S
-    members = [S, E] if S.kind == "verified" else [E]
+    members = [S, E] if _proven(S, system) else [E]
     ev = S.evidence
     evidence = {"method": "neural sublevel set ∪ its verified warm-start set (both proven by the shared verifier)",
                 "members": ["neural" if m is S else "warm start" for m in members],
@@ -88,6 +95,6 @@ def compose(system, S, E, exclusion_info: dict, s):
                 "radius_rounds": ev.get("radius_rounds"),
                 **{k: ev[k] for k in ("train_time_s", "verify_time_s", "train_cpu_s", "verify_cpu_s",
                                       "exclusion_time_s") if k in ev}}
-    if S.kind != "verified":  # the neural attempt itself, kept for the record (its region is not a member)
+    if len(members) == 1:  # the neural attempt itself, kept for the record (its region is not a member)
         evidence["neural_attempt"] = {k: ev[k] for k in ("history", "level", "R", "verdict") if k in ev}
-    return Union(members, name=f"{system.name}_neural", kind="verified", status="verified", evidence=evidence)
+    return Union.of_verified(members, system, name=f"{system.name}_neural", evidence=evidence)

@@ -19,5 +19,5 @@ from certroa.pipeline.methods.sos import run_sos
 METHOD_IMPLS = {"lqr": run_lqr, "quadratic": run_quadratic, "sos": run_sos, "neural": run_neural,
                 "proposed": run_proposed}
 
-__all__ = ["METHOD_IMPLS", "MethodOutput", "CORE_ORDER", "choose_core", "run_lqr", "run_quadratic", "run_sos", "run_neural",
-           "run_proposed"]
+__all__ = ["METHOD_IMPLS", "MethodOutput", "CORE_ORDER", "choose_core", "run_lqr", "run_quadratic", "run_sos",
+           "run_neural", "run_proposed"]
