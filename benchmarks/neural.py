@@ -7,7 +7,14 @@ before they are measured.
 
     OPENBLAS_NUM_THREADS=1 python benchmarks/neural.py --configs case1:paper case1:wide --out /tmp/certroa_neural
 
-Configurations (`case:label`): see `CONFIGS`; every number there is a `NeuralSettings` field.
+Configurations (`case:label`): see `CONFIGS`; every number there is a `NeuralSettings` field.  `caseN:default`
+runs every default (R from the warm-start set and grown while the level is box-limited, the answer `S ∪ E`);
+with `--warm optimised` it is the pipeline's path:
+
+    OPENBLAS_NUM_THREADS=1 python benchmarks/neural.py --configs case2:default case3:default --warm optimised
+
+Besides the slice means, `box` is the share of the whole window box `[-w, w]^n` inside the region (Monte Carlo,
+`system.evaluation.samples` seeded draws).
 """
 
 from __future__ import annotations
@@ -35,7 +42,15 @@ CONFIGS = {
                        verify_max_cells=300_000, quadratic_max_cells=1_000_000),
     "case3:quad": dict(R=0.3, widths=(8, 8), steps=600, warm_steps=300, samples=4096, levels=5, cegis_rounds=1,
                        verify_max_cells=300_000, quadratic_max_cells=1_000_000),
+    **{f"{c}:default": {} for c in ("case1", "case2", "case3")},
+    **{f"{c}:crown": dict(bounds="crown") for c in ("case2", "case3")},
 }
+
+
+def box_percent(region, system, samples: int, seed: int) -> float:
+    w = system.evaluation.window
+    X = np.random.default_rng(seed).uniform(-w, w, (samples, system.n))
+    return 100.0 * float(region.contains(X).mean())
 
 
 def slice_percent(region, system, pair, samples: int, seed: int) -> float:
@@ -64,6 +79,22 @@ def run(config: str, out: Path, seed: int, overrides: dict, warm: str = "lyapuno
     slices = {system.evaluation.slice_name(p): slice_percent(back, system, p, system.evaluation.samples, seed)
               for p in system.evaluation.slices}
     union = None
+    if isinstance(back, Union):  # the default answer S ∪ E: its neural member S alone
+        S = back.members[0] if ev.get("members", [None])[0] == "neural" else None
+        alone = {system.evaluation.slice_name(p): (slice_percent(S, system, p, system.evaluation.samples, seed)
+                                                   if S is not None else 0.0) for p in system.evaluation.slices}
+        return {"config": config, "warm": warm, "status": back.status, "members": ev.get("members"),
+                "neural_status": ev.get("neural_status"), "level": ev.get("level"), "R": ev.get("R"),
+                "radius_rounds": ev.get("radius_rounds"), "train_s": ev.get("train_time_s"),
+                "verify_s": ev.get("verify_time_s"), "train_cpu_s": ev.get("train_cpu_s"),
+                "verify_cpu_s": ev.get("verify_cpu_s"), "exclusion_s": ev.get("exclusion_time_s"), "wall_s": wall,
+                "slices": slices, "mean": float(np.mean(list(slices.values()))),
+                "box": box_percent(back, system, system.evaluation.samples, seed),
+                "neural_alone_mean": float(np.mean(list(alone.values()))),
+                "warm_start_mean": float(np.mean([slice_percent(back.members[-1], system, p,
+                                                                system.evaluation.samples, seed)
+                                                  for p in system.evaluation.slices])),
+                "history": (S.evidence.get("history") if S is not None else ev.get("neural_attempt"))}
     if ev.get("exclude", {}).get("type") == "quadratic_sublevel":  # S and E are both verified: S ∪ E is in the ROA
         E = QuadraticSublevel(np.asarray(ev["exclude"]["P"]), ev["exclude"]["c"])
         both = Union([back, E]) if back.kind == "verified" else E

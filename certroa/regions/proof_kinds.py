@@ -2,8 +2,9 @@
 
     verifier / expression   `grad V . f < 0` proven by the adaptive-cell verifier on `{x in D : V(x) <= c}` minus
                             an exclusion set E (`certificates/verifier.py`); expression: V given by a user.
-        claim: candidate {type quadratic | neural | expression, digest, (P for a quadratic; bounds, the cell-bound strategy, for a neural V)}, level c,
-               domain {lo, hi, contains_sublevel}, exclusion None | {type, subject, state}, strategy "production",
+        claim: candidate {type quadratic | neural | expression, digest, (P for a quadratic; bounds, the cell-bound
+               strategy, for a neural V)}, level c, domain {lo, hi, contains_sublevel}, exclusion None |
+               {type, subject, state}, strategy "production",
                coordinates None | {T, T_inv, field_rel_error, system} (proof in y, x = T y; `system` is the
                y-system's fingerprint), (expression: formula).
         child: E's record (one, about the set rebuilt from `exclusion.state`, for the y-system with coordinates).

@@ -51,7 +51,7 @@ def test_crown_multiplier_bound_covers_the_part_to_prove(cases, rng):
     n = system.n
     net = _net(n)
     cand = NeuralCandidate(net)
-    E = QuadraticSublevel(np.eye(n), 0.04, kind="verified", status="verified")
+    E = QuadraticSublevel(np.eye(n), 0.04)  # only its P and c enter the multiplier bound
     d = rng.standard_normal((60, n))
     centres = 0.2 * d / np.linalg.norm(d, axis=1, keepdims=True)
     c = float(np.median(net.value(centres)))

@@ -7,8 +7,18 @@ import numpy as np
 import pytest
 
 import certroa
-from certroa.certificates import VerifierSettings, certify_quadratic, lqr_matrix, verify_level
+from certroa.certificates import (
+    QuadraticCandidate,
+    VerifierSettings,
+    certificate_region,
+    certify_quadratic,
+    lqr_matrix,
+    sep_neighbourhood,
+    verify_level,
+)
 from certroa.certificates.neural import NeuralCandidate, NeuralSettings, NeuralSublevel, certify_neural, radius
+from certroa.certificates.recheck import recheck
+from certroa.certificates.records import verifier_record
 from certroa.regions import QuadraticSublevel, Union
 from certroa.testing import check_certifier
 
@@ -18,7 +28,7 @@ USER = Path(__file__).resolve().parents[3] / "benchmarks" / "cases"
 
 def test_initial_radius_holds_the_warm_start_set(cases, rng):
     system = cases["case2"]
-    E = QuadraticSublevel(np.diag([4.0, 1.0, 9.0, 2.0]), 0.5, kind="verified", status="verified")
+    E = QuadraticSublevel(np.diag([4.0, 1.0, 9.0, 2.0]), 0.5)
     s = NeuralSettings(training="lyapunov")
     R = radius.initial(system, E, s)
     X = rng.standard_normal((20_000, 4))
@@ -35,21 +45,22 @@ def test_limited_reads_the_box_limited_level():
     assert radius.limited(Fake(0.95, 1.0)) and not radius.limited(Fake(0.5, 1.0))
 
 
-def _stored_union(system):
-    S = certroa.load_region(DATA / "neural_case1_R1.npz")
-    info = S.evidence["exclude"]
-    E = QuadraticSublevel(np.asarray(info["P"]), info["c"])
+def _stored_union(system, bounds="crown"):
+    """S (the stored Case I network at its level) and E (its stored quadratic exclusion), both proven here: E by
+    the verifier outside the SEP neighbourhood, S with E excluded on its box, with the cell bounds `bounds`."""
+    S0 = certroa.load_region(DATA / "neural_case1_R1.npz")
+    info = S0.evidence["exclude"]
     if info.get("type") != "quadratic_sublevel":
         pytest.skip("stored certificate was not verified with a quadratic exclusion")
-    # E itself is re-proven here (its own decrease outside the SEP neighbourhood), as certify_quadratic did
-    from certroa.certificates import QuadraticCandidate, sep_neighbourhood
-
-    v = verify_level(system, QuadraticCandidate(E.P), E.c, exclude=sep_neighbourhood(system),
-                     settings=VerifierSettings(max_cells=1_000_000))
+    P = np.asarray(info["P"], float)
+    E = certificate_region(P, verify_level(system, QuadraticCandidate(P), float(info["c"]),
+                                           exclude=sep_neighbourhood(system),
+                                           settings=VerifierSettings(max_cells=1_000_000)), method="warm start")
+    v = verify_level(system, NeuralCandidate(S0.net, bounds=bounds), S0.c, exclude=E, domain=(S0.lo, S0.hi),
+                     settings=VerifierSettings(max_cells=300_000, roundoff=1e-9))
     assert v.proven
-    E = QuadraticSublevel(E.P, E.c, kind="verified", status="verified",
-                          evidence={"exclusion": {"P": sep_neighbourhood(system).P.tolist(),
-                                                  "c": float(sep_neighbourhood(system).c)}})
+    S = NeuralSublevel(S0.net, S0.c, S0.lo, S0.hi, name="neural", kind="verified", status="verified",
+                       evidence=dict(S0.evidence), proof=verifier_record(v, NeuralSublevel(S0.net, S0.c, S0.lo, S0.hi)))
     return S, E
 
 
@@ -67,6 +78,22 @@ def test_union_with_the_warm_start_passes_the_contract(cases):
     U0 = radius.compose(system, ref, E, {"how": "given"}, NeuralSettings())
     assert U0.kind == "verified" and len(U0.members) == 1 and np.all(U0.contains(X) == E.contains(X))
     assert radius.compose(system, S, E, {}, NeuralSettings(union=False)) is S
+    # an E that passes no trust check (a hand-made set labelled nothing) gives S alone, never a union with it
+    assert radius.compose(system, S, QuadraticSublevel(E.P, E.c), {}, NeuralSettings()) is S
+
+
+def test_union_record_names_the_cell_bounds_and_rechecks(cases, tmp_path):
+    system = cases["case1"]
+    S, E = _stored_union(system, bounds="crown")
+    U = radius.compose(system, S, E, {"how": "given"}, NeuralSettings())
+    assert U.proof.kind == "union" and [c.kind for c in U.proof.children] == ["verifier", "verifier"]
+    assert U.proof.children[0].claim["candidate"]["bounds"] == "crown"
+    back = certroa.load_region(U.save(tmp_path / "u.npz"))
+    res = recheck(back, system)
+    assert res.status == "verified", res.steps
+    # the neural step re-proven with the recorded crown bounds: the cells it used are the crown verdict's
+    neural_steps = [st for st in res.steps if st[0] == "verifier" and "cells" in st[2]]
+    assert any(f"({S.proof.details['n_cells']} cells)" in st[2] for st in neural_steps), res.steps
 
 
 @pytest.mark.slow
