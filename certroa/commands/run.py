@@ -18,8 +18,9 @@ def register(sub) -> None:
 
     p = add_command(
         sub, "run", "run every method on a case and write results.json, regions, tables, figures",
-        "Run every method on a case: the LQR and optimised quadratic certificates and the neural certificate, "
-        "each proven by the sound cell verifier, and the proposed GP expansion grown from the largest verified "
+        "Run every method on a case: the LQR and optimised quadratic certificates, the SOS polynomial and the "
+        "neural certificate (its set united with its verified quadratic warm start), each proven by the sound "
+        "cell verifier, and the proposed GP expansion grown from the largest verified "
         "one with oracle queries. Every region is measured on the paper's metric (Monte-Carlo share of each "
         "2-D slice window) and on the whole window box; with --truth also against the oracle's ground truth "
         "(coverage, false inclusion). Budgets come from the case file's tables (--show-settings prints them); "

@@ -24,7 +24,7 @@ from typing import Callable
 from certroa.settings import PaperSettings
 
 NAMES = {"lqr": "LQR (lyap, Q = I)", "quadratic": "Quadratic (optimised)", "sos": "SOS",
-         "neural": "Neural (Taylor models)", "proposed": "Proposed"}
+         "neural": "Neural", "proposed": "Proposed"}
 UNPROVEN = ("refuted", "inconclusive")
 LQR_NOTE = ("LQR here is the Lyapunov function of the linearisation: V = x'Px with A'P + PA = -I "
             "(`control.lyap`, Q = I), at the largest level the verifier proves; not the Riccati P of `control.lqr`.")
@@ -40,7 +40,7 @@ def paper_of(doc: dict) -> PaperSettings:
 
 
 def method_name(doc: dict, method: str) -> str:
-    """Display name; the proposed method with its core (`Proposed (from Neural (Taylor models))`)."""
+    """Display name; the proposed method with its core (`Proposed, grown from Neural`)."""
     name = NAMES.get(method, method)
     core = ((doc["methods"].get(method) or {}).get("summary") or {}).get("core")
     if method == "proposed" and core:

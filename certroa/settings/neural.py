@@ -57,9 +57,11 @@ class NeuralSettings(Settings):
         zubov_level_quantile: the first level tried is this quantile of V over the oracle-unstable training
             states (below it almost no unstable state lies in `{V <= c}`), capped by the sampled minimum of V on
             the faces of `[-R, R]^n`; the verifier then proves it or the bisection goes below.
-        bounds: the neural cell bounds of the verifier: "affine" (first-order Taylor models, `affine.py`),
-            "crown" (backward linear bound propagation, `crown.py`) or "affine+crown" (both computed per cell,
-            the tighter kept: both are sound).
+        bounds: the neural cell bounds of the verifier: "crown" (default: backward linear bound propagation,
+            `crown.py`; on the verifier's cells of Cases I-III tighter than the Taylor models on 99-100 % of them,
+            median overestimate 2.4-4.9x smaller, at the same CPU per cell: Case III's stored certificate verifies
+            in 221k cells against 357k, `benchmarks/results/neural_issue17.md`), "affine" (first-order Taylor
+            models, `affine.py`) or "affine+crown" (both per cell, the tighter kept: both are sound).
         seed: seed of the initial weights and of every sample drawn in training.
         samples: training states drawn uniformly in B_R (redrawn every `resample` steps).
         sphere_samples: states drawn on the sphere ||x|| = R for the soft minimum of V there.
@@ -112,7 +114,7 @@ class NeuralSettings(Settings):
     zubov_residual: Literal["relative", "absolute"] = "relative"
     zubov_dt: float | None = ranged(None, gt=0)
     zubov_level_quantile: float = ranged(0.0, ge=0, le=1)
-    bounds: Literal["affine", "crown", "affine+crown"] = "affine"
+    bounds: Literal["affine", "crown", "affine+crown"] = "crown"
     seed: int = 0
     samples: int = ranged(8192, ge=1)
     sphere_samples: int = ranged(1024, ge=1)

@@ -25,7 +25,7 @@ OKABE_ITO = {"orange": "#E69F00", "sky": "#56B4E9", "green": "#009E73", "yellow"
 COLORS = {"lqr": OKABE_ITO["orange"], "quadratic": OKABE_ITO["purple"], "neural": OKABE_ITO["blue"],
           "proposed": OKABE_ITO["green"], "sos": OKABE_ITO["vermillion"], "expression": OKABE_ITO["sky"],
           "grid_simulation": OKABE_ITO["yellow"], "truth": OKABE_ITO["black"]}
-LABELS = {"lqr": "LQR (lyap, Q = I)", "quadratic": "optimised quadratic", "neural": "neural (Taylor models)",
+LABELS = {"lqr": "LQR (lyap, Q = I)", "quadratic": "optimised quadratic", "neural": "neural",
           "proposed": "proposed (GP readout)", "sos": "SOS", "grid_simulation": "grid simulation",
           "truth": "true ROA (oracle)"}
 #: region statuses that are not a proof: drawn hatched and named so, never as a plain region
