@@ -65,6 +65,7 @@ def test_certify_neural_default_path_excludes_the_quadratic_certificate_and_reve
                          quadratic_max_cells=500_000, falsify_samples=20_000, R_rounds=0, progress=False)
     assert out.kind == "verified" and out.evidence["members"] == ["neural", "warm start"], out.evidence
     region = out.members[0]  # S of S ∪ E
+    assert region.proof.claim["candidate"]["bounds"] == "crown"  # the default bounds, named by the record
     info = region.evidence["exclude"]
     assert info["how"] == "quadratic" and info["type"] == "quadratic_sublevel"
     assert region.kind == "verified", region.evidence["history"]

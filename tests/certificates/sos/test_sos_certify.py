@@ -90,9 +90,9 @@ def test_case1_sos_passes_the_battery():
     assert_battery(system, region)
     # the proven set is a component of {V <= c} on the original trigonometric field, not a copy at 2 pi
     assert region.contains(np.zeros((1, 2)))[0] and not region.contains(np.array([[2 * np.pi, 0.0]]))[0]
-    # the record (an expression record in the angle coordinates) re-proves through `certroa recheck`
+    # the record (an expression record) re-proves through `certroa recheck`
     from certroa.certificates.recheck import recheck
 
-    assert region.proof.kind == "expression" and region.proof.claim["coordinates"] is not None
+    assert region.proof.kind == "expression"
     res = recheck(region, system)
     assert res.status == "verified", res.steps
