@@ -63,8 +63,9 @@ STORED = [("case1", "case1"), ("case2", "case2"), ("case1", "case1_R1"), ("case2
 def test_stored_certificate_reverifies_and_passes_the_contract(cases, case, name):
     system, region = cases[case], _load(name)
     E = _exclusion(system, region)
-    verdict = verify_level(system, NeuralCandidate(region.net), region.c, exclude=E, domain=(region.lo, region.hi),
-                           settings=VerifierSettings(max_cells=2_000_000, roundoff=1e-9))
+    # the default cell bounds (crown): fewer cells than the Taylor models (benchmarks/results/neural_issue17.md)
+    verdict = verify_level(system, NeuralCandidate(region.net, bounds="crown"), region.c, exclude=E,
+                           domain=(region.lo, region.hi), settings=VerifierSettings(max_cells=2_000_000, roundoff=1e-9))
     assert verdict.proven, verdict.reason
     region = NeuralSublevel(region.net, region.c, region.lo, region.hi, name=region.name, kind="verified",
                             status="verified", evidence=region.evidence, proof=verifier_record(verdict, region))
