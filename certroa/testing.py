@@ -13,13 +13,15 @@ A region is judged against simulation, never against the certifier's own claim:
    `n_boundary` samples of it next to its boundary (where a wrong margin shows first).  The oracle's early
    "stable" exit uses only an independently verified set (`sep_neighbourhood(system)`), never the region.
 4. kind `verified` and a Lyapunov sublevel set (`QuadraticSublevel`, `NeuralSublevel`, `ExpressionSublevel`):
-   `Vdot = grad V . f < 0` at every sample of the proven set `{V <= c}` outside the verifier's exclusion set.  One
+   `Vdot = grad V . f < 0` at every sample of the proven set `{V <= c}` outside the verifier's exclusion set; for a
+   `Union` of kind verified (e.g. the neural certificate `S ∪ E`), the same for every member that is one, at the
+   samples inside it.  One
    sampled `Vdot >= 0` refutes the verifier's decrease claim itself, which no oracle label can (a set may lie in the
    ROA while its decrease claim is false, and certified sets sit deep inside the ROA: Case I's LQR level times 32
    still has no unstable sample, issue #20).
-5. the same sets: the sampled decrease limit `c_lim`, the smallest V at a sample of the larger set
-   `{V <= V(0) + grow (c - V(0))}` (same V and domain; uniform, and next to the boundaries of levels between c and
-   that) outside the exclusion with `Vdot >= 0` (inf when none), is above the proven level c.  `c_lim` is the
+5. the same sets (not the members of a union): the sampled decrease limit `c_lim`, the smallest V at a sample of
+   the larger set `{V <= V(0) + grow (c - V(0))}` (same V and domain; uniform, and next to the boundaries of levels
+   between c and that) outside the exclusion with `Vdot >= 0` (inf when none), is above the proven level c.  `c_lim` is the
    largest level whose set holds no sampled `Vdot >= 0`; `report.margin = c_lim - c` says how close the proof came
    to it (a verifier change that lets a level pass above it, e.g. the level times 1.1, is refuted).  This is rule 4
    with more samples, next to the level set.
@@ -49,7 +51,7 @@ from certroa.certificates.expression import ExpressionCandidate, ExpressionSuble
 from certroa.certificates.neural import NeuralCandidate, NeuralSublevel
 from certroa.errors import ModelError, VerificationError
 from certroa.oracle import SimulationOracle
-from certroa.regions import Ball, QuadraticSublevel, Region, load_region
+from certroa.regions import Ball, QuadraticSublevel, Region, Union, load_region
 from certroa.regions.proof import ProofRecord, register_kind, subject_digest
 from certroa.regions.proof_kinds import region_from_state
 from certroa.regions.trust import check
@@ -322,15 +324,24 @@ def check_certifier(system, region: Region, *, n: int = 10_000, n_boundary: int 
     report.labels, report.reasons = np.asarray(res.labels), np.asarray(res.reasons)
     bad = both[report.labels != 1]
     assert report.n_unstable == 0, f"{report.n_unstable} sampled states of {region.name} are unstable, e.g. {bad[:3]}"
-    V = lyapunov_function(region, system)
-    if V is not None:
-        E = recorded_exclusion(region, system) if exclude is None else exclude
-        Z, report.lie = sampled_lie(system, V, both, E)
-        assert report.n_violating == 0, (f"Vdot >= 0 at {report.n_violating} sampled states of {region.name}, e.g. "
-                                         f"{Z[report.lie >= 0][:3]}: the verifier's decrease claim is false")
-        report.level = float(region.c)
-        report.decrease_limit = decrease_limit(system, region, V, E, n if n_limit is None else n_limit, seed, grow)
-        assert report.margin > 0, (f"{region.name}: proven level {report.level:.6g} is not below the sampled decrease "
-                                   f"limit {report.decrease_limit:.6g} (a state of {{V <= c}} outside the exclusion "
-                                   "has Vdot >= 0): the verifier's decrease claim is false")
+    parts = [(region, exclude)] if not isinstance(region, Union) else [(m, None) for m in region.members]
+    lies = []
+    for part, ex in parts:
+        V = lyapunov_function(part, system)
+        if V is None:
+            continue
+        Y = both if part is region else both[part.contains(both)]
+        E = recorded_exclusion(part, system) if ex is None else ex
+        Z, lie = sampled_lie(system, V, Y, E)
+        lies.append(lie)
+        assert np.sum(lie >= 0) == 0, (f"Vdot >= 0 at {int(np.sum(lie >= 0))} sampled states of {part.name}, e.g. "
+                                       f"{Z[lie >= 0][:3]}: the verifier's decrease claim is false")
+        if part is region:  # rule 5
+            report.level = float(region.c)
+            report.decrease_limit = decrease_limit(system, region, V, E, n if n_limit is None else n_limit, seed,
+                                                   grow)
+            assert report.margin > 0, (f"{region.name}: proven level {report.level:.6g} is not below the sampled "
+                                       f"decrease limit {report.decrease_limit:.6g} (a state of {{V <= c}} outside "
+                                       "the exclusion has Vdot >= 0): the verifier's decrease claim is false")
+    report.lie = np.concatenate(lies) if lies else None
     return report

@@ -7,6 +7,7 @@ import casadi as ca
 import numpy as np
 
 from certroa.certificates.recheck import rebuilt, register_recheck, relabel, run, same, worst
+from certroa.errors import ConfigError
 from certroa.settings import VerifierSettings
 
 
@@ -19,8 +20,11 @@ def _candidate(cand: dict, region, system):
     kind = cand.get("type")
     if kind == "quadratic":
         return QuadraticCandidate(np.asarray(cand["P"], float)), ""
-    if kind == "neural" and hasattr(region, "net"):
-        return NeuralCandidate(region.net), ""
+    if kind == "neural" and hasattr(region, "net"):  # the recorded cell bounds (records before them: affine)
+        try:
+            return NeuralCandidate(region.net, bounds=cand.get("bounds", "affine")), ""
+        except ConfigError as exc:
+            return None, f"the claim's neural cell bounds are unknown here: {exc}"
     if kind == "expression" and hasattr(region, "expr"):
         return ExpressionCandidate(system, ca.substitute(region.expr, region.x, system.x_sym)), ""
     return None, f"cannot rebuild a {kind} candidate from a {getattr(region, 'type_name', 'missing')} region"

@@ -11,8 +11,9 @@ from typing import ClassVar
 
 from certroa.settings.base import Settings, ranged
 
-METHODS = ("lqr", "quadratic", "neural", "flow", "proposed")
-#: the methods of a run when none are named (`flow` is opt-in: benchmarks/results/flow.md has its run times)
+METHODS = ("lqr", "quadratic", "sos", "neural", "flow", "proposed")
+#: the methods of a run when none are named (`sos` and `flow` are opt-in: benchmarks/results/sos.md and flow.md
+#: have their run times)
 DEFAULT_METHODS = ("lqr", "quadratic", "neural", "proposed")
 
 
