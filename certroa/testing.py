@@ -23,8 +23,8 @@ A region is judged against simulation, never against the certifier's own claim:
    the larger set `{V <= V(0) + grow (c - V(0))}` (same V and domain; uniform, and next to the boundaries of
    levels between c and that) outside the exclusion with `Vdot >= 0` (inf when none), is above the proven level c.
    `c_lim` is the largest level whose set holds no sampled `Vdot >= 0`; `report.margin = c_lim - c` says how close
-   the proof came to it (a verifier change that lets a level pass above it, e.g. the level times 1.1, is refuted).  This is rule 4
-   with more samples, next to the level set.
+   the proof came to it (a verifier change that lets a level pass above it, e.g. the level times 1.1, is refuted).
+   This is rule 4 with more samples, next to the level set.
 6. `LCBReadout` (kind probabilistic): its claim for states outside its core (the one radial rule) is checked:
    `t_c x` is in the core and the LCB `mu - beta sigma` is `>= gamma` at `dense` points of each segment
    `[t_c x, x]` the rule accepted.
