@@ -40,17 +40,18 @@ def samples_needed(eps: float, beta: float) -> int:
 
 
 def uniform_samples(region, count: int, rng: np.random.Generator, batch: int = 20_000,
-                    max_draws: int = 50_000_000) -> tuple[np.ndarray, int]:
+                    max_draws: int = 50_000_000, max_empty_draws: int = 1_000_000) -> tuple[np.ndarray, int]:
     """`(X (count, n), drawn)`: `count` independent uniform states of `region` by rejection from its bounding box;
     `drawn` counts the box draws up to the last one accepted (`count / drawn` estimates the region's share of the
-    box)."""
+    box).  ConfigError after `max_draws` draws, or after `max_empty_draws` draws of which none was accepted (a
+    region that fills almost none of its box, e.g. a thin 6-D set: stop early instead of drawing 5e7 states)."""
     box = region.bounding_box()
     if box is None:
         raise ConfigError(f"region {region.name!r} gives no bounding box: it cannot be sampled uniformly")
     lo, hi = (np.asarray(b, float) for b in box)
     out, got, drawn = [], 0, 0
     while got < count:
-        if drawn >= max_draws:
+        if drawn >= max_draws or (got == 0 and drawn >= max_empty_draws):
             raise ConfigError(f"only {got} of {count} samples of {region.name!r} after {drawn} draws from its "
                               "bounding box: the region fills almost none of it")
         X = rng.uniform(lo, hi, size=(batch, lo.size))

@@ -98,6 +98,8 @@ TRUTH_COLUMNS = [
 ]
 def _audit(doc, name, m):
     aud = m.get("audit")
+    if aud and "error" in aud:
+        return "not made"
     if aud:
         return f"{aud['eps']:.2g} ({aud['unstable']}/{aud['samples']})"
     return "proof" if m.get("status") == "verified" else "—"

@@ -25,7 +25,8 @@ this n), `missing` when it has not run: interrupted, or still running),
 `box_stderr`, `queries` (oracle queries, null where they do not apply), `history` (per expansion round, or
 null), `summary` (selected evidence), `truth` (null, or {"slices": {name: comparison}, "box": comparison}),
 `audit` (null, or `certroa.evaluation.audit.AuditResult.to_dict()`: samples, unstable, confidence, eps, seed,
-...; its samples are oracle simulations apart from `queries`), `error` (null, or why the method has no region),
+...; its samples are oracle simulations apart from `queries`; or `{error}` when the region could not be
+sampled), `error` (null, or why the method has no region),
 and `proof` (null, or the kind and digest of the region's proof record; `kind` is `verified` only when that record
 holds for the run's system).
 """

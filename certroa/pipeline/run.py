@@ -256,8 +256,13 @@ def _audit(system, config, doc, outputs, oracle) -> None:
         if name not in outputs or entry.get("status") in ("failed", "missing") or entry.get("audit"):
             continue
         # early stable exit only into the foundation's SEP ellipsoid, never into the region under audit
-        aud = audit_region(outputs[name].region, oracle, config.run.audit_samples, config.run.audit_confidence,
-                           seed=int(config.run.seed), safe_region=sep_neighbourhood(system))
+        try:
+            aud = audit_region(outputs[name].region, oracle, config.run.audit_samples, config.run.audit_confidence,
+                               seed=int(config.run.seed), safe_region=sep_neighbourhood(system))
+        except CertroaError as exc:  # e.g. a 6-D readout that rejection from its box cannot sample: no audit
+            entry["audit"] = {"error": str(exc)}
+            _log(f"  audit {name}: not made: {exc}", config)
+            continue
         entry["audit"] = aud.to_dict()
         _log(f"  audit {name}: eps <= {aud.eps:.3g} ({aud.unstable} unstable of {aud.samples})", config)
     doc["timings"]["stages"]["audit"] = time.perf_counter() - t0

@@ -71,7 +71,7 @@ def test_regcv1_stays_at_the_sep_and_ignores_reduced_model_safe_regions(andes_sy
 def test_andes_oracle_plugs_into_expand(andes_systems):
     s = andes_systems["case1"]
     st = ExpansionSettings(budget=4, batch=4, iterations=3, n_init_probes=200, n_core=10, n_far=8, n_traj=5,
-                           fit_iters=10, readout_base=8, readout_depth=2, seed=0)
+                           fit_iters=10, n_core_boundary=10, history_samples=0, readout_max_depth=4, seed=0)
     res = expand(s, sep_neighbourhood(s), AndesOracle(s, copies=4), st)
     assert res.queries == 4
     assert sum(len(r["labels"]) for r in res.history) == 4

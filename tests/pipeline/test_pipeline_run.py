@@ -64,7 +64,7 @@ def run_dir(tmp_path_factory):
 def test_results_follow_the_schema(run_dir):
     doc = results.read(run_dir)
     assert doc["case"] == "case1" and doc["n"] == 2
-    assert list(doc["methods"]) == ["lqr", "quadratic", "sos", "neural", "proposed"]
+    assert list(doc["methods"]) == ["lqr", "quadratic", "neural", "proposed"]  # DEFAULT_METHODS (sos, flow opt-in)
     assert doc["methods"]["quadratic"]["status"] == "failed"
     assert "not built" in doc["methods"]["quadratic"]["error"]
     assert doc["methods"]["proposed"]["queries"] == 20

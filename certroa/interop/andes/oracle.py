@@ -29,7 +29,8 @@ import numpy as np
 
 from certroa.interop.andes.simulate import AndesSimulator
 from certroa.oracle.base import Oracle
-from certroa.oracle.function import inherit_points, label_trajectory
+from certroa.oracle.function import label_trajectory
+from certroa.oracle.inherit import arclength_pick, per_label_count
 from certroa.oracle.result import OracleResult
 from certroa.settings.oracle import OracleSettings
 
@@ -94,7 +95,7 @@ class AndesOracle(Oracle):
         alg = {a: np.concatenate([on_grid(p[0], p[2][a]) for p in parts]) for a in algebraic}
         return t, np.concatenate([on_grid(p[0], p[1]) for p in parts]), alg
 
-    def _label_chunk(self, X: np.ndarray, safe_region, n_traj: int) -> OracleResult:
+    def _label_chunk(self, X: np.ndarray, safe_region, n_traj: int, n_traj_unstable: int = 0) -> OracleResult:
         s = self.settings
         if not self.use_safe_region:
             safe_region = None
@@ -108,15 +109,21 @@ class AndesOracle(Oracle):
         m = X.shape[0]
         labels, t_dec = np.zeros(m, np.int8), np.zeros(m)
         reasons = np.full(m, "", dtype="<U17")
-        inh, frm = [], []
+        inh, frm, tim = [], [], []
         for r in range(m):
             lab, why, td, k = label_trajectory(t, trajs[r], s, safe_region)
             labels[r], reasons[r], t_dec[r] = lab, why, td
-            if lab == 1 and n_traj > 0 and k > 0:
-                pts = inherit_points(trajs[r], k, n_traj)
-                inh.append(pts)
-                frm.append(np.full(len(pts), r, np.int64))
+            count = per_label_count(lab, n_traj, n_traj_unstable)
+            # as FunctionOracle: the deciding sample is kept for a stable path, dropped for a diverged one
+            last = k + 1 if (lab == 1 or why == "horizon") else k
+            if count > 0 and last > 1:
+                Xs, ts = np.asarray(trajs[r], np.float64)[1:last], np.asarray(t, np.float64)[1:last]
+                pick = arclength_pick(X[r], Xs, count)
+                inh.append(Xs[pick])
+                tim.append(ts[pick])
+                frm.append(np.full(pick.size, r, np.int64))
         inherited = np.concatenate(inh) if inh else np.zeros((0, self.n))
         inherited_from = np.concatenate(frm) if frm else np.zeros(0, np.int64)
+        inherited_t = np.concatenate(tim) if tim else np.zeros(0)
         return OracleResult(labels, reasons, t_dec, inherited, inherited_from, m, self.settings_dict(),
-                            {"andes_steps": int(len(t) - 1)})
+                            {"andes_steps": int(len(t) - 1)}, inherited_t)
