@@ -20,7 +20,7 @@ import numpy as np
 
 from certroa.errors import ConfigError, OracleError
 from certroa.oracle.base import Oracle
-from certroa.oracle.inherit import arclength_pick, per_label_count
+from certroa.oracle.inherit import inherited_from_path
 from certroa.oracle.result import OracleResult
 from certroa.settings import OracleSettings
 
@@ -100,16 +100,11 @@ class FunctionOracle(Oracle):
             out = self.fn(X[r].copy())
             if isinstance(out, tuple) and len(out) == 2:
                 lab, why, td, k = label_trajectory(out[0], out[1], self.settings, safe_region)
-                count = per_label_count(lab, n_traj, n_traj_unstable)
-                # the deciding sample is kept for a stable path (it entered the safe region or settled), dropped for
-                # a diverged one (it lies on or beyond the rho_max sphere)
-                last = k + 1 if (lab == 1 or why == "horizon") else k
-                if count > 0 and last > 1:
-                    ts, Xs = np.asarray(out[0], np.float64)[1:last], np.asarray(out[1], np.float64)[1:last]
-                    pick = arclength_pick(X[r], Xs, count)
-                    inh.append(Xs[pick])
-                    tim.append(ts[pick])
-                    frm.append(np.full(pick.size, r, np.int64))
+                got = inherited_from_path(X[r], out[0], out[1], lab, why, k, n_traj, n_traj_unstable)
+                if got is not None:
+                    inh.append(got[0])
+                    tim.append(got[1])
+                    frm.append(np.full(len(got[1]), r, np.int64))
             elif isinstance(out, (bool, int, np.integer, np.bool_)) and int(out) in (0, 1):
                 lab, why, td = int(out), "external", np.nan
             else:

@@ -38,3 +38,18 @@ def arclength_pick(x0: np.ndarray, P: np.ndarray, k: int) -> np.ndarray:
 def per_label_count(label: int, n_traj: int, n_traj_unstable: int) -> int:
     """Points handed back for a trajectory with this verdict."""
     return n_traj if label == 1 else n_traj_unstable
+
+
+def inherited_from_path(x0: np.ndarray, t: np.ndarray, traj: np.ndarray, label: int, reason: str, k: int,
+                        n_traj: int, n_traj_unstable: int) -> tuple[np.ndarray, np.ndarray] | None:
+    """`(points (c, n), times (c,))` handed back from one recorded path `traj` `(T, n)` at times `t` `(T,)` that
+    starts at `x0` and was decided at sample `k` (`label_trajectory`), or None when none are: the deciding
+    sample is kept for a stable path (it entered the safe region or settled) and for `horizon`, dropped for a
+    diverged one (it lies on or beyond the rho_max sphere); the initial state is never handed back."""
+    count = per_label_count(label, n_traj, n_traj_unstable)
+    last = k + 1 if (label == 1 or reason == "horizon") else k
+    if count <= 0 or last <= 1:
+        return None
+    ts, Xs = np.asarray(t, np.float64)[1:last], np.asarray(traj, np.float64)[1:last]
+    pick = arclength_pick(x0, Xs, count)
+    return Xs[pick], ts[pick]

@@ -30,7 +30,7 @@ import numpy as np
 from certroa.interop.andes.simulate import AndesSimulator
 from certroa.oracle.base import Oracle
 from certroa.oracle.function import label_trajectory
-from certroa.oracle.inherit import arclength_pick, per_label_count
+from certroa.oracle.inherit import inherited_from_path
 from certroa.oracle.result import OracleResult
 from certroa.settings.oracle import OracleSettings
 
@@ -113,15 +113,11 @@ class AndesOracle(Oracle):
         for r in range(m):
             lab, why, td, k = label_trajectory(t, trajs[r], s, safe_region)
             labels[r], reasons[r], t_dec[r] = lab, why, td
-            count = per_label_count(lab, n_traj, n_traj_unstable)
-            # as FunctionOracle: the deciding sample is kept for a stable path, dropped for a diverged one
-            last = k + 1 if (lab == 1 or why == "horizon") else k
-            if count > 0 and last > 1:
-                Xs, ts = np.asarray(trajs[r], np.float64)[1:last], np.asarray(t, np.float64)[1:last]
-                pick = arclength_pick(X[r], Xs, count)
-                inh.append(Xs[pick])
-                tim.append(ts[pick])
-                frm.append(np.full(pick.size, r, np.int64))
+            got = inherited_from_path(X[r], t, trajs[r], lab, why, k, n_traj, n_traj_unstable)
+            if got is not None:
+                inh.append(got[0])
+                tim.append(got[1])
+                frm.append(np.full(len(got[1]), r, np.int64))
         inherited = np.concatenate(inh) if inh else np.zeros((0, self.n))
         inherited_from = np.concatenate(frm) if frm else np.zeros(0, np.int64)
         inherited_t = np.concatenate(tim) if tim else np.zeros(0)
