@@ -14,14 +14,30 @@ worker finished first, nor on the number of workers.
 `tcp://10.0.0.5:8786`).  Dask is imported only here and only when asked for (optional extra `certroa[dask]`); a
 missing install is a DependencyError, an unreachable scheduler a ConfigError, both saying what to do.
 
+Large inputs every piece needs (a system, a validated step of 28 MB at n = 18) travel once per worker, not once
+per piece: `sharing(executor)` pickles a value once, broadcasts it to a Dask cluster's workers (`Client.scatter`)
+and hands the pieces a `(key, payload)` reference that `shared_value` unpickles once per worker process (a small
+cache keyed by the SHA-256 of the bytes); on a thread pool or in this process the value itself is passed.
+
+    with sharing(executor) as share:
+        ref = share(step)                                    # (key, payload): two plain task arguments
+        map_ordered(work, [(*ref, lo[a:b]) for a, b in pieces(m, executor_workers(executor), 2048)], executor)
+    def work(key, payload, lo): step = shared_value(key, payload); ...
+
 Why no library: `concurrent.futures` is the interface (Dask's `Client.get_executor()` implements it); what is added
-is the ordered collection with a progress bar and the spec of the command line.
+is the ordered collection with a progress bar, the spec of the command line, and the once-per-worker inputs
+(`Client.scatter` is Dask's; a process pool has none, so there the bytes go with each piece).
 """
 
 from __future__ import annotations
 
+import hashlib
+import math
+import pickle
 import sys
-from concurrent.futures import Executor, as_completed
+import threading
+from collections import OrderedDict
+from concurrent.futures import Executor, ThreadPoolExecutor, as_completed
 from contextlib import contextmanager
 from dataclasses import dataclass
 from typing import Any, Callable, Iterator, Sequence
@@ -30,6 +46,12 @@ from certroa.errors import ConfigError, DependencyError
 
 #: seconds to wait for a Dask scheduler given by address before saying it cannot be reached
 CONNECT_TIMEOUT_S = 10
+
+#: values a worker process keeps unpickled (`shared_value`): a call's constant input and the current round's
+SHARED_CACHE = 4
+
+#: key of a reference whose payload is the value itself (no pickling: this process, or a thread pool)
+LOCAL = "local"
 
 
 def parse_executor(spec: str | None) -> tuple[str, str | None]:
@@ -115,7 +137,7 @@ def open_executor(spec: str | None = "serial", workers: int | None = None,
 
 def map_ordered(fn: Callable, items: Sequence[tuple], executor: Executor | None = None,
                 progress: bool = False, desc: str = "oracle", weights: Sequence[int] | None = None,
-                unit: str = "state") -> list[Any]:
+                unit: str = "state", bar=None) -> list[Any]:
     """`[fn(*it) for it in items]`, run on `executor` if given, results in the order of `items`.
 
     Args:
@@ -124,9 +146,11 @@ def map_ordered(fn: Callable, items: Sequence[tuple], executor: Executor | None 
         executor: any `concurrent.futures.Executor`; None runs in this process.
         progress: show a tqdm bar (only when stderr is a terminal).
         weights: bar units per item (e.g. states per chunk); default 1 each.
+        bar: an open tqdm bar of the caller to advance instead of a new one (left open).
     """
     weights = list(weights) if weights is not None else [1] * len(items)
-    bar = _bar(sum(weights), progress, desc, unit)
+    own = bar is None
+    bar = _bar(sum(weights), progress, desc, unit) if own else bar
     try:
         if executor is None:
             out = []
@@ -140,7 +164,86 @@ def map_ordered(fn: Callable, items: Sequence[tuple], executor: Executor | None 
             bar.update(weight_of[fut])
         return [f.result() for f in futures]
     finally:
-        bar.close()
+        if own:
+            bar.close()
+
+
+def executor_workers(executor: Executor | None) -> int:
+    """Tasks `executor` runs at once: a Dask cluster's worker threads, a pool's `max_workers`, 1 for None."""
+    if executor is None:
+        return 1
+    client = getattr(executor, "_client", None)  # distributed.cfexecutor.ClientExecutor
+    if client is not None and hasattr(client, "nthreads"):
+        return max(1, sum(client.nthreads().values()))
+    return max(1, int(getattr(executor, "_max_workers", 1) or 1))
+
+
+def pieces(m: int, workers: int, largest: int, smallest: int = 1) -> list[tuple[int, int]]:
+    """`[(a, b), ...]` cutting `range(m)` into contiguous pieces for `workers`: at most `largest` items each, and
+    at least one piece per worker while pieces keep `smallest` items (below that the per-task overhead would
+    dominate: `benchmarks/scale_out.py --parts overhead`); sizes differ by at most one."""
+    if m <= 0:
+        return []
+    count = max(math.ceil(m / max(1, largest)), min(max(1, workers), m // max(1, smallest)), 1)
+    edges = [round(k * m / count) for k in range(count + 1)]
+    return [(a, b) for a, b in zip(edges[:-1], edges[1:], strict=True) if b > a]
+
+
+@contextmanager
+def sharing(executor: Executor | None) -> Iterator[Callable[[Any], tuple[str, Any]]]:
+    """`share(value) -> (key, payload)`: a reference to `value` for the pieces of work run on `executor` inside
+    the block (module docstring); `shared_value(key, payload)` returns the value on the worker.
+
+    In this process and on a `ThreadPoolExecutor` the payload is the value itself (`key` LOCAL); elsewhere it
+    is the value pickled once (`key` its SHA-256), broadcast to a Dask cluster's workers (the payload is then a
+    Dask future, which Dask replaces by the bytes when a task runs; released when the block ends), or, on any
+    other executor, the bytes themselves.  `share.pickled(key, blob)` shares bytes pickled by the caller.
+    """
+    direct = executor is None or isinstance(executor, ThreadPoolExecutor)
+    client = getattr(executor, "_client", None)
+    futures = []
+
+    def pickled(key: str, blob: bytes) -> tuple[str, Any]:
+        if client is not None and hasattr(client, "scatter"):
+            fut = client.scatter(blob, broadcast=True, hash=False)
+            futures.append(fut)
+            return key, fut
+        return key, blob
+
+    def share(value) -> tuple[str, Any]:
+        if direct:
+            return LOCAL, value
+        blob = pickle.dumps(value, protocol=pickle.HIGHEST_PROTOCOL)
+        return pickled(hashlib.sha256(blob).hexdigest(), blob)
+
+    share.pickled = pickled
+    share.direct = direct
+    try:
+        yield share
+    finally:
+        for fut in futures:
+            fut.release()
+
+
+#: worker-side cache of `shared_value`: key -> value, least recently used dropped first
+_SHARED: OrderedDict[str, Any] = OrderedDict()
+_SHARED_LOCK = threading.Lock()  # threads of one worker process (a Dask worker with several threads) share it
+
+
+def shared_value(key: str, payload: Any) -> Any:
+    """The value of a `sharing` reference, on the worker: unpickled on its first use in this process only."""
+    if key == LOCAL:
+        return payload
+    with _SHARED_LOCK:
+        if key in _SHARED:
+            _SHARED.move_to_end(key)
+            return _SHARED[key]
+    value = pickle.loads(payload)
+    with _SHARED_LOCK:
+        _SHARED[key] = value
+        while len(_SHARED) > SHARED_CACHE:
+            _SHARED.popitem(last=False)
+    return value
 
 
 def _bar(total: int, progress: bool, desc: str, unit: str):

@@ -17,6 +17,7 @@ import sys
 
 import numpy as np
 
+from certroa.certificates.cell_pool import integrate_on
 from certroa.certificates.flow import cells as cl
 from certroa.certificates.flow.integrate import REASONS, integrate
 from certroa.certificates.flow.probe import Probe
@@ -51,13 +52,8 @@ def _run_round(step, targets, cells, settings, executor, bar):
         for a, b in chunks:
             outs.append(integrate(step, targets, cells.lo[a:b], cells.hi[a:b], settings))
             bar.update(b - a)
-    else:
-        futures = [executor.submit(integrate, step, targets, cells.lo[a:b], cells.hi[a:b], settings)
-                   for a, b in chunks]
-        outs = []
-        for f, (a, b) in zip(futures, chunks, strict=True):
-            outs.append(f.result())
-            bar.update(b - a)
+    else:  # pieces of the round on the executor; the step travels once per worker (certificates/cell_pool.py)
+        outs = integrate_on(executor, step, targets, cells.lo, cells.hi, settings, bar=bar)
     keys = ("reason", "t", "steps", "target", "width", "stretch")
     return {k: np.concatenate([getattr(o, k) for o in outs]) if outs else np.zeros(0) for k in keys}
 

@@ -42,13 +42,15 @@ def run_flow(system, config, context) -> MethodOutput:
     st = config.settings.flow
     names, K = flow_core(system, context["regions"])
     jobs = int(config.run.n_jobs)
-    # threads: the compiled kernel and numpy release the GIL; results do not depend on the executor (tested)
-    executor = ThreadPoolExecutor(jobs) if jobs > 1 else None
+    # the run's executor (--executor dask) if any, else threads: the compiled kernel and numpy release the GIL;
+    # results do not depend on the executor (tested)
+    own = context.get("executor") is None and jobs > 1
+    executor = ThreadPoolExecutor(jobs) if own else context.get("executor")
     try:
         region = certify_flow(system, K, st, slices="all", box=st.window_box, executor=executor,
                               progress=config.run.progress, name="flow")
     finally:
-        if executor is not None:
+        if own:
             executor.shutdown()
     ev = region.evidence
     stats = ev["stats"]
