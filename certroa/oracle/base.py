@@ -15,6 +15,7 @@ from abc import ABC, abstractmethod
 import numpy as np
 
 from certroa.errors import ConfigError, VerificationError
+from certroa.executors import shared_value, sharing
 from certroa.oracle.executors import map_ordered, process_pool, resolve_n_jobs
 from certroa.oracle.result import OracleResult
 from certroa.regions.trust import require_verified
@@ -24,6 +25,11 @@ def _run_chunk(oracle: "Oracle", X: np.ndarray, safe_region, n_traj: int, n_traj
     if n_traj_unstable:
         return oracle._label_chunk(X, safe_region, n_traj, n_traj_unstable)
     return oracle._label_chunk(X, safe_region, n_traj)  # a subclass written before n_traj_unstable existed
+
+
+def _run_shared_chunk(key: str, payload, X: np.ndarray, n_traj: int, n_traj_unstable: int = 0) -> OracleResult:
+    oracle, safe_region = shared_value(key, payload)
+    return _run_chunk(oracle, X, safe_region, n_traj, n_traj_unstable)
 
 
 class Oracle(ABC):
@@ -103,10 +109,14 @@ class Oracle(ABC):
         if self.n_jobs > 1:
             # Enough chunks to keep every worker busy; chunking never changes a result.
             rows = max(1, min(rows, -(-X.shape[0] // self.n_jobs)))
-        chunks = [(self, X[i:i + rows], safe_region, int(n_traj), int(n_traj_unstable))
-                  for i in range(0, X.shape[0], rows)]
-        parts = map_ordered(_run_chunk, chunks, self._executor(len(chunks)), progress=progress,
-                            weights=[len(c[1]) for c in chunks])
+        cuts = [(i, min(i + rows, X.shape[0])) for i in range(0, X.shape[0], rows)]
+        executor = self._executor(len(cuts))
+        # the oracle and the safe region travel once per worker process, not once per chunk (executors.sharing)
+        with sharing(executor) as share:
+            ref = share((self, safe_region))
+            chunks = [(*ref, X[a:b], int(n_traj), int(n_traj_unstable)) for a, b in cuts]
+            parts = map_ordered(_run_shared_chunk, chunks, executor, progress=progress,
+                                weights=[b - a for a, b in cuts])
         return OracleResult.concatenate(parts, self.n, self.settings_dict())
 
     # -- executors ------------------------------------------------------------------------------
