@@ -28,6 +28,7 @@ from __future__ import annotations
 import argparse
 import json
 import os
+import pickle
 import platform
 import resource
 import subprocess
@@ -41,11 +42,11 @@ import certroa
 from certroa.active.initial_data import ellipsoid_samples
 from certroa.certificates import lqr_matrix, sep_neighbourhood
 from certroa.certificates.budget import first_grid_cells, unaffordable
-from certroa.certificates.cell_pool import _classify_piece, cell_job
+from certroa.certificates.cell_pool import cell_job
 from certroa.certificates.quadratic import QuadraticCandidate
 from certroa.certificates.quadratic.certify import level_inside
 from certroa.certificates.verifier import classify_cells
-from certroa.executors import map_ordered, open_executor
+from certroa.executors import open_executor, sharing
 from certroa.oracle import SimulationOracle
 from certroa.settings import VerifierSettings
 from certroa.systems import ring_network
@@ -94,11 +95,89 @@ def _noop(*args):
     return 0
 
 
-def _receive(obj):
-    return 0
+def _flow_boxes(s, m: int, seed: int, depth: int = 2):
+    """`(step, targets, settings, lo, hi)`: m slice cells of the case's first evaluation slice at `depth`
+    halvings of the flow's first grid (the size the flow certifier integrates in its later rounds), K the SEP
+    ellipsoid; the step's tapes are built here (once)."""
+    from certroa.certificates.flow import FlowSettings, make_step
+    from certroa.certificates.flow import cells as cl
+    from certroa.certificates.flow.targets import TargetSet, targets_of
+
+    st = FlowSettings.from_system(s).resolve(s)
+    step = make_step(s, st)
+    targets = TargetSet(targets_of(sep_neighbourhood(s), s))
+    c = cl.slice_cells(s.n, tuple(s.evaluation.slices[0]), st.window, st.grid * 2 ** depth, st.off_plane)
+    pick = np.sort(np.random.default_rng(seed).choice(c.m, size=min(m, c.m), replace=False))
+    return step, targets, st, c.lo[pick], c.hi[pick]
 
 
-def workers(case: str, n_oracle: int, cells: int, piece: int, width: float, seed: int, sizes=(1, 2)) -> dict:
+def _measured(fn, *args):
+    """Run in the worker: `fn(*args)` and its own wall and CPU seconds (what the task costs without Dask)."""
+    w, c = time.perf_counter(), time.process_time()
+    out = fn(*args)
+    return out, time.perf_counter() - w, time.process_time() - c
+
+
+def _one_task(ex_, fn, *args):
+    """`(client wall, worker wall, worker cpu)` of one task submitted alone and waited for (`pure=False`: Dask
+    would otherwise hand back the result of an earlier identical task)."""
+    t = time.perf_counter()
+    _, w, c = ex_.submit(_measured, fn, *args, pure=False).result()
+    return time.perf_counter() - t, w, c
+
+
+def overhead(case: str, oracle_sizes, flow_sizes, seed: int, repeats: int = 3) -> dict:
+    """Per-task overhead of a Dask worker process for the oracle's chunks and the flow certifier's pieces.
+
+    Overhead of a task = wall seen by the client (submit to result) minus the wall the task's own work took
+    inside the worker, each task submitted alone (no queueing); the first task of a worker also unpickles the
+    shared input (`cold`), later ones find it cached (`warm`, the median of `repeats`).  The batch size at which
+    the overhead is 10 % of the work is `overhead / (0.1 * work per item)`.
+    """
+    from certroa.certificates.cell_pool import _integrate_piece, _pickled
+    from certroa.oracle.base import _run_shared_chunk
+
+    s = _case(case)
+    X = np.random.default_rng(seed).uniform(-s.evaluation.window, s.evaluation.window, (max(oracle_sizes), s.n))
+    oracle = SimulationOracle(s)
+    step, targets, st, lo, hi = _flow_boxes(s, max(flow_sizes), seed)
+    out = {"case": case, "n": s.n, "oracle": [], "flow": []}
+    with open_executor("dask", workers=1) as h, sharing(h.executor) as share:
+        ex_ = h.executor
+        out["noop_task_ms"] = 1e3 * float(np.median([_one_task(ex_, _noop)[0] for _ in range(10)]))
+        oref = share((oracle, None))
+        blob = _pickled(step)
+        sref, tref = share.pickled(*blob), share(targets)
+        out["oracle_shared_bytes"] = len(pickle.dumps((oracle, None)))
+        out["step_shared_bytes"] = len(blob[1])
+        for kind, sizes, call in (
+                ("oracle", oracle_sizes, lambda b: (_run_shared_chunk, *oref, X[:b], 0, 0)),
+                ("flow", flow_sizes, lambda b: (_integrate_piece, *sref, *tref, lo[:b], hi[:b], st))):
+            for k, b in enumerate(sizes):
+                runs = [_one_task(ex_, *call(b)) for _ in range(repeats + (k == 0))]
+                cold = runs[0] if k == 0 else None
+                warm = runs[1:] if k == 0 else runs
+                ovh = float(np.median([t - w for t, w, _ in warm]))
+                work = float(np.median([w for _, w, _ in warm]))
+                cpu = float(np.median([c for _, _, c in warm]))
+                row = {"items": b, "overhead_ms": 1e3 * ovh, "work_s": work, "work_cpu_s": cpu,
+                       "overhead_pct": 100 * ovh / work, "items_for_10pct": ovh / (0.1 * work / b)}
+                if cold is not None:
+                    row["cold_overhead_s"] = cold[0] - cold[1]
+                out[kind].append(row)
+                print(json.dumps({kind: row}), flush=True)
+    return out
+
+
+def workers(case: str, n_oracle: int, cells: int, piece: int, width: float, seed: int, sizes=(1, 2),
+            n_flow: int = 64) -> dict:
+    """Oracle, flow and verifier batches serially and on LocalClusters of `sizes` process workers, through the
+    production paths (`SimulationOracle(executor=)`, `cell_pool.integrate_on`, `cell_pool.classify_on`), after a
+    warm-up on each cluster (every worker unpickles its shared inputs and loads its tapes once).  Speedup =
+    serial wall / cluster wall; answers compared with the serial ones."""
+    from certroa.certificates.cell_pool import classify_on, integrate_on
+    from certroa.certificates.flow.integrate import integrate
+
     s = _case(case)
     X = np.random.default_rng(seed).uniform(-s.evaluation.window, s.evaluation.window, (n_oracle, s.n))
     vs = VerifierSettings()
@@ -108,32 +187,35 @@ def workers(case: str, n_oracle: int, cells: int, piece: int, width: float, seed
     ref, o_w, o_c = _timed(oracle.label, X)
     classify_cells(s, cand, c, ex, lo[:2], hi[:2], vs)
     (code_ref, _), v_w, v_c = _timed(classify_cells, s, cand, c, ex, lo, hi, vs)
-    job, job_s, _ = _timed(cell_job, s, cand, ex, vs, None)
+    step, targets, st, flo, fhi = _flow_boxes(s, n_flow, seed)
+    fref, f_w, f_c = _timed(integrate, step, targets, flo, fhi, st)
+    job = cell_job(s, cand, ex, vs, None)
     out = {"case": case, "n": s.n, "oracle_states": n_oracle, "cells": cells, "piece_cells": piece,
-           "serial": {"oracle_wall_s": o_w, "oracle_cpu_s": o_c, "verifier_wall_s": v_w, "verifier_cpu_s": v_c},
-           "job_bytes": len(job[1]), "job_pickle_s": job_s, "clusters": {}}
+           "flow_boxes": n_flow,
+           "serial": {"oracle_wall_s": o_w, "oracle_cpu_s": o_c, "verifier_wall_s": v_w, "verifier_cpu_s": v_c,
+                      "flow_wall_s": f_w, "flow_cpu_s": f_c},
+           "job_bytes": len(job[1]), "clusters": {}}
     for k in sizes:
         t0 = time.perf_counter()
         with open_executor("dask", workers=k) as h:
             start = time.perf_counter() - t0
             ex_ = h.executor
-            # per-task overhead: a no-op, then a task that only receives the oracle / the verifier job
-            map_ordered(_noop, [()] * k, ex_)
-            _, noop_w, _ = _timed(map_ordered, _noop, [()] * 40, ex_)
-            _, recv_w, _ = _timed(map_ordered, _receive, [(oracle,)] * 20, ex_)
-            # warm-up: every worker builds its tapes once (a first chunk / first piece)
-            map_ordered(_classify_piece, [(job[0], job[1], c, lo[:2], hi[:2])] * (4 * k), ex_)
-            SimulationOracle(s, executor=ex_, n_jobs=4 * k).label(X[: 4 * k])
+            # warm-up: every worker unpickles the shared inputs and builds / loads its tapes once
+            SimulationOracle(s, executor=ex_, n_jobs=k).label(X[: 2 * k])
+            classify_on(ex_, job, c, lo[: 2 * k], hi[: 2 * k], piece=2)
+            integrate_on(ex_, step, targets, flo[: 2 * k], fhi[: 2 * k], st, min_piece=1)
             res, w, _ = _timed(SimulationOracle(s, executor=ex_, n_jobs=k).label, X)
-            items = [(job[0], job[1], c, lo[i:i + piece], hi[i:i + piece]) for i in range(0, cells, piece)]
-            parts, vw, _ = _timed(map_ordered, _classify_piece, items, ex_)
-            codes = np.concatenate([p[0] for p in parts])
+            (codes, _), vw, _ = _timed(classify_on, ex_, job, c, lo, hi, piece)
+            parts, fw, _ = _timed(integrate_on, ex_, step, targets, flo, fhi, st)
+            freason = np.concatenate([p.reason for p in parts])
+            fhull = np.concatenate([p.hull_hi for p in parts])
             out["clusters"][k] = {
-                "start_s": start, "noop_task_ms": 1e3 * noop_w / 40, "oracle_object_task_ms": 1e3 * recv_w / 20,
-                "oracle_wall_s": w, "oracle_speedup": o_w / w, "labels_equal": bool(np.array_equal(res.labels,
-                                                                                                   ref.labels)),
-                "verifier_wall_s": vw, "verifier_speedup": v_w / vw, "verifier_tasks": len(items),
-                "codes_equal": bool(np.array_equal(codes, code_ref))}
+                "start_s": start, "oracle_wall_s": w, "oracle_speedup": o_w / w,
+                "labels_equal": bool(np.array_equal(res.labels, ref.labels)),
+                "verifier_wall_s": vw, "verifier_speedup": v_w / vw,
+                "codes_equal": bool(np.array_equal(codes, code_ref)),
+                "flow_wall_s": fw, "flow_speedup": f_w / fw, "flow_tasks": len(parts),
+                "flow_equal": bool(np.array_equal(freason, fref.reason) and np.array_equal(fhull, fref.hull_hi))}
         print(json.dumps({k: out["clusters"][k]}), flush=True)
     return out
 
@@ -196,6 +278,9 @@ def main() -> int:
     ap.add_argument("--expansion-budget", type=int, default=30)
     ap.add_argument("--memory-stages", default="oracle,verifier,sdp,expansion")
     ap.add_argument("--workers", default="1,2", help="workers: cluster sizes")
+    ap.add_argument("--flow", type=int, default=64, help="workers: flow boxes per measurement")
+    ap.add_argument("--oracle-sizes", default="50,200,800", help="overhead: states per oracle task")
+    ap.add_argument("--flow-sizes", default="1,4,16", help="overhead: boxes per flow task")
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--out", default=None)
     a = ap.parse_args()
@@ -209,7 +294,10 @@ def main() -> int:
         doc["growth"] = growth(a.cases.split(","), a.cells, a.cell_width, a.oracle, a.seed)
     if "workers" in parts:
         doc["workers"] = workers(a.case, a.oracle, a.cells, a.piece, a.cell_width, a.seed,
-                                 [int(k) for k in a.workers.split(",")])
+                                 [int(k) for k in a.workers.split(",")], a.flow)
+    if "overhead" in parts:
+        doc["overhead"] = overhead(a.case, [int(k) for k in a.oracle_sizes.split(",")],
+                                   [int(k) for k in a.flow_sizes.split(",")], a.seed)
     if "memory" in parts:
         args = {"oracle": a.oracle, "verifier": a.cells, "sdp": 2, "expansion": a.expansion_budget}
         doc["memory"] = memory(a.case, {k: args[k] for k in a.memory_stages.split(",")})
