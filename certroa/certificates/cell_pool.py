@@ -27,9 +27,11 @@ from certroa.threads import single_threaded
 #: cells per piece of work sent to a worker (per-task overhead against load balance; benchmarks/scale_out.py)
 PIECE_CELLS = 5_000
 
-#: fewest flow boxes in a piece when a round is spread over the workers: below it the task overhead and the
-#: integrator's per-call cost (it is vectorised over the boxes of a call) outweigh the parallelism
-MIN_FLOW_PIECE = 32
+#: fewest flow boxes in a piece when a round is spread over the workers.  Not the Dask overhead (36-44 ms a task
+#: with the step shared, under 1 % of one box's integration at n = 18) but the integrator's own cost per call: it is
+#: vectorised over the boxes of a call, about `4.5 s + 0.23 s * boxes` CPU at ieee39 (benchmarks/results/
+#: scale_out.md), so a piece of 64 boxes spends ~75 % of its time on the boxes themselves
+MIN_FLOW_PIECE = 64
 
 
 def cell_job(system, candidate, exclude, settings, cell_test) -> tuple[str, bytes]:

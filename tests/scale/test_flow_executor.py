@@ -46,7 +46,7 @@ def test_pieces_cover_in_order_and_respect_both_bounds():
         assert all(a1 == b0 for (_, a1), (b0, _) in zip(cuts[:-1], cuts[1:], strict=True))
         sizes = [b - a for a, b in cuts]
         assert max(sizes) <= largest and max(sizes) - min(sizes) <= 1
-    assert len(pieces(100, 4, 2048, 32)) == 3          # one per worker only while a piece keeps 32 boxes
+    assert len(pieces(100, 4, 2048, 32)) == 3          # one per worker only while a piece keeps 32 items
     assert len(pieces(10, 4, 2048, 32)) == 1
     assert len(pieces(1000, 2, 300, 32)) == 4          # the largest size rules over the worker count
     assert pieces(0, 2, 10) == []
