@@ -51,8 +51,9 @@ def register(sub) -> None:
     p.add_argument("--n-jobs", type=int, default=None, help="oracle worker processes (default: the case's "
                    "[pipeline] n_jobs; -1 all cores)")
     p.add_argument("--executor", default=None, metavar="serial|dask[=ADDRESS]",
-                   help="where the oracle's simulations, the verifier's cells and the flow's boxes run: serial (default), dask (a "
-                   "local Dask cluster, --workers of them) or dask=ADDRESS (a running scheduler, e.g. "
+                   help="where the oracle's simulations, the verifier's cells and the flow's boxes run: serial "
+                   "(default), dask (a local Dask cluster, --workers of them) or dask=ADDRESS (a running scheduler, "
+                   "e.g. "
                    "dask=tcp://10.0.0.5:8786); results are those of the serial run (pip install 'certroa[dask]')")
     p.add_argument("--workers", type=int, default=None, help="workers of the local Dask cluster of --executor "
                    "dask (default: one per core)")
