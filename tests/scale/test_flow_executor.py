@@ -77,3 +77,33 @@ def test_worker_cache_unpickles_once_and_stays_bounded(monkeypatch):
     for ref in refs[1:]:
         shared_value(*ref)
     assert len(executors._SHARED) == executors.SHARED_CACHE and refs[0][0] not in executors._SHARED
+
+
+class _PicklingExecutor(ThreadPoolExecutor):
+    """Runs in this process but sends every task through pickle, as a process pool would; counts the tasks."""
+
+    def __init__(self):
+        super().__init__(1)
+        self.tasks = 0
+
+    def submit(self, fn, *args, **kwargs):
+        self.tasks += 1
+        fn, args = pickle.loads(pickle.dumps((fn, args)))
+        return super().submit(fn, *args, **kwargs)
+
+
+def test_oracle_chunks_carry_one_shared_copy_of_the_oracle(monkeypatch):
+    from certroa.oracle import SimulationOracle
+
+    monkeypatch.setattr(executors, "_SHARED", type(executors._SHARED)())
+    s = certroa.load_case("case1")
+    X = np.random.default_rng(3).uniform(-1.0, 1.0, (40, s.n))
+    ex = _PicklingExecutor()
+    monkeypatch.setattr(executors, "ThreadPoolExecutor", type("NotThis", (), {}))  # take the pickled path
+    try:
+        got = SimulationOracle(s, executor=ex, n_jobs=4).label(X)
+    finally:
+        ex.shutdown()
+    ref = SimulationOracle(s).label(X)
+    assert ex.tasks == 4 and np.array_equal(got.labels, ref.labels) and np.array_equal(got.reasons, ref.reasons)
+    assert len(executors._SHARED) == 1                 # four chunks, one unpickled oracle
