@@ -26,7 +26,7 @@ SMOKE_STAGES = {
     "expansion": {"iterations": 5, "n_init_probes": 300, "n_candidates": 4000, "fit_iters": 20, "batch": 5,
                   "history_every": 3, "history_samples": 300, "n_traj": 40, "inducing": 300, "budget": 30},
     "certificate": {"max_cells": 100_000, "rel_tol": 0.25, "sdp_rounds": 2, "bracket_samples": 5_000},
-    "flow": {"max_depth": 3, "max_boxes": 3_000},
+    "flow": {"max_depth": 3, "max_boxes": 1_500},
     "sos": {"degree": 2, "iterations": 2, "bisection_steps": 4, "verify_max_cells": 50_000, "verify_rel_tol": 0.25,
             "box_levels": (1.0,)},
 }

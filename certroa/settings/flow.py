@@ -3,7 +3,7 @@
 Budgets are counts (boxes, steps, rounds) and simulated seconds, never wall-clock seconds, so a certificate does
 not depend on the machine.  Fields left None are resolved per system by `FlowSettings.resolve` (scale-free, no
 case is special): the horizon from the oracle's rule, the width and domain limits from the evaluation window,
-and the subdivision budget (`max_depth`, `max_boxes`) from the state dimension n (`DEFAULTS_BY_DIMENSION`).
+and the subdivision budget (`grid`, `max_depth`, `max_boxes`) from the state dimension n (`DEFAULTS_BY_DIMENSION`).
 """
 
 from __future__ import annotations
@@ -13,13 +13,17 @@ from typing import ClassVar, Literal
 
 from certroa.settings.base import Settings, ranged
 
-# per state dimension n (the largest key <= n applies): the slice quadtree depth and the total box budget, sized
-# for about 2 / 5 / 10 CPU minutes at n = 2 / 4 / 6 (benchmarks/results/flow.md); the cost of a box-step grows
-# with n (about 15 / 30 / 55 us at n = 2 / 4 / 6 here) and so does the flow time
+# per state dimension n (the largest key <= n applies): the slice grid, the quadtree depth and the total box
+# budget.  Sized so that a default `certroa run` with flow fits 3 / 10 / 20 minutes at n = 2 / 4 / 6 on a 2-core
+# machine (CPU seconds measured under load, benchmarks/results/flow.md): flow gets about 1.5 / 3 / 6 CPU minutes
+# beside the other methods.  The cost of a box-step grows with n (about 15 / 30 / 55 us at n = 2 / 4 / 6) and so
+# do the flow times; at n >= 10 the verifiers are skipped (certificates/budget.py), K is the SEP ellipsoid and
+# flows are long: a coarse grid (16 roots a slice) and a small budget keep a 10-unit network's run affordable
 DEFAULTS_BY_DIMENSION = {
-    1: {"max_depth": 7, "max_boxes": 60_000},
-    3: {"max_depth": 6, "max_boxes": 80_000},
-    5: {"max_depth": 5, "max_boxes": 150_000},
+    1: {"grid": 8, "max_depth": 7, "max_boxes": 60_000},
+    3: {"grid": 8, "max_depth": 6, "max_boxes": 50_000},
+    5: {"grid": 8, "max_depth": 4, "max_boxes": 20_000},
+    10: {"grid": 4, "max_depth": 2, "max_boxes": 3_000},
 }
 WIDTH_PER_WINDOW = 0.625    # width_limit = 0.5 for a window of 0.8
 DOMAIN_PER_WINDOW = 6.25    # domain = 5.0 there (the oracle's default divergence radius)
@@ -49,8 +53,8 @@ class FlowSettings(Settings):
             `DOMAIN_PER_WINDOW * window`).
     Subdivision (`certificates/flow/certify.py`):
         window: half-width of the slice windows and of the window box (None: the case's evaluation window).
-        grid: initial cells per axis of each slice plane (and of the window box); max_depth: halvings of each
-            axis below that (None: by dimension, `DEFAULTS_BY_DIMENSION`); split_rule: how a failed cell is
+        grid: initial cells per axis of each slice plane (None: by dimension, `DEFAULTS_BY_DIMENSION`);
+            max_depth: halvings of each axis below that (None: by dimension); split_rule: how a failed cell is
             split: "all" (every splittable axis at once, a quadtree on a plane, a 2^n-tree on the window box)
             or "stretch" (bisect the splittable axis whose image under the flow's linear part was longest: a
             k-d tree, two children; it pays on window boxes in high n, where "all" makes 2^n children);
@@ -85,7 +89,7 @@ class FlowSettings(Settings):
     width_limit: float | None = ranged(None, gt=0)
     domain: float | None = ranged(None, gt=0)
     window: float | None = ranged(None, gt=0)
-    grid: int = ranged(8, ge=1)
+    grid: int | None = ranged(None, ge=1)
     max_depth: int | None = ranged(None, ge=0)
     split_rule: Literal["all", "stretch"] = "all"
     off_plane: float = ranged(1e-3, gt=0)
@@ -114,7 +118,8 @@ class FlowSettings(Settings):
 
     @property
     def resolved(self) -> bool:
-        return None not in (self.t_max, self.width_limit, self.domain, self.window, self.max_depth, self.max_boxes)
+        return None not in (self.t_max, self.width_limit, self.domain, self.window, self.grid, self.max_depth,
+                            self.max_boxes)
 
     def resolve(self, system) -> "FlowSettings":
         """A copy with every None that depends on the system filled in (class docstring)."""
@@ -128,6 +133,7 @@ class FlowSettings(Settings):
         return replace(self, window=w, t_max=t_max,
                        width_limit=self.width_limit if self.width_limit is not None else WIDTH_PER_WINDOW * w,
                        domain=self.domain if self.domain is not None else DOMAIN_PER_WINDOW * w,
+                       grid=self.grid if self.grid is not None else by_n["grid"],
                        max_depth=self.max_depth if self.max_depth is not None else by_n["max_depth"],
                        max_boxes=self.max_boxes if self.max_boxes is not None else by_n["max_boxes"])
 

@@ -12,9 +12,9 @@ from typing import ClassVar
 from certroa.settings.base import Settings, ranged
 
 METHODS = ("lqr", "quadratic", "sos", "neural", "flow", "proposed")
-#: the methods of a run when none are named (`sos` and `flow` are opt-in: benchmarks/results/sos.md and flow.md
-#: have their run times)
-DEFAULT_METHODS = ("lqr", "quadratic", "neural", "proposed")
+#: the methods of a run when none are named (`sos` is opt-in: benchmarks/results/sos.md has its run times; `flow`
+#: runs before `proposed`, which grows from its region; its budgets are by dimension, `settings/flow.py`)
+DEFAULT_METHODS = ("lqr", "quadratic", "neural", "flow", "proposed")
 
 
 @dataclass(frozen=True)
@@ -25,7 +25,7 @@ class PipelineSettings(Settings):
         seed: seeds every stage (neural initial weights and samples, expansion, Monte-Carlo samples); it replaces
             the `seed` of every stage's settings in a run.
         methods: methods to run, a subset of `METHODS` (order of the tables); in a case file a list or `"lqr,neural"`
-            (default `DEFAULT_METHODS`; `flow` is opt-in).
+            (default `DEFAULT_METHODS`; `sos` is opt-in).
         truth: also label the slice grids and box samples with the oracle and compare every method.
         smoke: shrink every budget (`certroa.pipeline.config.SMOKE`) so the run takes about a minute.
         samples: Monte-Carlo samples per slice window (None: the case's `[evaluation] samples`, the paper's counts).

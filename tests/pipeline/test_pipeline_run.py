@@ -37,6 +37,9 @@ def fake_impls(seed_dependent=True):
     def sos(system, config, context):
         return MethodOutput(QuadraticSublevel(np.diag([1.0, 1.5]), 0.2, name="sos"), summary={"level": 0.2})
 
+    def flow(system, config, context):  # a stand-in (not a proven region: the readout statement is skipped)
+        return MethodOutput(Ball(0.3, 2, name="flow"), summary={"boxes": 0})
+
     def proposed(system, config, context):
         rng = np.random.default_rng(config.run.seed)
         c = rng.uniform(-0.1, 0.1, 2) if seed_dependent else np.zeros(2)
@@ -44,7 +47,7 @@ def fake_impls(seed_dependent=True):
         hist = [{"queries": q, "mean_pct": 10.0 + q / 10} for q in (0, 10, 20)]
         return MethodOutput(region, queries=20, history=hist, settings=config.settings.expansion.to_dict())
 
-    return {"lqr": lqr, "quadratic": quadratic, "sos": sos, "neural": neural, "proposed": proposed}
+    return {"lqr": lqr, "quadratic": quadratic, "sos": sos, "neural": neural, "flow": flow, "proposed": proposed}
 
 
 def cfg(**kw):
@@ -64,7 +67,7 @@ def run_dir(tmp_path_factory):
 def test_results_follow_the_schema(run_dir):
     doc = results.read(run_dir)
     assert doc["case"] == "case1" and doc["n"] == 2
-    assert list(doc["methods"]) == ["lqr", "quadratic", "neural", "proposed"]  # DEFAULT_METHODS (sos, flow opt-in)
+    assert list(doc["methods"]) == ["lqr", "quadratic", "neural", "flow", "proposed"]  # DEFAULT_METHODS (sos opt-in)
     assert doc["methods"]["quadratic"]["status"] == "failed"
     assert "not built" in doc["methods"]["quadratic"]["error"]
     assert doc["methods"]["proposed"]["queries"] == 20

@@ -144,7 +144,14 @@ def test_flow_settings_collect_mistakes_and_resolve_by_dimension():
 
     two, six = certroa.load_case("case1"), certroa.load_case("case3")
     a, b = FlowSettings().resolve(two), FlowSettings().resolve(six)
-    assert a.resolved and (a.max_depth, a.max_boxes) == tuple(DEFAULTS_BY_DIMENSION[1].values())
-    assert (b.max_depth, b.max_boxes) == tuple(DEFAULTS_BY_DIMENSION[5].values())
+    keys = ("grid", "max_depth", "max_boxes")
+    assert a.resolved and {k: getattr(a, k) for k in keys} == DEFAULTS_BY_DIMENSION[1]
+    assert {k: getattr(b, k) for k in keys} == DEFAULTS_BY_DIMENSION[5]
+    assert FlowSettings(grid=3).resolve(six).grid == 3
+    from certroa.systems import generic
+
+    big = FlowSettings().resolve(generic(lambda x: -x, 18, name="n18"))  # a 10-unit network's dimension
+    assert {k: getattr(big, k) for k in keys} == DEFAULTS_BY_DIMENSION[10]
+    assert big.max_boxes < b.max_boxes < a.max_boxes  # the box budget shrinks as a box-step costs more
     assert a.width_limit == 0.625 * two.evaluation.window  # scale-free: from the window, not from the case
     assert FlowSettings(max_boxes=7).resolve(six).max_boxes == 7
