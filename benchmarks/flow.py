@@ -2,6 +2,7 @@
 
     certroa run case2 --methods lqr,quadratic,neural --out /tmp/run2 --no-figures     # the verified regions K
     nice python benchmarks/flow.py case2 --K run:/tmp/run2 --md
+    nice python benchmarks/flow.py vdp --K sep          # generic 2-D: reversed Van der Pol; also lossy2, pendulum
     nice python benchmarks/flow.py pendulum --K sep --md
     nice python benchmarks/flow.py case2 --K run:/tmp/run2 --points 500 --soundness 10000 --md
 
@@ -13,6 +14,7 @@ Settings: the case's `[flow]` settings (`FlowSettings.from_system`; None fields 
 * slice metric: for every slice, the truth map (oracle, `--grid` x `--grid`, cached in `--truth-dir`), the
   verified region's coverage of the true ROA, K's own coverage and the number of grid states claimed that the
   oracle labels unstable (false inclusion); the per-round history gives coverage against boxes integrated;
+* `--set window_box=true` adds the window 2^n-tree (`box_grid`, `box_depth`), as the pipeline's flow method does;
 * box metric of the region: the share of `--box-samples` uniform oracle-labelled samples of `[-w, w]^n` (seed
   123) that the region contains (slice boxes are thin: this is essentially K's share);
 * point-box metric (`--points N`): a separate run that certifies a box around each of N other uniform samples
@@ -50,11 +52,29 @@ from certroa.pipeline.methods.flow import flow_core
 from certroa.regions import Union
 from certroa.systems import EvaluationSettings, generic
 
+#: lossy two-machine system in the relative angle: M x1'' + D x1' = P - C - B sin(x1 + ds - g) with the transfer
+#: conductance's angle g (a non-gradient field); SEP shifted to the origin, ds = g + arcsin((P - C) / B)
+LOSSY = {"M": 1.0, "D": 0.4, "P": 0.8, "C": 0.1, "B": 1.2, "g": 0.15}
+
+
+def lossy_two_machine():
+    p = LOSSY
+    ds = p["g"] + np.arcsin((p["P"] - p["C"]) / p["B"])
+    return generic(lambda x: ca.vertcat(x[1], (p["P"] - p["C"] - p["B"] * ca.sin(x[0] + ds - p["g"])
+                                               - p["D"] * x[1]) / p["M"]), 2, name="lossy2",
+                   evaluation=EvaluationSettings(window=3.0, samples=100_000))
+
 
 def load_system(name: str):
+    """A shipped case by name, or one of the generic 2-D systems (nothing in certroa knows them)."""
     if name == "pendulum":  # generic 2-D system: damped pendulum, saddles at (+-pi, 0)
         return generic(lambda x: ca.vertcat(x[1], -ca.sin(x[0]) - 0.5 * x[1]), 2, name="pendulum",
                        evaluation=EvaluationSettings(window=2.5, samples=100_000))
+    if name == "vdp":  # reversed-time Van der Pol (mu = 1): the ROA is the inside of an unstable limit cycle
+        return generic(lambda x: ca.vertcat(-x[1], x[0] + (x[0] ** 2 - 1.0) * x[1]), 2, name="vdp",
+                       evaluation=EvaluationSettings(window=3.0, samples=100_000))
+    if name == "lossy2":
+        return lossy_two_machine()
     return certroa.load_case(name)
 
 
@@ -122,7 +142,7 @@ def main() -> int:
     oracle = SimulationOracle(system)
     pairs = list(system.evaluation.slices) if args.slices == "all" else [] if args.slices == "none" else [
         tuple(int(v[1:]) - 1 for v in name.split(",")) for name in args.slices.split(";")]
-    region, wall, cpu = timed(lambda: certify_flow(system, K, settings, slices=pairs))
+    region, wall, cpu = timed(lambda: certify_flow(system, K, settings, slices=pairs, box=settings.window_box))
     rows, cache = [], Path(args.truth_dir)
     maps = [truth(system, oracle, pair, args.grid, cache, K) for pair in pairs]
     for tm in maps:
@@ -130,13 +150,14 @@ def main() -> int:
         rows.append({"slice": tm.slice.name, "truth_pct": c.truth_pct, "coverage_pct": c.coverage_pct,
                      "K_coverage_pct": ck.coverage_pct, "claimed_pct": c.claimed_pct, "n_false": c.n_false})
     st, ev = region.evidence["stats"], region.evidence
+    Xb = box_samples(system, args.box_samples, seed=123)
+    lab = oracle.label(Xb, safe_region=K).labels
     history = []
     for h in ev["history"]:
         part = FlowCertified(K, {k: v[:h["boxes"]] for k, v in region.boxes.items()})
         cov = [compare_slice(part, tm).coverage_pct for tm in maps]
-        history.append({**h, "coverage_pct": float(np.mean(cov)) if cov else None})
-    Xb = box_samples(system, args.box_samples, seed=123)
-    lab = oracle.label(Xb, safe_region=K).labels
+        history.append({**h, "coverage_pct": float(np.mean(cov)) if cov else None,
+                        "box_coverage_pct": compare_labels(part.contains(Xb), lab).coverage_pct})
     cb, cbk = compare_labels(region.contains(Xb), lab), compare_labels(K.contains(Xb), lab)
     doc = {"case": system.name, "K": args.K, "tag": args.tag, "settings": ev["settings"], "wall_s": wall,
            "cpu_s": cpu, "boxes_integrated": st["integrated"], "boxes_proven": region.n_boxes, "stats": st,

@@ -68,6 +68,8 @@ class FlowSettings(Settings):
         max_boxes: boxes integrated in all, over every round (None: by dimension); chunk: boxes per integrator
             call (results do not depend on it).
         chain: use boxes proven in earlier rounds as targets.
+        tiling: with chain, the window tree's proven cells also count as one set (an enclosure may straddle
+            several of them, `certificates/flow/tiling.py`).
         probe: skip cells whose centre's float trajectory (`probe.py`) does not reach K within t_max (steers
             work only; False integrates every cell).
     """
@@ -101,6 +103,7 @@ class FlowSettings(Settings):
     max_boxes: int | None = ranged(None, ge=1)
     chunk: int = ranged(2048, ge=1)
     chain: bool = True
+    tiling: bool = True
     probe: bool = True
 
     def __post_init__(self):

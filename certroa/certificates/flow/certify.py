@@ -4,7 +4,8 @@ Work proceeds in deterministic rounds.  Round 0 integrates the root cells (slice
 points, the window 2^n-tree); each later round integrates the children of the cells that failed, with the boxes
 proven in earlier rounds as extra targets (chaining, `FlowSettings.chain`).  Within a round the targets are fixed
 and every box is integrated independently (per-box step control), so the result does not depend on the chunking
-of a round or on the executor.  A float probe (`probe.py`) skips cells whose centre does not reach K and stops
+of a round or on the executor.  The window tree's proven cells also serve as one set (`tiling.py`), so an
+enclosure may straddle several of them.  A float probe (`probe.py`) skips cells whose centre does not reach K and stops
 splitting cells none of whose children's centres does; it only steers work.
 
 Budgets are counts: `max_boxes` integrated boxes in all, `max_depth` / `point_depth` / `box_depth` levels.  When
@@ -25,6 +26,7 @@ from certroa.certificates.flow.region import FlowCertified
 from certroa.certificates.flow.step import TaylorStep
 from certroa.certificates.flow.step2 import make_step
 from certroa.certificates.flow.targets import BoxTarget, TargetSet, require_verified, targets_of
+from certroa.certificates.flow.tiling import window_tiling
 from certroa.errors import ConfigError
 from certroa.settings.flow import FlowSettings
 
@@ -136,7 +138,8 @@ def certify_flow(system, K, settings: FlowSettings | None = None, *, slices="all
     reach = np.isfinite(tprobe)
     proven: dict[str, list] = {k: [] for k in ("lo", "hi", "t_entry", "width", "target", "family", "depth")}
     stats = {"integrated": 0, "proven": 0, "skipped_by_probe": 0, "rounds": 0,
-             "reasons": {r: 0 for r in REASONS[1:]}, "proven_at_t0_in_chain": 0, "box_steps": 0}
+             "reasons": {r: 0 for r in REASONS[1:]}, "proven_at_t0_in_chain": 0, "box_steps": 0,
+             "entered_tiling": 0}
     history = []   # per round: boxes integrated so far, proven boxes kept so far (boxes are stored in round order)
     from tqdm.auto import tqdm
 
@@ -151,7 +154,7 @@ def certify_flow(system, K, settings: FlowSettings | None = None, *, slices="all
                 todo = np.sort(todo[np.argsort(tprobe[todo], kind="stable")[:budget]])
             stats["skipped_by_probe"] += int(np.sum(~reach))
             tset = list(core)
-            chain_id = -1
+            chain_id = tiling_id = -1
             fat = [f != cl.SLICE for f in proven["family"]] if n > 2 else [np.ones(f.size, bool) for f in
                                                                          proven["family"]]
             if settings.chain and proven["lo"] and sum(int(np.sum(f)) for f in fat):
@@ -161,6 +164,11 @@ def certify_flow(system, K, settings: FlowSettings | None = None, *, slices="all
                 tset.append(BoxTarget(np.vstack([a[k] for a, k in zip(proven["lo"], sel, strict=True)]),
                                       np.vstack([a[k] for a, k in zip(proven["hi"], sel, strict=True)]),
                                       name="chain"))
+                tiling = window_tiling(np.vstack(proven["lo"]), np.vstack(proven["hi"]),
+                                       np.concatenate(proven["family"]), settings)
+                if tiling is not None and settings.tiling:  # the window tree's proven cells as one set
+                    tiling_id = len(tset)
+                    tset.append(tiling)
             batch = pending.take(todo)
             bar.total += batch.m
             bar.refresh()
@@ -171,8 +179,9 @@ def certify_flow(system, K, settings: FlowSettings | None = None, *, slices="all
             for k, r in enumerate(REASONS[1:], start=1):
                 stats["reasons"][r] += int(np.sum(res["reason"] == k))
             ok = res["reason"] == 1
-            redundant = ok & (res["t"] == 0) & (res["target"] == chain_id)  # inside an earlier box already
+            redundant = ok & (res["t"] == 0) & (res["target"] >= chain_id) & (chain_id >= 0)  # in earlier boxes
             stats["proven_at_t0_in_chain"] += int(redundant.sum())
+            stats["entered_tiling"] += int(np.sum(ok & ~redundant & (res["target"] == tiling_id) & (tiling_id >= 0)))
             keep = ok & ~redundant
             for key, arr in (("lo", batch.lo), ("hi", batch.hi), ("t_entry", res["t"]), ("width", res["width"]),
                              ("target", res["target"]), ("family", batch.family), ("depth", batch.depth)):

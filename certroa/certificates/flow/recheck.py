@@ -2,7 +2,8 @@
 
 Boxes are re-proven round by round in order of `depth` (the round each was proven in): a box of depth d is
 integrated with the recorded settings and step into the core's entry tests and the boxes of depth < d (already
-re-proven here), so chaining cannot become circular.  Every box must enter a target again: the integration is
+re-proven here; their window-tree cells also as one tiling, `tiling.py`, as `certify_flow` does), so chaining
+cannot become circular.  Every box must enter a target again: the integration is
 deterministic, so a box that no longer enters means another machine's round-off or a changed file (status
 inconclusive, naming the box).  The cost is at most the certify run's (only the proven boxes are integrated);
 above `MAX_BOXES` boxes only the record's structure and children are checked, and the outcome says so
@@ -24,6 +25,7 @@ def _flow(record, region, system, ctx):
     from certroa.certificates.flow.integrate import integrate
     from certroa.certificates.flow.step2 import make_step
     from certroa.certificates.flow.targets import BoxTarget, TargetSet, targets_of
+    from certroa.certificates.flow.tiling import window_tiling
     from certroa.settings.flow import FlowSettings
 
     st, why = run(record.children[0], region.core, system, ctx)
@@ -45,6 +47,10 @@ def _flow(record, region, system, ctx):
         sel = np.flatnonzero(b["depth"] == d)
         earlier = b["depth"] < d
         tset = list(core) + ([BoxTarget(b["lo"][earlier], b["hi"][earlier], name="chain")] if earlier.any() else [])
+        tiling = window_tiling(b["lo"][earlier], b["hi"][earlier], b["family"][earlier], settings) \
+            if earlier.any() else None
+        if tiling is not None and settings.tiling:  # as certify_flow: the window tree's proven cells as one set
+            tset.append(tiling)
         for a in range(0, sel.size, settings.chunk):
             idx = sel[a:a + settings.chunk]
             out = integrate(step, TargetSet(tset), b["lo"][idx], b["hi"][idx], settings)

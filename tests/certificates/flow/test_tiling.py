@@ -1,0 +1,121 @@
+"""The window tree's proven cells as one target (`tiling.py`): a hull straddling proven neighbours is accepted, one
+reaching an unproven cell or the window's edge is refused, every accepted hull lies in the union of the boxes (the
+boxes' own membership rule), and a flow region that chains through the tiling is sound (oracle) and re-proven by
+`certroa recheck`."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from certroa.certificates import sep_neighbourhood
+from certroa.certificates.flow import FlowSettings, certify_flow
+from certroa.certificates.flow import cells as cl
+from certroa.certificates.flow.box_index import BoxIndex
+from certroa.certificates.flow.tiling import TilingTarget, window_tiling
+from certroa.certificates.recheck import recheck
+from certroa.oracle import SimulationOracle
+from certroa.systems import load_case
+from certroa.systems.interval import Interval
+
+
+def tree(n, w, grid, levels, keep, seed):
+    """Cells of a window tree after `levels` rounds of splitting a random half of the cells; a random share
+    `keep` of all cells (of every level) is 'proven'."""
+    rng = np.random.default_rng(seed)
+    c = cl.window_cells(n, w, grid)
+    out = [c]
+    for _ in range(levels):
+        c = cl.children(c.take(np.flatnonzero(rng.random(c.m) < 0.5)))
+        out.append(c)
+    allc = cl.Cells.concat(out, n)
+    return allc.take(np.flatnonzero(rng.random(allc.m) < keep))
+
+
+def test_a_hull_across_proven_neighbours_is_inside_and_one_touching_a_gap_is_not():
+    w = 0.8
+    c = cl.children(cl.window_cells(2, w, 2))           # 4 x 4 cells of pitch 0.4
+    lo, hi = c.lo, c.hi
+    t = TilingTarget(lo[:2], hi[:2], w, 4)               # two cells of the first parent, side by side
+    assert t.registered == 2
+    u_lo, u_hi = lo[:2].min(0), hi[:2].max(0)
+    mid = 0.5 * (u_lo + u_hi)
+    across = Interval(mid[None] - 0.1, mid[None] + 0.1)
+    assert BoxIndex(lo[:2], hi[:2]).find(across.lo, across.hi)[0] == -1   # in no single box
+    assert t.inside(None, across)[0]
+    beyond = Interval(u_lo[None] + 0.01, u_hi[None] + 0.01)
+    assert not t.inside(None, beyond)[0]
+    edge = Interval(np.array([[-w, -w]]), np.array([[-w + 0.1, -w + 0.1]]))
+    full = TilingTarget(lo, hi, w, 4)
+    assert full.inside(None, Interval(edge.lo + 1e-3, edge.hi))[0]
+    assert not full.inside(None, Interval(edge.lo - 1e-9, edge.hi))[0]      # leaves the window
+    assert not full.inside(None, Interval(np.full((1, 2), np.nan), np.full((1, 2), np.nan)))[0]
+
+
+@pytest.mark.parametrize("n,seed", [(2, 0), (3, 1), (4, 2)])
+def test_every_accepted_hull_lies_in_the_union_of_the_boxes(n, seed):
+    w, grid, levels = 0.8, 2, 3
+    proven = tree(n, w, grid, levels, 0.6, seed)
+    t = TilingTarget(proven.lo, proven.hi, w, grid * 2 ** levels)
+    idx = BoxIndex(proven.lo, proven.hi)
+    rng = np.random.default_rng(seed + 10)
+    c = rng.uniform(-w, w, (4000, n))
+    r = rng.uniform(0, 0.3, (4000, n)) * rng.random((4000, 1))
+    H = Interval(c - r, c + r)
+    ok = t.inside(None, H)
+    assert 20 < ok.sum() < 4000                           # the test has hulls on both sides
+    k = np.flatnonzero(ok)
+    bits = np.array(np.meshgrid(*[(0, 1)] * n)).reshape(n, -1).T.astype(bool)       # the 2^n corners
+    corners = np.where(bits[None], H.hi[k][:, None], H.lo[k][:, None]).reshape(-1, n)
+    inner = rng.uniform(np.repeat(H.lo[k], 20, 0), np.repeat(H.hi[k], 20, 0))
+    assert idx.contains_points(corners).all() and idx.contains_points(inner).all()
+
+
+def test_no_tiling_without_window_boxes_or_above_the_memory_cap():
+    s = FlowSettings(window=0.8, box_grid=4, box_depth=2)
+    c = cl.window_cells(2, 0.8, 4)
+    assert window_tiling(c.lo, c.hi, np.full(c.m, cl.SLICE), s) is None
+    assert window_tiling(c.lo, c.hi, c.family, s) is not None
+    big = cl.window_cells(6, 0.8, 1)
+    assert window_tiling(big.lo, big.hi, big.family, s.replace(box_depth=4)) is None   # 64^6 cells
+
+
+@pytest.fixture(scope="module")
+def pendulum(tmp_path_factory):
+    case = tmp_path_factory.mktemp("case") / "pendulum.toml"
+    case.write_text('[system]\nkind = "generic"\nequations = ["x2", "-sin(x1) - 0.5*x2"]\n\n[evaluation]\n'
+                    'window = 1.5\n')
+    return load_case(case)
+
+
+def test_a_window_tree_chaining_through_the_tiling_is_sound_and_rechecked(pendulum):
+    K = sep_neighbourhood(pendulum)
+    s = FlowSettings(t_max=20.0, width_limit=1.0, domain=6.0, box_grid=4, box_depth=3, max_boxes=1500)
+    region = certify_flow(pendulum, K, s, slices=None, box=True, progress=False)
+    assert region.evidence["stats"]["entered_tiling"] > 0 and region.n_boxes > 20
+    lo, hi = region.boxes["lo"], region.boxes["hi"]
+    rng = np.random.default_rng(3)
+    k = rng.integers(0, lo.shape[0], 3000)
+    labels = SimulationOracle(pendulum).label(rng.uniform(lo[k], hi[k]), safe_region=K).labels
+    assert np.all(labels == 1)
+    out = recheck(region, pendulum)
+    assert out.status == "verified", out.reason
+
+
+def test_a_negative_margin_is_caught(monkeypatch):
+    """Mutation: with the index margin turned into a shrink of half a cell, hulls poking into unproven cells pass;
+    the union check above sees it."""
+    import certroa.certificates.flow.tiling as tl
+
+    monkeypatch.setattr(tl, "MARGIN", -0.45)
+    n, w = 2, 0.8
+    proven = tree(n, w, 2, 3, 0.6, 0)
+    t = tl.TilingTarget(proven.lo, proven.hi, w, 16)
+    idx = BoxIndex(proven.lo, proven.hi)
+    rng = np.random.default_rng(5)
+    c = rng.uniform(-w, w, (4000, n))
+    r = rng.uniform(0, 0.3, (4000, n)) * rng.random((4000, 1))
+    H = Interval(c - r, c + r)
+    ok = np.flatnonzero(t.inside(None, H))
+    escaped = [k for k in ok if not idx.contains_points(np.vstack([H.lo[k], H.hi[k]])).all()]
+    assert escaped
