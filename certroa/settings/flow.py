@@ -62,9 +62,10 @@ class FlowSettings(Settings):
         point_width, point_depth: half-width of the first box around a requested point, and how many halvings
             are tried after it fails.
         box_grid, box_depth: initial cells per axis and levels of the 2^n-tree on the window box.
-        window_box: `certroa run`'s flow method also runs that 2^n-tree (off by default: `box_grid^n` roots,
-            2^n children per split, costly at n >= 4; the slice boxes alone prove little volume, see
-            benchmarks/results/flow.md).
+        window_box: `certroa run`'s flow method also runs that 2^n-tree (off by default: measured on Case II,
+            n = 4, 15 000 boxes of edges 0.1-0.025 proved no volume outside K, every enclosure spreading past
+            `width_limit`; only boxes of edge ~0.01 or less enter, far too many to fill a 4-D window,
+            benchmarks/results/flow.md; the slice boxes alone prove little volume).
         max_boxes: boxes integrated in all, over every round (None: by dimension); chunk: boxes per integrator
             call (results do not depend on it).
         chain: use boxes proven in earlier rounds as targets.
