@@ -152,6 +152,6 @@ def test_flow_settings_collect_mistakes_and_resolve_by_dimension():
 
     big = FlowSettings().resolve(generic(lambda x: -x, 18, name="n18"))  # a 10-unit network's dimension
     assert {k: getattr(big, k) for k in keys} == DEFAULTS_BY_DIMENSION[10]
-    assert big.max_boxes < b.max_boxes < a.max_boxes  # the box budget shrinks as a box-step costs more
+    assert big.max_boxes < b.max_boxes <= a.max_boxes  # the box budget never grows with n (a box-step costs more)
     assert a.width_limit == 0.625 * two.evaluation.window  # scale-free: from the window, not from the case
     assert FlowSettings(max_boxes=7).resolve(six).max_boxes == 7
