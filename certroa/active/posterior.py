@@ -154,11 +154,12 @@ class GPPosterior:
         mu, sd = self.mean_std(X)
         return mu - beta * sd
 
-    def cell_bounds(self, C, r, beta: float, basis=None, centre: bool = False, batch: int = 1024):
-        """Rigorous bounds of `mu - beta sigma` over cells; see `certroa.active.cell_bounds.lcb_cell_bounds`."""
+    def cell_bounds(self, C, r, beta: float, basis=None, centre: bool = False, batch: int = 1024, **cheap):
+        """Rigorous bounds of `mu - beta sigma` over cells; see `certroa.active.cell_bounds.lcb_cell_bounds`
+        (`cheap`: its `gamma`, `hints`, `info`)."""
         from certroa.active.cell_bounds import lcb_cell_bounds
 
-        return lcb_cell_bounds(self, C, r, beta, basis=basis, centre=centre, batch=batch)
+        return lcb_cell_bounds(self, C, r, beta, basis=basis, centre=centre, batch=batch, **cheap)
 
     # -- persistence ----------------------------------------------------------------------------------
     def arrays(self) -> dict[str, np.ndarray]:

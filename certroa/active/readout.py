@@ -20,6 +20,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from certroa.active.cell_bounds import CentreBounds, round_off
 from certroa.active.posterior import GPPosterior
 from certroa.regions import Region, register
 
@@ -49,39 +50,57 @@ def core_exit(core: Region, X: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 
 
 def certify_points_radial(post: GPPosterior, core: Region, X: np.ndarray, half_width: float, beta: float,
-                          gamma: float, max_depth: int = 14) -> np.ndarray:
+                          gamma: float, max_depth: int = 14, cheap: bool = True) -> np.ndarray:
     """The readout's rule outside the core, for `(m, n)` states (the core test itself is not made).
 
     Contract: returns `(m,)` bool; True only if `x` is in `[-s, s]^n` and, for the `t_c` of `core_exit` (a
     parameter with `t_c x` in the core), every state `y` of the segment `[t_c x, x]` has
     `mu(y) - beta sigma(y) >= gamma`, proven by `cell_bounds` on pieces of the segment (bisected until each
     piece is decided, at most `max_depth` times; pieces still undecided then count as failed).
+
+    Cost: the pieces carry `CentreBounds` (sigma at x from the pointwise test, then each piece's computed values
+    widened to its halves), so most pieces are decided without the `O(M^2)` part of their bounds, and decided
+    as the full bounds decide them (`certroa.active.cell_bounds`, cheap decisions); `cheap=False` computes every
+    piece's bounds in full (the reference the tests and `benchmarks/readout_cost.py` compare with).
     """
     m = X.shape[0]
     ok = np.zeros(m, dtype=bool)
     live = np.flatnonzero(np.all(np.abs(X) <= half_width, axis=1))
     if live.size:  # necessary conditions first, cheapest first: mu >= gamma, then the pointwise LCB
         live = live[post.mean(X[live]) >= gamma]
+    sd_x = np.zeros(0)
     if live.size:
-        live = live[post.lcb(X[live], beta) >= gamma]
+        mu_x, sd_x = post.mean_std(X[live])
+        keep = mu_x - beta * sd_x >= gamma
+        live, sd_x = live[keep], sd_x[keep]
     if live.size == 0:
         return ok
     t_c, found = core_exit(core, X[live])
-    live, t_c = live[found], t_c[found]
+    live, t_c, sd_x = live[found], t_c[found], sd_x[found]
     ok[live] = True
     norms = np.linalg.norm(X, axis=1)
-    pts, a, b = live, t_c, np.ones(live.size)  # pieces (point, [a, b] of the ray parameter)
+    s2 = post.outputscale
+    rays = X[live] / norms[live, None]
+    stretch = np.linalg.norm(rays / post.lengthscales, axis=1)  # scaled length per unit along each ray
+    # pieces (point, [a, b] of the ray parameter, bounds at the piece's centre): the first is the whole segment,
+    # its centre a scaled distance (1 - t_c) ||x|| / 2 from x
+    pts, a, b = np.arange(live.size), t_c, np.ones(live.size)
+    hints = CentreBounds.around(sd_x, round_off(post), s2).widen(0.5 * (b - a) * norms[live] * stretch, s2)
     for _ in range(max_depth + 1):
         if pts.size == 0:
             break
         mid = 0.5 * (a + b)
-        ray = (X[pts] / norms[pts, None])[:, :, None]
-        lo, hi = post.cell_bounds(X[pts] * mid[:, None], 0.5 * (b - a) * norms[pts], beta, basis=ray)
-        ok[np.unique(pts[hi < gamma])] = False
-        split = (lo < gamma) & (hi >= gamma) & ok[pts]
-        pts, a, b, mid = pts[split], a[split], b[split], mid[split]
+        x = X[live[pts]]
+        r = 0.5 * (b - a) * norms[live[pts]]
+        lo, hi, info, _ = post.cell_bounds(x * mid[:, None], r, beta, basis=rays[pts][:, :, None],
+                                           gamma=gamma if cheap else None, hints=hints, info=True)
+        ok[live[np.unique(pts[hi < gamma])]] = False
+        split = (lo < gamma) & (hi >= gamma) & ok[live[pts]]
+        pts, a, b, mid, r = pts[split], a[split], b[split], mid[split], r[split]
+        half = info.take(split).widen(0.5 * r * stretch[pts], s2)  # each half's centre is r / 2 away
+        hints = CentreBounds(*(np.concatenate([v, v]) for v in half))
         pts, a, b = np.concatenate([pts, pts]), np.concatenate([a, mid]), np.concatenate([mid, b])
-    ok[np.unique(pts)] = False  # still undecided at the finest depth
+    ok[live[np.unique(pts)]] = False  # still undecided at the finest depth
     return ok
 
 
