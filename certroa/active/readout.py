@@ -3,9 +3,10 @@
     R = Omega_base  U  { x in Omega_sr : the segment [t_c x, x] lies in {mu - beta sigma >= gamma} }
 
 `Omega_sr = [-s, s]^n`, `Omega_base` the verified core (any verified Region: an ellipsoid, a neural sublevel set,
-a union with flow-certified boxes, ...), `t_c = t_c(x)` a parameter with `t_c x` in the core (the core's last
-point along the ray from the SEP, `core_exit`).  The segment is certified piece by piece with the rigorous cell
-bounds of `GPPosterior.cell_bounds` (adaptive bisection of `[t_c, 1]`); the level set is never sampled.  The
+a flow-certified region with its boxes, a union of those), `t_c = t_c(x)` a parameter with `t_c x` in the core
+(the core's last point along the ray from the SEP that `certroa.active.core_exit` finds).  The segment is
+certified piece by piece with the rigorous cell bounds of `GPPosterior.cell_bounds` (adaptive bisection of
+`[t_c, 1]`, most pieces decided without the costly part of their bounds); the level set is never sampled.  The
 segment joins x to a point of the core inside the LCB set, so R is a subset of the paper's
 `C_0({mu - beta sigma >= gamma}) U Omega_base`: a star-shaped (from the core, along rays from the SEP) part of it.
 On the paper's cases the true ROA is star-shaped in this sense on 99.2-100 % of every slice (101 x 101 truth maps).
@@ -21,32 +22,9 @@ from __future__ import annotations
 import numpy as np
 
 from certroa.active.cell_bounds import CentreBounds, round_off
+from certroa.active.core_exit import EXIT_GRID, EXIT_REFINE, core_exit  # noqa: F401 (re-exported)
 from certroa.active.posterior import GPPosterior
 from certroa.regions import Region, register
-
-#: grid of the core-exit search along a ray (then bisection refines the last crossing)
-EXIT_GRID, EXIT_REFINE = 32, 12
-
-
-def core_exit(core: Region, X: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """`(t, found)` `(m,)`: for each row x, a `t in [0, 1)` with `t x` in the core, as far out as the search finds
-    (largest grid point `k / EXIT_GRID` in the core, then `EXIT_REFINE` bisection steps towards the next grid
-    point, keeping `t x` in the core); `found` False where no grid point is (the core does not hold the SEP)."""
-    m = X.shape[0]
-    t = np.zeros(m)
-    found = np.zeros(m, dtype=bool)
-    for k in range(EXIT_GRID):
-        tk = k / EXIT_GRID
-        inside = core.contains(X * tk) if m else found
-        t = np.where(inside, tk, t)
-        found |= inside
-    hi = np.minimum(t + 1.0 / EXIT_GRID, 1.0)
-    lo = t.copy()
-    for _ in range(EXIT_REFINE):
-        mid = 0.5 * (lo + hi)
-        inside = core.contains(X * mid[:, None]) if m else found
-        lo, hi = np.where(inside, mid, lo), np.where(inside, hi, mid)
-    return lo, found
 
 
 def certify_points_radial(post: GPPosterior, core: Region, X: np.ndarray, half_width: float, beta: float,

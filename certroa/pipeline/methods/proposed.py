@@ -1,5 +1,5 @@
 """The proposed method of `certroa run`: GP expansion of the largest proven region (the union of the verified
-certificates of the run), LCB readout."""
+certificates of the run, the flow certificate's boxes included), LCB readout."""
 
 from __future__ import annotations
 
@@ -13,8 +13,10 @@ from certroa.pipeline.methods.output import MethodOutput
 from certroa.pipeline.methods.trust import trusted
 from certroa.regions import Union
 
-#: verified cores the expansion may grow from (members of the union, in this order)
-CORE_ORDER = ("neural", "quadratic", "lqr")
+#: verified cores the expansion may grow from (members of the union, in this order): the flow certificate first
+#: (K united with the boxes proven to flow into K, usually the largest proven set; `certroa.active.core_exit`
+#: searches its boxes directly)
+CORE_ORDER = ("flow", "neural", "quadratic", "lqr")
 
 
 def _history_rows(history: list[dict]) -> list[dict]:
