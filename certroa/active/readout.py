@@ -3,9 +3,10 @@
     R = Omega_base  U  { x in Omega_sr : the segment [t_c x, x] lies in {mu - beta sigma >= gamma} }
 
 `Omega_sr = [-s, s]^n`, `Omega_base` the verified core (any verified Region: an ellipsoid, a neural sublevel set,
-a union with flow-certified boxes, ...), `t_c = t_c(x)` a parameter with `t_c x` in the core (the core's last
-point along the ray from the SEP, `core_exit`).  The segment is certified piece by piece with the rigorous cell
-bounds of `GPPosterior.cell_bounds` (adaptive bisection of `[t_c, 1]`); the level set is never sampled.  The
+a flow-certified region with its boxes, a union of those), `t_c = t_c(x)` a parameter with `t_c x` in the core
+(the core's last point along the ray from the SEP that `certroa.active.core_exit` finds).  The segment is
+certified piece by piece with the rigorous cell bounds of `GPPosterior.cell_bounds` (adaptive bisection of
+`[t_c, 1]`, most pieces decided without the costly part of their bounds); the level set is never sampled.  The
 segment joins x to a point of the core inside the LCB set, so R is a subset of the paper's
 `C_0({mu - beta sigma >= gamma}) U Omega_base`: a star-shaped (from the core, along rays from the SEP) part of it.
 On the paper's cases the true ROA is star-shaped in this sense on 99.2-100 % of every slice (101 x 101 truth maps).
@@ -20,68 +21,64 @@ from __future__ import annotations
 
 import numpy as np
 
+from certroa.active.cell_bounds import CentreBounds, round_off
+from certroa.active.core_exit import EXIT_GRID, EXIT_REFINE, core_exit  # noqa: F401 (re-exported)
 from certroa.active.posterior import GPPosterior
 from certroa.regions import Region, register
 
-#: grid of the core-exit search along a ray (then bisection refines the last crossing)
-EXIT_GRID, EXIT_REFINE = 32, 12
-
-
-def core_exit(core: Region, X: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """`(t, found)` `(m,)`: for each row x, a `t in [0, 1)` with `t x` in the core, as far out as the search finds
-    (largest grid point `k / EXIT_GRID` in the core, then `EXIT_REFINE` bisection steps towards the next grid
-    point, keeping `t x` in the core); `found` False where no grid point is (the core does not hold the SEP)."""
-    m = X.shape[0]
-    t = np.zeros(m)
-    found = np.zeros(m, dtype=bool)
-    for k in range(EXIT_GRID):
-        tk = k / EXIT_GRID
-        inside = core.contains(X * tk) if m else found
-        t = np.where(inside, tk, t)
-        found |= inside
-    hi = np.minimum(t + 1.0 / EXIT_GRID, 1.0)
-    lo = t.copy()
-    for _ in range(EXIT_REFINE):
-        mid = 0.5 * (lo + hi)
-        inside = core.contains(X * mid[:, None]) if m else found
-        lo, hi = np.where(inside, mid, lo), np.where(inside, hi, mid)
-    return lo, found
-
 
 def certify_points_radial(post: GPPosterior, core: Region, X: np.ndarray, half_width: float, beta: float,
-                          gamma: float, max_depth: int = 14) -> np.ndarray:
+                          gamma: float, max_depth: int = 14, cheap: bool = True) -> np.ndarray:
     """The readout's rule outside the core, for `(m, n)` states (the core test itself is not made).
 
     Contract: returns `(m,)` bool; True only if `x` is in `[-s, s]^n` and, for the `t_c` of `core_exit` (a
     parameter with `t_c x` in the core), every state `y` of the segment `[t_c x, x]` has
     `mu(y) - beta sigma(y) >= gamma`, proven by `cell_bounds` on pieces of the segment (bisected until each
     piece is decided, at most `max_depth` times; pieces still undecided then count as failed).
+
+    Cost: the pieces carry `CentreBounds` (sigma at x from the pointwise test, then each piece's computed values
+    widened to its halves), so most pieces are decided without the `O(M^2)` part of their bounds, and decided
+    as the full bounds decide them (`certroa.active.cell_bounds`, cheap decisions); `cheap=False` computes every
+    piece's bounds in full (the reference the tests and `benchmarks/readout_cost.py` compare with).
     """
     m = X.shape[0]
     ok = np.zeros(m, dtype=bool)
     live = np.flatnonzero(np.all(np.abs(X) <= half_width, axis=1))
     if live.size:  # necessary conditions first, cheapest first: mu >= gamma, then the pointwise LCB
         live = live[post.mean(X[live]) >= gamma]
+    sd_x = np.zeros(0)
     if live.size:
-        live = live[post.lcb(X[live], beta) >= gamma]
+        mu_x, sd_x = post.mean_std(X[live])
+        keep = mu_x - beta * sd_x >= gamma
+        live, sd_x = live[keep], sd_x[keep]
     if live.size == 0:
         return ok
     t_c, found = core_exit(core, X[live])
-    live, t_c = live[found], t_c[found]
+    live, t_c, sd_x = live[found], t_c[found], sd_x[found]
     ok[live] = True
     norms = np.linalg.norm(X, axis=1)
-    pts, a, b = live, t_c, np.ones(live.size)  # pieces (point, [a, b] of the ray parameter)
+    s2 = post.outputscale
+    rays = X[live] / norms[live, None]
+    stretch = np.linalg.norm(rays / post.lengthscales, axis=1)  # scaled length per unit along each ray
+    # pieces (point, [a, b] of the ray parameter, bounds at the piece's centre): the first is the whole segment,
+    # its centre a scaled distance (1 - t_c) ||x|| / 2 from x
+    pts, a, b = np.arange(live.size), t_c, np.ones(live.size)
+    hints = CentreBounds.around(sd_x, round_off(post), s2).widen(0.5 * (b - a) * norms[live] * stretch, s2)
     for _ in range(max_depth + 1):
         if pts.size == 0:
             break
         mid = 0.5 * (a + b)
-        ray = (X[pts] / norms[pts, None])[:, :, None]
-        lo, hi = post.cell_bounds(X[pts] * mid[:, None], 0.5 * (b - a) * norms[pts], beta, basis=ray)
-        ok[np.unique(pts[hi < gamma])] = False
-        split = (lo < gamma) & (hi >= gamma) & ok[pts]
-        pts, a, b, mid = pts[split], a[split], b[split], mid[split]
+        x = X[live[pts]]
+        r = 0.5 * (b - a) * norms[live[pts]]
+        lo, hi, info, _ = post.cell_bounds(x * mid[:, None], r, beta, basis=rays[pts][:, :, None],
+                                           gamma=gamma if cheap else None, hints=hints, info=True)
+        ok[live[np.unique(pts[hi < gamma])]] = False
+        split = (lo < gamma) & (hi >= gamma) & ok[live[pts]]
+        pts, a, b, mid, r = pts[split], a[split], b[split], mid[split], r[split]
+        half = info.take(split).widen(0.5 * r * stretch[pts], s2)  # each half's centre is r / 2 away
+        hints = CentreBounds(*(np.concatenate([v, v]) for v in half))
         pts, a, b = np.concatenate([pts, pts]), np.concatenate([a, mid]), np.concatenate([mid, b])
-    ok[np.unique(pts)] = False  # still undecided at the finest depth
+    ok[live[np.unique(pts)]] = False  # still undecided at the finest depth
     return ok
 
 
