@@ -31,7 +31,12 @@ class NeuralSettings(Settings):
         R_growth: factor by which R grows while the proven level is limited by the box: when the level that
             verified is the sphere level `min_{||x|| = R} V` itself (the lyapunov training's set fills B_R), or
             reaches 0.9 of the sampled `min V` on the faces of `[-R, R]^n` (zubov training).
-        R_rounds: growth rounds at most (each trains on, from the previous network, and verifies again).
+        R_rounds: growth rounds at most (each trains on, from the previous network, `steps // 2` steps, and
+            verifies again).  A round is only started where the box is the limiting constraint: the level is
+            box-limited and the oracle finds the true ROA going on beyond the states where the set meets the box
+            (`radius.box_limits`).
+        R_min_gain: the growth stops at the first round whose verified set (`S ∪ E`, Monte Carlo) is less than
+            this fraction larger than the best before it.
         R_max: largest radius (None: `2 sqrt(n)` times the evaluation window: a ROA reaching beyond the window
             needs a box beyond it, on whose faces V > c can be proven).
         union: return `S ∪ E`, the neural set S and the verified warm-start set E it excludes (both proven, so
@@ -104,6 +109,7 @@ class NeuralSettings(Settings):
     R_scale: float = ranged(1.5, gt=0)
     R_growth: float = ranged(1.5, gt=1)
     R_rounds: int = ranged(3, ge=0)
+    R_min_gain: float = ranged(0.02, ge=0)
     R_max: float | None = ranged(None, gt=0)
     union: bool = True
     training: Literal["lyapunov", "zubov"] = "lyapunov"

@@ -245,25 +245,44 @@ def _certify(system, *, settings: NeuralSettings | None = None, P=None, exclude=
     R_max = radius.largest(system, s)
     R = min(s.R if s.R is not None else radius.initial(system, exclude, s), R_max)
     clock, trainer, tried, best = _Clock(), None, [], None
-    for _ in range(s.R_rounds + 1):
+    for k in range(s.R_rounds + 1):
         sk = s.override(R=R)
         with clock("train"):
             trainer = _trainer(system, sk, P, trainer, exclude, oracle, rng, progress)
-            trainer.train(desc=f"{system.name} neural V (R = {R:.3g})")
+            # a growth round trains on from the previous network (half the steps, as a CEGIS round does)
+            trainer.train(None if k == 0 else max(1, s.steps // 2), desc=f"{system.name} neural V (R = {R:.3g})")
         region = _attempt(system, sk, trainer, exclude, exclusion_info, vs, rng, cell_test, progress, clock,
                           executor=executor)
         region.evidence["exclusion_time_s"] = t_ex
-        tried.append(radius.summary(region))
-        best = radius.better(best, region, exclude, rng)
-        if not (region.kind == "verified" and radius.limited(region)) or R >= R_max:
+        best, gain = radius.better(best, region, exclude, rng)
+        row = {**radius.summary(region), "gain": gain if k > 0 else None}
+        tried.append(row)
+        why = radius.stop(region, gain, k, R, R_max, s)
+        R_next = min(R * s.R_growth, R_max)
+        if why is None:  # box-limited: grow only where the true ROA goes on beyond the box (radius.box_limits)
+            with clock("verify"):
+                oracle = oracle or _oracle(system)
+                cand = NeuralCandidate(trainer.net.arrays(), bounds=s.bounds)
+                row["box_limits"] = radius.box_limits(system, cand, region.evidence["level"], R, R_next, oracle,
+                                                      rng, faces=s.training == "zubov")
+            if not row["box_limits"]["limited"]:
+                why = "no stable state beyond the box where the set meets it"
+        if why is not None:
+            row["stop"] = why
             break
-        R = min(R * s.R_growth, R_max)
+        R = R_next
     if curve_path is not None:
         trainer.log.save(curve_path)
     best.evidence["radius_rounds"] = tried
     for phase in ("train", "verify"):  # every round's time, not only the kept one's
         best.evidence[f"{phase}_time_s"], best.evidence[f"{phase}_cpu_s"] = clock.wall[phase], clock.cpu[phase]
     return radius.compose(system, best, exclude, exclusion_info, s)
+
+
+def _oracle(system):
+    from certroa.oracle import SimulationOracle  # the oracle labels training data and search aids only
+
+    return SimulationOracle(system)
 
 
 def _trainer(system, s, P, previous, exclude, oracle, rng, progress):
@@ -278,10 +297,7 @@ def _trainer(system, s, P, previous, exclude, oracle, rng, progress):
         t.s = s
         if s.training == "lyapunov":
             return t
-    if oracle is None:
-        from certroa.oracle import SimulationOracle
-
-        oracle = SimulationOracle(system)
+    oracle = oracle or _oracle(system)
     stop = exclude if isinstance(exclude, QuadraticSublevel) else None
     t.set_data(zubov_data(system, s, s.R, rng, oracle, stop=stop))
     return t

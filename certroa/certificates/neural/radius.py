@@ -8,7 +8,14 @@
   `c_limit`, the sampled `min V` on the sphere `||x|| = R` (lyapunov training) or on the faces of `[-R, R]^n`
   (zubov training).  `certify_neural` then grows R by `R_growth` and trains on, up to `R_rounds` times and
   `largest` (`R_max`, default `2 sqrt(n)` times the evaluation window).
-* `better`: of two verified attempts the larger set (Monte Carlo in the hull of their boxes, union with E).
+* `box_limits`: which constraint limits a box-limited level: the box only where the true ROA goes on beyond
+  it.  The states where the set meets the box (sampled on the sphere / faces with `V <= (1 + TOUCH) c`) are pushed
+  out along their rays to the next radius and labelled by the oracle; if none is stable, a bigger box cannot
+  carry the set further there, and R does not grow (no training, no verifier call spent on it).
+* `better`: of two verified attempts the larger set (Monte Carlo in the hull of their boxes, union with E), and
+  the relative gain of the later one; `stop` ends the growth at the first round whose gain is below
+  `R_min_gain` (measured on the idle machine before this rule: Case I grew R = 1 -> 1.5 -> 2.25 -> 2.83 for
+  220 s and kept nothing beyond R = 1).
 * `compose`: `S ∪ E` as one `Union` of kind verified (`Union.of_verified`): S proven by the verifier with E
   excluded, E proven by its own verifier call; each member passes `certroa.regions.trust` and the union's proof
   record has their records as children, so every state of the union lies in the ROA.  With no neural level
@@ -24,6 +31,10 @@ from certroa.regions.trust import check
 
 #: fraction of the box-limited level above which a proven level counts as limited by the box
 LIMITED = 0.9
+#: states of the box's boundary with `V <= (1 + TOUCH) * level` count as where the set meets the box
+TOUCH = 0.05
+#: at most this many of those states are pushed out and labelled by the oracle (`box_limits`)
+TOUCH_STATES = 64
 
 
 def largest(system, s) -> float:
@@ -62,18 +73,66 @@ def summary(region) -> dict:
 
 
 def better(best, region, E, rng: np.random.Generator, samples: int = 40_000):
-    """The larger of two attempts (a verified one beats any other); Monte Carlo of `S ∪ E` in the hull of both
-    boxes, the later attempt on a tie.  A search choice only: whichever is kept is proven."""
+    """`(kept, gain)`: the larger of two attempts (a verified one beats any other; Monte Carlo of `S ∪ E` in the
+    hull of both boxes, the later attempt on a tie) and the relative gain `(|new| - |best|) / |best|` of the later
+    one (0 when it is not verified, inf when nothing was verified before).  A search choice only: whichever is kept
+    is proven."""
     if best is None or (region.kind == "verified" and best.kind != "verified"):
-        return region
+        return region, (np.inf if region.kind == "verified" else 0.0)
     if region.kind != "verified":
-        return best
+        return best, 0.0
     lo = np.minimum(best.lo, region.lo)
     hi = np.maximum(best.hi, region.hi)
     X = rng.uniform(lo, hi, (samples, lo.size))
     inE = E.contains(X)
     a, b = np.sum(best.contains(X) | inE), np.sum(region.contains(X) | inE)
-    return region if b >= a else best
+    gain = float((b - a) / max(a, 1))
+    return (region if b >= a else best), gain
+
+
+def boundary_states(n: int, R: float, rng: np.random.Generator, m: int, faces: bool) -> np.ndarray:
+    """`(m, n)` states on the sphere `||x|| = R` (faces False) or on the faces of `[-R, R]^n`."""
+    if not faces:
+        d = rng.standard_normal((m, n))
+        return R * d / np.linalg.norm(d, axis=1, keepdims=True)
+    F = rng.uniform(-R, R, (m, n))
+    F[np.arange(m), rng.integers(0, n, m)] = np.where(rng.integers(0, 2, m) == 1, R, -R)
+    return F
+
+
+def box_limits(system, cand, level: float, R: float, R_next: float, oracle, rng: np.random.Generator,
+               faces: bool, m: int = 20_000) -> dict:
+    """Is the box the limiting constraint of the proven `level`?  (module docstring, `box_limits`.)
+
+    Returns `{"touching": k, "stable_beyond": j, "limited": j > 0}`: k states of the box's boundary where the set
+    meets it (`V <= (1 + TOUCH) level`, the `TOUCH_STATES` lowest), j of them stable (oracle) when pushed out along
+    their rays by `R_next / R`.  A search choice only (whether to spend a round on a bigger box); nothing proven.
+    """
+    X = boundary_states(system.n, R, rng, m, faces)
+    v = cand.value(X)
+    near = np.argsort(v)[:TOUCH_STATES]
+    near = near[v[near] <= (1.0 + TOUCH) * level] if np.any(v[near] <= (1.0 + TOUCH) * level) else near[:8]
+    out = X[near] * (R_next / R)
+    labels = np.asarray(oracle.label(out).labels)
+    j = int(np.sum(labels == 1))
+    return {"touching": int(near.size), "stable_beyond": j, "limited": j > 0}
+
+
+def stop(region, gain: float, round_: int, R: float, R_max: float, s) -> str | None:
+    """Why the radius growth ends after this round (None: grow on).  In order: the attempt is not verified; a
+    growth round gained less than `R_min_gain` of the set it was to enlarge; the proven level is limited by the
+    decrease condition, not the box (`limited`); R is at `R_max`; the rounds are spent."""
+    if region.kind != "verified":
+        return "not verified"
+    if round_ > 0 and gain < s.R_min_gain:
+        return f"gain {gain:.3g} < R_min_gain {s.R_min_gain:g}"
+    if not limited(region):
+        return "level limited by the decrease condition"
+    if R >= R_max:
+        return "R_max reached"
+    if round_ >= s.R_rounds:
+        return "R_rounds spent"
+    return None
 
 
 def _proven(region, system) -> bool:

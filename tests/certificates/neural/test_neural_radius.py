@@ -116,3 +116,98 @@ def test_user_smib_certificate_is_at_least_its_quadratic(rng):
                          settings=VerifierSettings(max_cells=1_000_000, roundoff=1e-9))
         assert v.proven
     check_certifier(system, region, n=3_000, n_boundary=500)
+
+
+class _Attempt:
+    """A stand-in attempt: a verified box `[-r, r]^2` (no level set) with the evidence `radius.stop` reads."""
+
+    def __init__(self, r, level=1.0, c_limit=1.0, kind="verified"):
+        self.lo, self.hi, self.kind = -r * np.ones(2), r * np.ones(2), kind
+        self.status = "verified" if kind == "verified" else "inconclusive"
+        self.evidence = {"level": level, "c_limit": c_limit, "R": r, "cells": 0}
+
+    def contains(self, X):
+        return np.all((X >= self.lo) & (X <= self.hi), axis=1)
+
+
+def test_better_reports_the_gain_of_the_later_attempt(rng):
+    E = QuadraticSublevel(np.eye(2), 0.01)
+    a, b = _Attempt(1.0), _Attempt(1.2)
+    kept, gain = radius.better(a, b, E, rng)
+    assert kept is b and gain == pytest.approx(1.44 - 1, rel=0.05)
+    kept, gain = radius.better(b, a, E, rng)  # a smaller later attempt: the earlier one kept, negative gain
+    assert kept is b and gain < 0
+    kept, gain = radius.better(a, _Attempt(2.0, kind="reference"), E, rng)
+    assert kept is a and gain == 0.0
+    assert radius.better(None, a, E, rng) == (a, np.inf)
+
+
+def test_stop_rule_ends_the_growth_at_the_first_round_without_gain():
+    s = NeuralSettings(R_rounds=3, R_min_gain=0.02)
+    box_limited, decrease_limited = _Attempt(1.0), _Attempt(1.0, level=0.5)
+    assert radius.stop(box_limited, np.inf, 0, 1.0, 3.0, s) is None  # round 0: grow while box-limited
+    assert radius.stop(box_limited, 0.05, 1, 1.5, 3.0, s) is None  # a round that gained 5 %: grow on
+    assert "gain" in radius.stop(box_limited, 0.01, 1, 1.5, 3.0, s)  # gained 1 % < 2 %: stop
+    assert "gain" in radius.stop(box_limited, -0.2, 2, 2.25, 3.0, s)
+    assert "decrease" in radius.stop(decrease_limited, np.inf, 0, 1.0, 3.0, s)
+    assert "not verified" in radius.stop(_Attempt(1.0, kind="reference"), 0.0, 0, 1.0, 3.0, s)
+    assert "R_max" in radius.stop(box_limited, 0.5, 1, 3.0, 3.0, s)
+    assert "spent" in radius.stop(box_limited, 0.5, 3, 2.0, 9.0, s)
+
+
+def test_growth_loop_stops_after_one_round_without_gain(cases, monkeypatch):
+    # certify_neural's loop with the training and the attempts replaced by stand-ins: R = 1 is box-limited,
+    # R = 1.5 gains 21 %, R = 2.25 gains nothing: exactly three attempts, the R = 1.5 one kept
+    from certroa.certificates.neural import certify as cn
+
+    sizes = {1.0: 1.0, 1.5: 1.1, 2.25: 1.1}
+    calls = []
+
+    class _Net:
+        def arrays(self):
+            return None
+
+    class _T:
+        net = _Net()
+
+        def train(self, *a, **k):
+            pass
+
+    monkeypatch.setattr(cn, "_trainer", lambda *a, **k: _T())
+    monkeypatch.setattr(cn, "_attempt", lambda system, s, *a, **k: calls.append(s.R) or _Attempt(sizes[s.R]))
+    monkeypatch.setattr(cn, "NeuralCandidate", lambda *a, **k: None)
+    monkeypatch.setattr(radius, "box_limits", lambda *a, **k: {"limited": True})
+    monkeypatch.setattr(radius, "compose", lambda system, best, *a: best)
+    E = QuadraticSublevel(np.eye(2), 1e-4)
+    out = certify_neural(cases["case1"], exclude=E, R=1.0, R_rounds=3, R_max=10.0, progress=False)
+    assert calls == [1.0, 1.5, 2.25]
+    assert out.hi[0] == pytest.approx(1.1)
+    rounds = out.evidence["radius_rounds"]
+    assert "gain" in rounds[-1]["stop"] and rounds[1]["gain"] == pytest.approx(0.21, abs=0.03)
+    # the box not the limit (no stable state beyond where the set meets it): no growth round at all
+    calls.clear()
+    monkeypatch.setattr(radius, "box_limits", lambda *a, **k: {"limited": False})
+    out = certify_neural(cases["case1"], exclude=E, R=1.0, R_rounds=3, R_max=10.0, progress=False)
+    assert calls == [1.0] and "no stable state" in out.evidence["radius_rounds"][0]["stop"]
+
+
+def test_box_limits_reads_the_truth_beyond_the_touching_states(cases, rng):
+    # Case I's true ROA ends before x1 = 1.29 (the UEP) and before x1 = -1 (oracle): a set meeting the box
+    # [-1, 1]^2 only near (+-1, 0) is not carried further by a box of 2.5 ((+-2.5, 0) unstable), but it is by one
+    # of 1.2 ((1.2, 0) stable)
+    from certroa.oracle import SimulationOracle
+
+    system = cases["case1"]
+
+    class _V:
+        n = 2
+
+        def value(self, X):
+            return np.sum(X * X, 1) + 10.0 * X[:, 1] ** 2
+
+    oracle = SimulationOracle(system)
+    assert list(oracle.label(np.array([[2.5, 0.0], [-2.5, 0.0], [1.2, 0.0]])).labels) == [0, 0, 1]
+    far = radius.box_limits(system, _V(), 1.0, 1.0, 2.5, oracle, rng, faces=True, m=4000)
+    assert far["touching"] > 0 and far["stable_beyond"] == 0 and not far["limited"]
+    near = radius.box_limits(system, _V(), 1.0, 1.0, 1.2, oracle, rng, faces=True, m=4000)
+    assert near["stable_beyond"] > 0 and near["limited"]
