@@ -45,6 +45,8 @@ CONFIGS = {
     **{f"{c}:default": {} for c in ("case1", "case2", "case3")},
     **{f"{c}:crown": dict(bounds="crown") for c in ("case2", "case3")},
 }
+#: labels that apply to any case, e.g. `benchmarks/cases/smib_user.toml:default`
+GENERIC = {"default": {}, "zubov": dict(training="zubov")}
 
 
 def box_percent(region, system, samples: int, seed: int) -> float:
@@ -62,18 +64,20 @@ def slice_percent(region, system, pair, samples: int, seed: int) -> float:
 
 
 def run(config: str, out: Path, seed: int, overrides: dict, warm: str = "lyapunov") -> dict:
-    name = config.split(":")[0]
+    name, label = config.rsplit(":", 1)
     system = certroa.load_case(name)
-    kw = {**CONFIGS[config], **overrides}
+    # any case (a name or a user's case file) with a generic label: `path/to/case.toml:default`
+    kw = {**(CONFIGS[config] if config in CONFIGS else GENERIC[label]), **overrides}
     t0 = time.perf_counter()
     P = None
     if warm == "optimised":  # the pipeline's path: warm start (and default exclusion) from the optimised quadratic
         from certroa.certificates import lqr_matrix, optimise_quadratic
 
         P, _ = optimise_quadratic(system, lqr_matrix(system, "lyap"), seed=seed)
-    region = certify_neural(system, P=P, seed=seed, curve_path=out / f"{config.replace(':', '_')}_curve.npz", **kw)
+    stem = f"{Path(name).stem}_{label}"
+    region = certify_neural(system, P=P, seed=seed, curve_path=out / f"{stem}_curve.npz", **kw)
     wall = time.perf_counter() - t0
-    path = region.save(out / f"{config.replace(':', '_')}.npz")
+    path = region.save(out / f"{stem}.npz")
     back = certroa.load_region(path)
     ev = back.evidence
     slices = {system.evaluation.slice_name(p): slice_percent(back, system, p, system.evaluation.samples, seed)

@@ -97,16 +97,19 @@ def test_union_record_names_the_cell_bounds_and_rechecks(cases, tmp_path):
 
 
 @pytest.mark.slow
-def test_user_smib_certificate_is_at_least_its_quadratic(rng):
-    # the loading a new user tried (issue 17): default R would have capped the neural set below the quadratic
-    system = certroa.load_case(USER / "smib_user.toml")
+@pytest.mark.parametrize("case", ["smib_user.toml", "pendulum.toml"])
+def test_user_certificate_is_at_least_its_quadratic(case, rng):
+    # the cases a new user tried (issue 17): default R would have capped the neural set below the quadratic
+    # (SMIB M = 0.8, D = 0.2, Pm = 1, Pmax = 1.8: 24 % against 65 %; the damped pendulum: 1.9 % against 33 %)
+    system = certroa.load_case(USER / case)
     q = certify_quadratic(system, lqr_matrix(system), settings=system.settings.certificate.override(rel_tol=0.1))
     region = certify_neural(system, P=q.P, exclude=q, widths=(8, 8), steps=300, warm_steps=150, samples=2048,
                             sphere_samples=256, cegis_rounds=1, levels=3, verify_max_cells=200_000,
                             falsify_samples=20_000, R_rounds=1, progress=False)
     assert isinstance(region, Union) and region.kind == "verified"
-    X = rng.uniform(-0.8, 0.8, (20_000, 2))
-    assert np.all(region.contains(X[q.contains(X)]))
+    w = system.evaluation.window
+    X = rng.uniform(-w, w, (20_000, 2))
+    assert np.all(region.contains(X[q.contains(X)]))  # never smaller than the warm start, state by state
     rounds = region.evidence["radius_rounds"]
     assert rounds[0]["R"] == pytest.approx(min(radius.initial(system, q, NeuralSettings()),
                                                radius.largest(system, NeuralSettings())))
