@@ -263,8 +263,8 @@ def _certify(system, *, settings: NeuralSettings | None = None, P=None, exclude=
             with clock("verify"):
                 oracle = oracle or _oracle(system)
                 cand = NeuralCandidate(trainer.net.arrays(), bounds=s.bounds)
-                row["box_limits"] = radius.box_limits(system, cand, region.evidence["level"], R, R_next, oracle,
-                                                      rng, faces=s.training == "zubov")
+                row["box_limits"] = radius.box_limits(system, cand, region.evidence["level"], R, oracle, rng,
+                                                      faces=s.training == "zubov")
             if not row["box_limits"]["limited"]:
                 why = "no stable state beyond the box where the set meets it"
         if why is not None:

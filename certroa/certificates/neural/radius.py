@@ -10,8 +10,9 @@
   `largest` (`R_max`, default `2 sqrt(n)` times the evaluation window).
 * `box_limits`: which constraint limits a box-limited level: the box only where the true ROA goes on beyond
   it.  The states where the set meets the box (sampled on the sphere / faces with `V <= (1 + TOUCH) c`) are pushed
-  out along their rays to the next radius and labelled by the oracle; if none is stable, a bigger box cannot
-  carry the set further there, and R does not grow (no training, no verifier call spent on it).
+  out along their rays by `PUSH` (10 % beyond the box, not to the next radius: Case I's ROA ends 0.29 beyond the
+  window's face x1 = 1, inside a grown box of 1.5) and labelled by the oracle; if none is stable, a bigger box
+  cannot carry the set further there, and R does not grow (no training, no verifier call spent on it).
 * `better`: of two verified attempts the larger set (Monte Carlo in the hull of their boxes, union with E), and
   the relative gain of the later one; `stop` ends the growth at the first round whose gain is below
   `R_min_gain` (measured on the idle machine before this rule: Case I grew R = 1 -> 1.5 -> 2.25 -> 2.83 for
@@ -35,6 +36,8 @@ LIMITED = 0.9
 TOUCH = 0.05
 #: at most this many of those states are pushed out and labelled by the oracle (`box_limits`)
 TOUCH_STATES = 64
+#: how far beyond the box (a factor along each ray) the touching states are labelled
+PUSH = 1.1
 
 
 def largest(system, s) -> float:
@@ -100,19 +103,19 @@ def boundary_states(n: int, R: float, rng: np.random.Generator, m: int, faces: b
     return F
 
 
-def box_limits(system, cand, level: float, R: float, R_next: float, oracle, rng: np.random.Generator,
-               faces: bool, m: int = 20_000) -> dict:
+def box_limits(system, cand, level: float, R: float, oracle, rng: np.random.Generator, faces: bool,
+               m: int = 20_000, push: float = PUSH) -> dict:
     """Is the box the limiting constraint of the proven `level`?  (module docstring, `box_limits`.)
 
     Returns `{"touching": k, "stable_beyond": j, "limited": j > 0}`: k states of the box's boundary where the set
     meets it (`V <= (1 + TOUCH) level`, the `TOUCH_STATES` lowest), j of them stable (oracle) when pushed out along
-    their rays by `R_next / R`.  A search choice only (whether to spend a round on a bigger box); nothing proven.
+    their rays by `push`.  A search choice only (whether to spend a round on a bigger box); nothing proven.
     """
     X = boundary_states(system.n, R, rng, m, faces)
     v = cand.value(X)
     near = np.argsort(v)[:TOUCH_STATES]
     near = near[v[near] <= (1.0 + TOUCH) * level] if np.any(v[near] <= (1.0 + TOUCH) * level) else near[:8]
-    out = X[near] * (R_next / R)
+    out = X[near] * push
     labels = np.asarray(oracle.label(out).labels)
     j = int(np.sum(labels == 1))
     return {"touching": int(near.size), "stable_beyond": j, "limited": j > 0}

@@ -196,8 +196,8 @@ def test_growth_loop_stops_after_one_round_without_gain(cases, monkeypatch):
 
 def test_box_limits_reads_the_truth_beyond_the_touching_states(cases, rng):
     # Case I's true ROA ends before x1 = 1.29 (the UEP) and before x1 = -1 (oracle): a set meeting the box
-    # [-1, 1]^2 only near (+-1, 0) is not carried further by a box of 2.5 ((+-2.5, 0) unstable), but it is by one
-    # of 1.2 ((1.2, 0) stable)
+    # [-1, 1]^2 only near (-1, 0) is not carried further by a bigger box ((-1.1, 0) unstable), one meeting it only
+    # near (1, 0) is ((1.1, 0) stable)
     from certroa.oracle import SimulationOracle
 
     system = cases["case1"]
@@ -205,12 +205,15 @@ def test_box_limits_reads_the_truth_beyond_the_touching_states(cases, rng):
     class _V:
         n = 2
 
+        def __init__(self, side):
+            self.side = side
+
         def value(self, X):
-            return np.sum(X * X, 1) + 10.0 * X[:, 1] ** 2
+            return 10.0 * X[:, 1] ** 2 + (X[:, 0] - self.side) ** 2
 
     oracle = SimulationOracle(system)
-    assert list(oracle.label(np.array([[2.5, 0.0], [-2.5, 0.0], [1.2, 0.0]])).labels) == [0, 0, 1]
-    far = radius.box_limits(system, _V(), 1.0, 1.0, 2.5, oracle, rng, faces=True, m=4000)
-    assert far["touching"] > 0 and far["stable_beyond"] == 0 and not far["limited"]
-    near = radius.box_limits(system, _V(), 1.0, 1.0, 1.2, oracle, rng, faces=True, m=4000)
-    assert near["stable_beyond"] > 0 and near["limited"]
+    assert list(oracle.label(np.array([[-1.1, 0.0], [1.1, 0.0]])).labels) == [0, 1]
+    left = radius.box_limits(system, _V(-1.0), 0.01, 1.0, oracle, rng, faces=True, m=4000)
+    assert left["touching"] > 0 and left["stable_beyond"] == 0 and not left["limited"]
+    right = radius.box_limits(system, _V(1.0), 0.01, 1.0, oracle, rng, faces=True, m=4000)
+    assert right["stable_beyond"] > 0 and right["limited"]
