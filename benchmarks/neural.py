@@ -44,6 +44,8 @@ CONFIGS = {
                        verify_max_cells=300_000, quadratic_max_cells=1_000_000),
     **{f"{c}:default": {} for c in ("case1", "case2", "case3")},
     **{f"{c}:crown": dict(bounds="crown") for c in ("case2", "case3")},
+    # issue 17 item 3: the Zubov preset that verifies 0.907 of Case I's true ROA (benchmarks/results/neural_issue17.md)
+    "case1:zubov15": dict(training="zubov", R=1.5, R_rounds=0, widths=(32, 32), steps=3000, cegis_rounds=2),
 }
 #: labels that apply to any case, e.g. `benchmarks/cases/smib_user.toml:default`
 GENERIC = {"default": {}, "zubov": dict(training="zubov")}

@@ -55,8 +55,10 @@ def _exclusion(system, region):
 # warm start and exclusion, level 0.505 (33.1 % of the slice windows; benchmarks/results/neural.md).
 # case3_R01: Case III, R = 0.1, 8-8 network, 2 CEGIS rounds, verified at the sampled sphere level 0.0463 (the
 # largest radius verified in 6-D; the set lies inside its quadratic exclusion, benchmarks/results/neural.md).
+# case1_zubov: Case I, the Zubov preset of issue 17 (R = 1.5, 32-32 network, 3000 steps, level 1.290: 68.2 % of the
+# window, 0.907 of the true ROA; benchmarks/results/neural_issue17.md).
 STORED = [("case1", "case1"), ("case2", "case2"), ("case1", "case1_R1"), ("case2", "case2_R08"),
-          ("case3", "case3_R01")]
+          ("case3", "case3_R01"), ("case1", "case1_zubov")]
 
 
 @pytest.mark.parametrize(("case", "name"), STORED)
