@@ -38,6 +38,7 @@ class NeuralSettings(Settings):
         R_cegis_rounds: CEGIS rounds of a growth round (at most `cegis_rounds`): the round only has to show
             whether the bigger box pays (Case I, before: 4 falsified rounds of 750 steps at R = 1.5 for a set
             7 % smaller than at R = 1).
+        R_levels: bisection steps of a growth round (at most `levels`), for the same reason.
         R_min_gain: the growth stops at the first round whose verified set (`S ∪ E`, Monte Carlo) is less than
             this fraction larger than the best before it.
         R_max: largest radius (None: `2 sqrt(n)` times the evaluation window: a ROA reaching beyond the window
@@ -113,6 +114,7 @@ class NeuralSettings(Settings):
     R_growth: float = ranged(1.5, gt=1)
     R_rounds: int = ranged(3, ge=0)
     R_cegis_rounds: int = ranged(1, ge=0)
+    R_levels: int = ranged(3, ge=0)
     R_min_gain: float = ranged(0.02, ge=0)
     R_max: float | None = ranged(None, gt=0)
     union: bool = True

@@ -247,8 +247,10 @@ def _certify(system, *, settings: NeuralSettings | None = None, P=None, exclude=
     clock, trainer, tried, best = _Clock(), None, [], None
     for k in range(s.R_rounds + 1):
         # a growth round tests whether a bigger box pays: trained on from the previous network, with at most
-        # `R_cegis_rounds` CEGIS rounds (Case I: 4 falsified rounds of 750 steps each bought a smaller set)
-        sk = s.override(R=R) if k == 0 else s.override(R=R, cegis_rounds=min(s.cegis_rounds, s.R_cegis_rounds))
+        # `R_cegis_rounds` CEGIS rounds and `R_levels` bisection steps (Case I: 4 falsified rounds of 750 steps
+        # each, then 12 bisection steps, bought a smaller set)
+        sk = s.override(R=R) if k == 0 else s.override(R=R, cegis_rounds=min(s.cegis_rounds, s.R_cegis_rounds),
+                                                        levels=min(s.levels, s.R_levels))
         with clock("train"):
             trainer = _trainer(system, sk, P, trainer, exclude, oracle, rng, progress)
             # a growth round trains on from the previous network (half the steps, as a CEGIS round does)

@@ -178,15 +178,16 @@ def test_growth_loop_stops_after_one_round_without_gain(cases, monkeypatch):
 
     monkeypatch.setattr(cn, "_trainer", lambda *a, **k: _T())
     cegis = []
-    monkeypatch.setattr(cn, "_attempt", lambda system, s, *a, **k: calls.append(s.R) or cegis.append(s.cegis_rounds)
-                        or _Attempt(sizes[s.R]))
+    monkeypatch.setattr(cn, "_attempt", lambda system, s, *a, **k: calls.append(s.R)
+                        or cegis.append((s.cegis_rounds, s.levels)) or _Attempt(sizes[s.R]))
     monkeypatch.setattr(cn, "NeuralCandidate", lambda *a, **k: None)
     monkeypatch.setattr(radius, "box_limits", lambda *a, **k: {"limited": True})
     monkeypatch.setattr(radius, "compose", lambda system, best, *a: best)
     E = QuadraticSublevel(np.eye(2), 1e-4)
     out = certify_neural(cases["case1"], exclude=E, R=1.0, R_rounds=3, R_max=10.0, progress=False)
     assert calls == [1.0, 1.5, 2.25]
-    assert cegis == [6, 1, 1]  # a growth round only tests whether the bigger box pays (R_cegis_rounds)
+    # a growth round only tests whether the bigger box pays (R_cegis_rounds, R_levels)
+    assert cegis == [(6, 12), (1, 3), (1, 3)]
     assert out.hi[0] == pytest.approx(1.1)
     rounds = out.evidence["radius_rounds"]
     assert "gain" in rounds[-1]["stop"] and rounds[1]["gain"] == pytest.approx(0.21, abs=0.03)
