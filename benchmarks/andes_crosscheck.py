@@ -81,6 +81,8 @@ def reference(system, X0, t):
 def agreement(a) -> None:
     rows = []
     for name, spec in CASES.items():
+        if a.only and name not in a.only.split(","):
+            continue
         system = certroa.load_case(spec)
         X0, lab = stable_and_unstable(system, 10, a.seed)
         row = {"case": name, "states": len(X0), "stable": int(lab.sum())}
@@ -100,7 +102,7 @@ def agreement(a) -> None:
         row["t_max"], row["label_cpu_s"], row["label_wall_s"] = ours.settings["t_max"], cpu, wall
         print(row, flush=True)
         rows.append(row)
-        save("agreement", {**header(), "rows": rows})  # after every case: a long run cut short keeps its rows
+        save("agreement" + ("_" + a.tag if a.tag else ""), {**header(), "rows": rows})  # after every case: a long run cut short keeps its rows
 
 
 # -- throughput -----------------------------------------------------------------------------------------
@@ -259,6 +261,7 @@ def main() -> None:
     ap.add_argument("--converter", default="{}", help='regions: REGCV1 overrides of REGCV1_TUNING, JSON ({"Tc": 0.01})')
     ap.add_argument("--kinds", default="neural,lqr", help="regions: which regions")
     ap.add_argument("--tag", default="", help="regions: suffix of the JSON file name")
+    ap.add_argument("--only", default="", help="agreement: a comma list of CASES keys to run (default all)")
     ap.add_argument("--seed", type=int, default=0)
     a = ap.parse_args()
     torch.set_num_threads(1)

@@ -87,3 +87,29 @@ def test_worker_processes_give_the_same_labels(andes_systems):
         par = pooled.label(X)
     np.testing.assert_array_equal(par.labels, serial.labels)
     np.testing.assert_array_equal(par.t_decide, serial.t_decide)
+
+
+def test_audit_command_labels_with_andes(tmp_path, capsys):
+    # `certroa audit --oracle andes-gencls`: the ANDES classical-machine build labels the samples; a tiny ball
+    # around the SEP is stable in both simulators
+    from certroa.cli import main
+    from certroa.regions import Ball
+
+    path = Ball(0.05, 2, name="tiny", kind="reference", status="estimated").save(tmp_path / "tiny.npz")
+    code = main(["audit", str(path), "--case", "case1", "--samples", "6", "--confidence", "0.9",
+                 "--oracle", "andes-gencls", "--json", str(tmp_path / "a.json")])
+    out = capsys.readouterr().out
+    assert code == 0 and "0 unstable of 6" in out and "oracle andes-gencls" in out
+    import json
+
+    rec = json.loads((tmp_path / "a.json").read_text())
+    assert rec["oracle"] == "andes-gencls" and rec["unstable"] == 0 and sum(rec["reasons"].values()) == 6
+
+
+def test_audit_oracle_choice_builds_the_detailed_model(andes_systems):
+    from certroa.commands.audit import _oracle
+
+    ora = _oracle("andes-regcv1", andes_systems["case1"], 1)
+    assert isinstance(ora, AndesOracle) and ora.settings_dict()["unit"] == "REGCV1"
+    assert not ora.use_safe_region  # reduced-model proofs are no early exit on the detailed model
+    assert type(_oracle("simulation", andes_systems["case1"], 1)) is SimulationOracle
