@@ -159,12 +159,16 @@ def build_figures(system, doc: dict, regions: dict, maps: dict, oracle, *, poste
     return figs
 
 
-def draw_figures(system, doc: dict, outputs: dict, maps: dict, oracle, fig_dir, config) -> list:
-    """Draw and save every figure of a run into `fig_dir`; returns the paths written."""
+def draw_figures(system, doc: dict, outputs: dict, maps: dict, oracle, fig_dir, config, regions: dict | None = None
+                 ) -> list:
+    """Draw and save every figure of a run into `fig_dir`; returns the paths written.  `regions`: the region to
+    draw per method (default each output's region; the run passes its `CachedRegion`s, whose masks on the figure
+    rasters the comparison and GP figures then share)."""
     fig_dir = Path(fig_dir)
     prop = outputs.get("proposed")
     art = prop.artifacts if prop is not None else {}
-    figs = build_figures(system, doc, {name: o.region for name, o in outputs.items()}, maps, oracle,
+    regions = {name: (regions or {}).get(name, o.region) for name, o in outputs.items()}
+    figs = build_figures(system, doc, regions, maps, oracle,
                          posterior=art.get("posterior"), queries=art.get("queries"),
                          figure_grid=config.run.figure_grid)
     return [save(fig, fig_dir / f"{name}.png") for name, fig in figs.items()]

@@ -34,14 +34,16 @@ from certroa.certificates import sep_neighbourhood
 from certroa.errors import CertroaError, ConfigError
 from certroa.evaluation import TruthMap, compare_box, compare_slice, evaluate_region, mean_pct, slices_of
 from certroa.evaluation.audit import audit_region
+from certroa.evaluation.masks import MaskCache
 from certroa.executors import ExecutorHandle, open_executor
 from certroa.oracle import SimulationOracle, truth_box, truth_slice
 from certroa.pipeline import results
 from certroa.pipeline.config import PipelineConfig
-from certroa.pipeline.figures import draw_figures, write_queries
+from certroa.pipeline.figures import QUERIES_FILE, draw_figures, write_queries
 from certroa.pipeline.methods import METHOD_IMPLS, MethodOutput, MethodSkipped, proven_share
 from certroa.pipeline.provenance import provenance
 from certroa.pipeline.report import write_tables
+from certroa.pipeline.timing import close, new_timings, stage
 from certroa.regions import load_region, trust
 from certroa.systems import load_case
 
@@ -51,15 +53,16 @@ def _log(msg: str, config: PipelineConfig) -> None:
         tqdm.write(msg, file=sys.stderr)
 
 
-def _entry(system, name: str, o, config, out_dir: Path, slices, samples: int) -> dict:
-    """The method entry of results.json for a region (Monte-Carlo evaluation on the shared seeded samples)."""
+def _entry(system, name: str, o, config, out_dir: Path, slices, samples: int, view) -> dict:
+    """The method entry of results.json for a region (Monte-Carlo evaluation on the shared seeded samples);
+    `view` is the region's `CachedRegion`, whose masks the later stages reuse."""
     path = out_dir / "regions" / f"{name}.npz"
     region = o.region
     if region.kind == "verified":  # the label must hold: the record is checked for this system
         res = trust.check(region, system)
         if not res.ok:
             return results.empty_method("failed", f"the region says it is verified but {res.reason}")
-    ev = evaluate_region(region, slices, samples, config.run.seed, grid=config.run.grid,
+    ev = evaluate_region(view, slices, samples, config.run.seed, grid=config.run.grid,
                          box_samples=config.run.box_samples)
     proof = None if region.proof is None else {"kind": region.proof.kind, "digest": region.proof.digest()}
     return {"status": region.status, "kind": region.kind, "region": str(path.relative_to(out_dir)), **ev,
@@ -69,24 +72,22 @@ def _entry(system, name: str, o, config, out_dir: Path, slices, samples: int) ->
 
 def _run_method(system, config, impl, name, context, timings, out_dir):
     """Run one method; `(output or None, error or None, skipped)`; its region saved at once (progress on disk)."""
-    t0, c0 = time.perf_counter(), time.process_time()
     out, err, skipped = None, None, False
-    try:
-        out = impl(system, config, context)
-        out.region.save(out_dir / "regions" / f"{name}.npz", system=system)
-        context["regions"][name] = out.region
-    except MethodSkipped as exc:  # the stage cannot finish on this system: nothing run, the reason recorded
-        err, skipped = str(exc), True
-        _log(f"  {name}: skipped: {err}", config)
-    except (CertroaError, ArithmeticError, ValueError, RuntimeError) as exc:
-        # keep the run going: the other methods are still worth reporting; the error is recorded
-        err = f"{type(exc).__name__}: {exc}"
-        if config.run.progress:
-            traceback.print_exc(file=sys.stderr)
-        _log(f"  {name}: failed: {err}", config)
-    timings["methods"][name] = time.perf_counter() - t0
-    # CPU time of this process: on a shared machine wall time overstates the cost
-    timings["methods_cpu"][name] = time.process_time() - c0
+    # wall, CPU (on a shared machine wall time overstates the cost) and peak memory of the method
+    with stage(timings, name, "methods"):
+        try:
+            out = impl(system, config, context)
+            out.region.save(out_dir / "regions" / f"{name}.npz", system=system)
+            context["regions"][name] = out.region
+        except MethodSkipped as exc:  # the stage cannot finish on this system: nothing run, the reason recorded
+            err, skipped = str(exc), True
+            _log(f"  {name}: skipped: {err}", config)
+        except (CertroaError, ArithmeticError, ValueError, RuntimeError) as exc:
+            # keep the run going: the other methods are still worth reporting; the error is recorded
+            err = f"{type(exc).__name__}: {exc}"
+            if config.run.progress:
+                traceback.print_exc(file=sys.stderr)
+            _log(f"  {name}: failed: {err}", config)
     return out, err, skipped
 
 
@@ -100,8 +101,14 @@ def _restore(system, doc: dict, name: str, out_dir: Path) -> MethodOutput | None
     if region.kind == "verified":
         trust.require_verified(region, system, role=f"the region of {name}")
     settings = (doc["settings"].get("methods") or {}).get(name, {})
+    # what the figures draw from a live run: the readout's posterior and the expansion's queries
+    artifacts = {}
+    if getattr(region, "posterior", None) is not None:
+        artifacts["posterior"] = region.posterior
+        qfile = out_dir / QUERIES_FILE
+        artifacts["queries"] = np.load(qfile) if qfile.is_file() else None
     return MethodOutput(region=region, queries=e["queries"], history=e["history"], summary=e["summary"] or {},
-                        settings=settings)
+                        settings=settings, artifacts=artifacts)
 
 
 def _truth(system, slices, oracle, config, out_dir, safe_region):
@@ -177,8 +184,10 @@ def _run_pipeline(system, out, config, impls, oracle, resume, command, handle: E
     (out_dir / "regions").mkdir(parents=True, exist_ok=True)
     impls = METHOD_IMPLS if impls is None else impls
     # where the work ran: in `timings` because it changes how long, never what (results identical to serial)
-    timings = {"stages": {"evaluation": 0.0}, "methods": {}, "methods_cpu": {},
-               "executor": {"spec": handle.spec, "workers": handle.workers}}
+    timings = new_timings(executor={"spec": handle.spec, "workers": handle.workers})
+    timings["stages"]["evaluation"] = timings["stages_cpu"]["evaluation"] = 0.0
+    # every region's memberships on a point set are computed once and reused by every stage (evaluation.masks)
+    cache, views = MaskCache(), {}
     if oracle is None:
         # with an executor, each oracle call is cut into at least one chunk per worker (never changes a label)
         oracle = SimulationOracle(system, config.settings.oracle, executor=handle.executor,
@@ -205,8 +214,10 @@ def _run_pipeline(system, out, config, impls, oracle, resume, command, handle: E
         for name in config.run.methods:
             if previous is not None and previous["methods"].get(name, {}).get("status", "missing") != "missing":
                 methods[name] = previous["methods"][name]
-                timings["methods"][name] = previous["timings"]["methods"].get(name)
-                timings["methods_cpu"][name] = previous["timings"]["methods_cpu"].get(name)
+                for key in ("methods", "methods_cpu"):
+                    timings[key][name] = previous["timings"].get(key, {}).get(name)
+                timings["peak_mb"]["methods"][name] = (previous["timings"].get("peak_mb") or {}).get(
+                    "methods", {}).get(name)
                 o = _restore(system, previous, name, out_dir)
             else:
                 o, err, skipped = _run_method(system, config, impls[name], name, context, timings, out_dir)
@@ -216,31 +227,36 @@ def _run_pipeline(system, out, config, impls, oracle, resume, command, handle: E
                 outputs[name] = o
                 context["regions"][name] = o.region
                 doc["settings"]["methods"][name] = o.settings
-                t0 = time.perf_counter()
-                if methods[name]["status"] == "missing":
-                    methods[name] = _entry(system, name, o, config, out_dir, slices, samples)
-                timings["stages"]["evaluation"] += time.perf_counter() - t0
+                views[name] = cache.wrap(o.region)
+                with stage(timings, "evaluation", add=True):
+                    if methods[name]["status"] == "missing":
+                        methods[name] = _entry(system, name, o, config, out_dir, slices, samples, views[name])
             results.write(doc, json_path)
-        _flow_share(methods, outputs, config, slices, samples)
+        with stage(timings, "flow_share"):
+            _flow_share(methods, views, config, slices, samples)
         context["outputs"] = outputs
         write_queries(outputs, out_dir)
-        _finish(system, config, doc, outputs, oracle, out_dir, slices)
+        _finish(system, config, doc, outputs, oracle, out_dir, slices, views)
         doc["complete"] = True
     except KeyboardInterrupt:
         results.write(doc, json_path)  # what is finished, the rest marked missing
         raise
-    timings["total_s"] = time.perf_counter() - t_start
-    timings["total_cpu_s"] = time.process_time() - c_start
-    write_tables(doc, out_dir / "tables.md")
+    finally:
+        # rows each region evaluated and rows the cache answered (the reuse, visible per method)
+        timings["contains"] = {name: v.stats.to_dict() for name, v in views.items()}
+    with stage(timings, "tables"):
+        write_tables(doc, out_dir / "tables.md")
+    close(timings, t_start, c_start)
     results.write(doc, json_path)
     return doc
 
 
-def _flow_share(methods: dict, outputs: dict, config, slices, samples: int) -> None:
-    """The proposed readout's statement "share of the probabilistic region proven by flow" (both methods run)."""
-    if not {"proposed", "flow"} <= set(outputs) or methods["flow"]["status"] != "verified":
+def _flow_share(methods: dict, views: dict, config, slices, samples: int) -> None:
+    """The proposed readout's statement "share of the probabilistic region proven by flow" (both methods run);
+    `views` the regions' `CachedRegion`s: the readout's masks on the evaluation samples are reused."""
+    if not {"proposed", "flow"} <= set(views) or methods["flow"]["status"] != "verified":
         return
-    share = proven_share(outputs["proposed"].region, outputs["flow"].region, slices, samples, config.run.seed,
+    share = proven_share(views["proposed"], views["flow"], slices, samples, config.run.seed,
                          box=config.run.box_samples)
     methods["proposed"]["summary"] = {**(methods["proposed"].get("summary") or {}), "proven_by_flow": share}
 
@@ -250,7 +266,6 @@ def _audit(system, config, doc, outputs, oracle) -> None:
     labelled by the oracle; the Clopper-Pearson bound on its unstable fraction.  A resumed entry keeps its audit."""
     if config.run.audit_samples <= 0:
         return
-    t0 = time.perf_counter()
     for name in config.run.audit_methods:
         entry = doc["methods"].get(name) or {}
         if name not in outputs or entry.get("status") in ("failed", "missing") or entry.get("audit"):
@@ -265,30 +280,30 @@ def _audit(system, config, doc, outputs, oracle) -> None:
             continue
         entry["audit"] = aud.to_dict()
         _log(f"  audit {name}: eps <= {aud.eps:.3g} ({aud.unstable} unstable of {aud.samples})", config)
-    doc["timings"]["stages"]["audit"] = time.perf_counter() - t0
 
 
-def _finish(system, config, doc, outputs, oracle, out_dir, slices) -> None:
-    """Truth (and each method's comparison with it), then the figures."""
+def _finish(system, config, doc, outputs, oracle, out_dir, slices, views) -> None:
+    """The audit, the truth (and each method's comparison with it), then the figures; `views` the regions'
+    `CachedRegion`s (the audit draws fresh samples: it asks the regions themselves)."""
     timings, maps = doc["timings"], {}
-    _audit(system, config, doc, outputs, oracle)
+    with stage(timings, "audit"):
+        _audit(system, config, doc, outputs, oracle)
     if config.run.truth:
-        t0 = time.perf_counter()
-        # early stable exit only into the foundation's SEP ellipsoid: never into a region under test, so a
-        # wrong certificate cannot bias the truth it is judged against
-        maps, box = _truth(system, slices, oracle, config, out_dir, sep_neighbourhood(system))
+        with stage(timings, "truth"):
+            # early stable exit only into the foundation's SEP ellipsoid: never into a region under test, so a
+            # wrong certificate cannot bias the truth it is judged against
+            maps, box = _truth(system, slices, oracle, config, out_dir, sep_neighbourhood(system))
         doc["truth"] = {"slices": {s: m.truth_pct for s, m in maps.items()},
                         "mean_pct": mean_pct({s: m.truth_pct for s, m in maps.items()}),
                         "box_pct": None if box is None else 100.0 * float(np.mean(box[1] == 1)),
                         "grid": config.run.truth_grid, "box_samples": config.run.truth_box,
                         "files": sorted(str(p.relative_to(out_dir)) for p in (out_dir / "truth").glob("*.npz"))}
-        for name, o in outputs.items():
-            if doc["methods"][name]["status"] not in ("failed", "skipped"):
-                doc["methods"][name]["truth"] = {
-                    "slices": {s: compare_slice(o.region, m).to_dict() for s, m in maps.items()},
-                    "box": None if box is None else compare_box(o.region, *box).to_dict()}
-        timings["stages"]["truth"] = time.perf_counter() - t0
+        with stage(timings, "comparison"):  # each region against the truth maps and the box labels
+            for name in outputs:
+                if doc["methods"][name]["status"] not in ("failed", "skipped"):
+                    doc["methods"][name]["truth"] = {
+                        "slices": {s: compare_slice(views[name], m).to_dict() for s, m in maps.items()},
+                        "box": None if box is None else compare_box(views[name], *box).to_dict()}
     if config.run.figures:
-        t0 = time.perf_counter()
-        draw_figures(system, doc, outputs, maps, oracle, out_dir / "figures", config)
-        timings["stages"]["figures"] = time.perf_counter() - t0
+        with stage(timings, "figures"):
+            draw_figures(system, doc, outputs, maps, oracle, out_dir / "figures", config, regions=views)
