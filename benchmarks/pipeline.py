@@ -2,6 +2,12 @@
 
     python benchmarks/pipeline.py --cases case1 case2 case3 [--truth] [--smoke] [--out runs/bench]
         [--md benchmarks/results/pipeline.md]
+    python benchmarks/pipeline.py --replay RUN_DIR --out DIR [--truth] [--set samples=20000 ...]
+
+`--replay` measures the stages after the certificates (evaluation, flow share, audit, truth, comparison, figures)
+on the regions of a finished run: the real `run_pipeline` with each method replaced by loading its region (and
+its queries, history, summary) from RUN_DIR, so the certificates are not run again.  `--set KEY=VALUE` overrides
+a run setting (samples, grid, box_samples, truth_grid, truth_box, audit_samples, figure_grid) for a smaller probe.
 
 Runs the full pipeline (`certroa.pipeline.run_pipeline`, default settings unless `--smoke`) once per case and
 writes a markdown report: per-method wall time, the evaluation / truth / figure stages, the expansion's queries
@@ -49,6 +55,43 @@ def _row(doc: dict) -> list[str]:
     return lines + [""]
 
 
+def replay_impls(run_dir) -> dict:
+    """`{method: adapter}` that hands back the region a finished run saved for it (no certificate is run again)."""
+    import numpy as np
+
+    from certroa.pipeline import MethodOutput, results
+    from certroa.pipeline.figures import QUERIES_FILE
+    from certroa.regions import load_region
+
+    run_dir = Path(run_dir)
+    doc = results.read(run_dir)
+
+    def make(name):
+        def impl(system, config, context):
+            e = doc["methods"][name]
+            if not e.get("region"):
+                raise RuntimeError(f"the replayed run has no region for {name} ({e['status']})")
+            region = load_region(run_dir / e["region"])
+            art = {}
+            if getattr(region, "posterior", None) is not None:
+                q = run_dir / QUERIES_FILE
+                art = {"posterior": region.posterior, "queries": np.load(q) if q.is_file() else None}
+            return MethodOutput(region, queries=e["queries"], history=e["history"], summary=e["summary"] or {},
+                                settings=(doc["settings"].get("methods") or {}).get(name, {}), artifacts=art)
+        return impl
+
+    return {name: make(name) for name in doc["methods"]}, doc
+
+
+def _value(text: str):
+    for cast in (int, float):
+        try:
+            return cast(text)
+        except ValueError:
+            pass
+    return text
+
+
 def main(argv=None) -> int:
     import torch
 
@@ -67,7 +110,25 @@ def main(argv=None) -> int:
                    "column is this process's CPU time.", help="a sentence on the machine's load during the runs")
     p.add_argument("--from-runs", nargs="+", default=None, metavar="DIR",
                    help="do not run: write the report from finished run directories (`certroa run ... --out DIR`)")
+    p.add_argument("--replay", default=None, metavar="DIR",
+                   help="run the stages after the certificates on the regions of the finished run in DIR")
+    p.add_argument("--set", nargs="*", default=[], metavar="KEY=VALUE", help="run settings for --replay")
     args = p.parse_args(argv)
+    if args.replay:
+        impls, old = replay_impls(args.replay)
+        system = load_case(old["case"])
+        kw = {k: _value(v) for k, v in (item.split("=", 1) for item in args.set)}
+        pipe = old["settings"]["pipeline"]
+        base = {k: pipe[k] for k in ("seed", "truth", "samples", "grid", "box_samples", "truth_grid", "truth_box",
+                                     "audit_samples", "figures", "figure_grid") if k in pipe}
+        config = PipelineConfig.build(system, **{**base, "methods": ",".join(impls), "progress": False, **kw})
+        t0, c0 = time.perf_counter(), time.process_time()
+        doc = run_pipeline(system, args.out, config, impls=impls)
+        print(f"replay of {args.replay}: {time.perf_counter() - t0:.1f} s wall, {time.process_time() - c0:.1f} s CPU "
+              f"-> {args.out}")
+        lines = _row(doc)
+        print("\n".join(lines))
+        return 0
     if args.from_runs:
         from certroa.pipeline import results
 

@@ -25,8 +25,11 @@ import numpy as np
 from certroa.errors import ConfigError
 from certroa.evaluation.slices import Slice
 
-#: rows per `contains` call: bounds memory for big regions (GP readouts, neural nets)
-BATCH = 50_000
+#: rows per `contains` call: bounds memory for big regions.  The LCB readout's segment certification holds
+#: per-row pieces of every bisection depth: its peak grows with the rows of a call (Case I readout, measured:
+#: about +200 MB at 8,000 rows and +450 MB at 20,000; the old 50,000 gave a 1.7 GB process peak), while its CPU time
+#: per row is flat from a few thousand rows on.  Membership is per row, so the batch never changes an answer.
+BATCH = 10_000
 
 
 @dataclass(frozen=True)

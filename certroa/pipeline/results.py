@@ -9,7 +9,9 @@ Top level:
     settings   every setting that changes an answer (evaluation, budget, per-stage settings, oracle, truth)
     methods    {method: MethodEntry}, see `METHOD_KEYS`
     truth      null, or {"slices": {name: pct}, "mean_pct", "box_pct", "grid", "box_samples", "oracle"}
-    timings    wall times in seconds {"stages": {...}, "methods": {...}, "total_s"}
+    timings    wall and CPU seconds and peak resident MB per stage and method, the mask cache's rows
+               {"stages", "stages_cpu", "methods", "methods_cpu", "peak_mb", "contains", "executor", "total_s",
+               "total_cpu_s"} (`pipeline.timing`, docs/outputs.md)
     system     the System's identity: fingerprint, name, n, case {path, sha256, text} (`System.identity()`)
     complete   false while methods are missing (the file is written after every method and on Ctrl-C)
     provenance certroa and dependency versions, timestamp, machine, command line (`pipeline.provenance`)
