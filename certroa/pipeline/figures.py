@@ -25,7 +25,7 @@ from certroa.evaluation import Slice, TruthMap
 from certroa.evaluation.plots import (
     LABELS,
     axis_labels,
-    boundary_point,
+    boundary_points,
     plot_case_bars,
     plot_coverage_curve,
     plot_gp_section,
@@ -62,7 +62,7 @@ def pick_trajectories(system, region, sl, oracle, t_end: float = 30.0, direction
     """
     angles = np.linspace(0, 2 * np.pi, directions, endpoint=False)
     D = np.column_stack([np.cos(angles), np.sin(angles)])
-    radii = np.array([boundary_point(region, sl, d) for d in D])
+    radii = boundary_points(region, sl, D)
     edge = np.max(np.abs(D * radii[:, None]), axis=1) >= (1 - margin) * sl.window / (1 + margin)
     ok = (radii > 0) & ~edge
     if not ok.any():

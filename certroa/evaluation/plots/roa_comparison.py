@@ -97,20 +97,32 @@ def _time_domain(fig, gs, trajectories: dict, names: list[str], i: int, j: int, 
 def boundary_point(region, sl, direction, r_max: float | None = None, iters: int = 40) -> float:
     """Radius along the unit `direction` `(2,)` of the slice where `region` first stops containing points
     (bisection between the SEP and `r_max`, default the window corner); 0 if the SEP itself is outside."""
-    d = np.asarray(direction, float)
-    d = d / np.linalg.norm(d)
+    return float(boundary_points(region, sl, np.asarray(direction, float)[None, :], r_max, iters)[0])
+
+
+def boundary_points(region, sl, directions, r_max: float | None = None, iters: int = 40) -> np.ndarray:
+    """`(d,)` radii of `boundary_point` for the `(d, 2)` `directions`, all rays at once: one `contains` call per
+    step for every ray (a costly rule, e.g. the LCB readout, pays its per-call overhead `iters + 3` times, not
+    `d (iters + 3)` times); each ray's arithmetic is that of `boundary_point`."""
+    D = np.asarray(directions, float).reshape(-1, 2)
+    D = D / np.linalg.norm(D, axis=1, keepdims=True)
     hi = float(r_max if r_max is not None else np.sqrt(2) * sl.window)
-    inside = lambda r: bool(region.contains(sl.embed((r * d)[None, :]))[0])  # noqa: E731
-    if not inside(0.0):
-        return 0.0
-    if inside(hi):
-        return hi
-    # first exit along the ray: march coarsely, then bisect the first in -> out change
+    out = np.zeros(D.shape[0])
+    if not bool(region.contains(sl.embed(np.zeros((1, 2))))[0]):
+        return out
+    far = region.contains(sl.embed(hi * D))
+    out[far] = hi
+    idx = np.flatnonzero(~far)
+    if idx.size == 0:
+        return out
+    # first exit along each ray: march coarsely, then bisect the first in -> out change
     rs = np.linspace(0.0, hi, 200)
-    flags = region.contains(sl.embed(rs[:, None] * d[None, :]))
-    k = int(np.argmin(flags))
-    lo, hi = rs[k - 1], rs[k]
+    flags = region.contains(sl.embed((rs[None, :, None] * D[idx, None, :]).reshape(-1, 2))).reshape(idx.size, -1)
+    k = np.argmin(flags, axis=1)
+    lo, up = rs[k - 1], rs[k]
     for _ in range(iters):
-        mid = 0.5 * (lo + hi)
-        lo, hi = (mid, hi) if inside(mid) else (lo, mid)
-    return lo
+        mid = 0.5 * (lo + up)
+        inside = region.contains(sl.embed(mid[:, None] * D[idx]))
+        lo, up = np.where(inside, mid, lo), np.where(inside, up, mid)
+    out[idx] = lo
+    return out
