@@ -4,6 +4,8 @@
         [--md benchmarks/results/pipeline.md]
     python benchmarks/pipeline.py --replay RUN_DIR --out DIR [--truth] [--set samples=20000 ...]
 
+`--probe DIR` measures the `proposed` readout of DIR alone: CPU and peak memory per rows per `contains` call, and
+the trajectory ray search of the comparison figure.
 `--replay` measures the stages after the certificates (evaluation, flow share, audit, truth, comparison, figures)
 on the regions of a finished run: the real `run_pipeline` with each method replaced by loading its region (and
 its queries, history, summary) from RUN_DIR, so the certificates are not run again.  `--set KEY=VALUE` overrides
@@ -83,6 +85,37 @@ def replay_impls(run_dir) -> dict:
     return {name: make(name) for name in doc["methods"]}, doc
 
 
+def probe(run_dir, states: int, batches: list[int]) -> None:
+    """CPU s and peak resident MB of the run's `proposed` readout on `states` uniform slice states per rows-per-call
+    in `batches` (VmHWM reset before each), then the 48-ray trajectory search of the comparison figure."""
+    import numpy as np
+
+    from certroa.evaluation import slices_of
+    from certroa.evaluation.plots import boundary_points
+    from certroa.pipeline.timing import _hwm_mb, reset_peak
+    from certroa.regions import load_region
+    from certroa.systems import load_case
+
+    doc_case = __import__("certroa.pipeline", fromlist=["results"]).results.read(run_dir)["case"]
+    r = load_region(Path(run_dir) / "regions" / "proposed.npz")
+    sl = slices_of(load_case(doc_case))[0]
+    X = sl.uniform(states, 1)
+    ref = None
+    for b in batches:
+        reset_peak()
+        c0 = time.process_time()
+        out = np.concatenate([r.contains(X[s:s + b]) for s in range(0, states, b)])
+        c = time.process_time() - c0
+        same = ref is None or bool(np.array_equal(ref, out))
+        ref = out if ref is None else ref
+        print(f"{b} rows per call: {c:.1f} s CPU ({1e3 * c / states:.2f} ms per state), peak {_hwm_mb():.0f} MB, "
+              f"same masks: {same}", flush=True)
+    a = np.linspace(0, 2 * np.pi, 48, endpoint=False)
+    c0 = time.process_time()
+    boundary_points(r, sl, np.column_stack([np.cos(a), np.sin(a)]))
+    print(f"48 trajectory rays at once: {time.process_time() - c0:.1f} s CPU")
+
+
 def _value(text: str):
     for cast in (int, float):
         try:
@@ -113,7 +146,14 @@ def main(argv=None) -> int:
     p.add_argument("--replay", default=None, metavar="DIR",
                    help="run the stages after the certificates on the regions of the finished run in DIR")
     p.add_argument("--set", nargs="*", default=[], metavar="KEY=VALUE", help="run settings for --replay")
+    p.add_argument("--probe", default=None, metavar="DIR", help="cost and peak memory of DIR's readout per rows per "
+                   "call (--probe-states, --probe-batches) and of the trajectory ray search")
+    p.add_argument("--probe-states", type=int, default=8000)
+    p.add_argument("--probe-batches", type=int, nargs="+", default=[8000, 2000, 500])
     args = p.parse_args(argv)
+    if args.probe:
+        probe(args.probe, args.probe_states, args.probe_batches)
+        return 0
     if args.replay:
         impls, old = replay_impls(args.replay)
         system = load_case(old["case"])
