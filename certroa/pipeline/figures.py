@@ -25,7 +25,7 @@ from certroa.evaluation import Slice, TruthMap
 from certroa.evaluation.plots import (
     LABELS,
     axis_labels,
-    boundary_point,
+    boundary_points,
     plot_case_bars,
     plot_coverage_curve,
     plot_gp_section,
@@ -62,7 +62,7 @@ def pick_trajectories(system, region, sl, oracle, t_end: float = 30.0, direction
     """
     angles = np.linspace(0, 2 * np.pi, directions, endpoint=False)
     D = np.column_stack([np.cos(angles), np.sin(angles)])
-    radii = np.array([boundary_point(region, sl, d) for d in D])
+    radii = boundary_points(region, sl, D)
     edge = np.max(np.abs(D * radii[:, None]), axis=1) >= (1 - margin) * sl.window / (1 + margin)
     ok = (radii > 0) & ~edge
     if not ok.any():
@@ -159,12 +159,16 @@ def build_figures(system, doc: dict, regions: dict, maps: dict, oracle, *, poste
     return figs
 
 
-def draw_figures(system, doc: dict, outputs: dict, maps: dict, oracle, fig_dir, config) -> list:
-    """Draw and save every figure of a run into `fig_dir`; returns the paths written."""
+def draw_figures(system, doc: dict, outputs: dict, maps: dict, oracle, fig_dir, config, regions: dict | None = None
+                 ) -> list:
+    """Draw and save every figure of a run into `fig_dir`; returns the paths written.  `regions`: the region to
+    draw per method (default each output's region; the run passes its `CachedRegion`s, whose masks on the figure
+    rasters the comparison and GP figures then share)."""
     fig_dir = Path(fig_dir)
     prop = outputs.get("proposed")
     art = prop.artifacts if prop is not None else {}
-    figs = build_figures(system, doc, {name: o.region for name, o in outputs.items()}, maps, oracle,
+    regions = {name: (regions or {}).get(name, o.region) for name, o in outputs.items()}
+    figs = build_figures(system, doc, regions, maps, oracle,
                          posterior=art.get("posterior"), queries=art.get("queries"),
                          figure_grid=config.run.figure_grid)
     return [save(fig, fig_dir / f"{name}.png") for name, fig in figs.items()]
