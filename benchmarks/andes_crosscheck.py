@@ -143,7 +143,7 @@ def sample_region(region, box, count: int, rng):
     return np.concatenate(got)[:count], sum(len(g) for g in got) / drawn
 
 
-def regions_of(name: str, system):
+def regions_of(name: str, system, run: str = ""):
     path = CACHE / f"lqr_{name}.npz"
     if path.exists():
         lqr = load_region(path)
@@ -152,7 +152,12 @@ def regions_of(name: str, system):
         CACHE.mkdir(parents=True, exist_ok=True)
         lqr.save(path)
     neural = load_region(ROOT / "tests" / "data" / NEURAL[name])
-    return [("neural", neural, neural.bounding_box()), ("lqr", lqr, quadratic_box(lqr))]
+    out = [("neural", neural, neural.bounding_box()), ("lqr", lqr, quadratic_box(lqr))]
+    for path in sorted(Path(run).glob("regions/*.npz")) if run else []:  # a run's own regions (flow, ...)
+        region = load_region(path)
+        if region.kind == "verified" and region.status == "verified" and path.stem not in ("neural", "lqr"):
+            out.append((path.stem, region, region.bounding_box()))
+    return out
 
 
 def sep_currents(grid) -> np.ndarray:
@@ -198,7 +203,7 @@ def regions(a) -> None:
         system = certroa.load_case(name)
         grid = grid_data(system)
         i_sep = sep_currents(grid)
-        for kind, region, box in regions_of(name, system):
+        for kind, region, box in regions_of(name, system, a.run):
             if kind not in a.kinds.split(","):
                 continue
             assert region.kind == "verified" and region.status == "verified", (name, kind, region.status)
@@ -261,6 +266,8 @@ def main() -> None:
     ap.add_argument("--converter", default="{}", help='regions: REGCV1 overrides of REGCV1_TUNING, JSON ({"Tc": 0.01})')
     ap.add_argument("--kinds", default="neural,lqr", help="regions: which regions")
     ap.add_argument("--tag", default="", help="regions: suffix of the JSON file name")
+    ap.add_argument("--run", default="", help="regions: also every verified region of this run directory "
+                    "(DIR/regions/*.npz, e.g. flow), one case per call")
     ap.add_argument("--only", default="", help="agreement: a comma list of CASES keys to run (default all)")
     ap.add_argument("--seed", type=int, default=0)
     a = ap.parse_args()
