@@ -321,3 +321,66 @@ def test_lohner_take_and_put_carry_every_part():
     one = plain.take([4])
     c1, r1 = one.image()
     assert np.array_equal(c_all[4], c1[0]) and np.array_equal(r_all[4], r1[0])
+
+
+def test_exact_zero_results_get_a_non_negative_radius():
+    """Where the float result is exact (a zero sum, zero operands), only the absolute `TINY` term is left: every
+    radius and upper bound stays >= 0 (a negative radius holds no value, not even the exact one)."""
+    z = np.zeros((1, 2, 2))
+    assert np.all(rg.matmul(z, None, z, None)[1] >= 0) and np.all(rg.matmul(z, z, z, z)[1] >= 0)
+    c, r = rg.add(np.array([1.0, 0.0]), np.zeros(2), np.array([-1.0, 0.0]), np.zeros(2))
+    assert np.all(c == 0) and np.all(r >= 0)
+    assert rg.norm2_up(np.zeros((1, 3)))[0] >= 0 and np.all(rg.absmatvec_up(z, np.zeros((1, 2))) >= 0)
+    assert np.all(rg.form_up(np.zeros((1, 1, 2, 2)), np.zeros((1, 2)), np.zeros((1, 2))) >= 0)
+    qc, qr = rg.quadratic(np.zeros((1, 1, 2, 2)), np.zeros((1, 2)), np.zeros((1, 2)))
+    assert qc[0, 0] == 0 and qr[0, 0] >= 0
+    c, r, ok = rg.inverse_enclosure(np.eye(2)[None], np.eye(2)[None])
+    assert ok.all() and np.all(r >= 0) and np.array_equal(c[0], np.eye(2))
+    assert rg.spectral_norm_up(np.zeros((1, 2, 2)), None)[0] >= 0
+
+
+def test_inverse_enclosure_is_attained():
+    """`M = H` (Hadamard, exact), `B = H^-1 (I - d J)` (J all ones, d = 2^-20: every float exact): then
+    `E = M B - I = -d J` exactly, `B^-1 - M = F M` with `F = d / (1 - 2 d) J`, so column 0 of `B^-1 - M` equals
+    `eps max_k |M_k0|` with `eps = ||E|| / (1 - ||E||)`: the bound is attained and may not shrink by any term."""
+    d = 2.0**-20
+    H = np.array([[1.0, 1.0], [1.0, -1.0]])
+    B = (0.5 * H) @ (np.eye(2) - d * np.ones((2, 2)))
+    c, r, ok = rg.inverse_enclosure(B[None], H[None])
+    assert ok.all()
+    exact = _exact_inverse(B)
+    dev = [abs(exact[i, 0] - F(H[i, 0])) for i in range(2)]
+    assert dev[0] == dev[1] == 2 * F(d) / (1 - 2 * F(d))        # (F M)_i0 = ||F||_inf max_k |M_k0|
+    assert all(v <= F(r[0, i, 0]) for i, v in enumerate(dev))
+    assert r[0, 0, 0] <= float(dev[0]) * (1 + 1e-8)             # attained, up to the rounding steps
+
+
+def test_spectral_norm_of_point_matrices_exactly():
+    """Point matrices (no radius): only the eigen-residual term covers the float eigenvalue; mpmath at 40 digits,
+    including near-rotations and rank-one matrices."""
+    mpmath = pytest.importorskip("mpmath")
+    mpmath.mp.dps = 40
+    rng = np.random.default_rng(12)
+    M = rng.normal(size=(40, 4, 4))
+    M[:10] = np.linalg.qr(M[:10])[0]
+    M[10:15] = rng.normal(size=(5, 4, 1)) * rng.normal(size=(5, 1, 4))
+    bound = rg.spectral_norm_up(M, None)
+    for k in range(M.shape[0]):
+        exact = max(mpmath.svd_r(mpmath.matrix(M[k].tolist()), compute_uv=False))
+        assert mpmath.mpf(float(bound[k])) >= exact
+        assert bound[k] <= float(exact) * (1 + 1e-12)
+
+
+def test_spectral_norm_without_a_near_orthogonal_basis_gives_no_bound(monkeypatch):
+    """If the eigenvectors were far from orthogonal (`||V^T V - I|| >= 1/2`, never seen from `eigh`), the
+    Bauer-Fike bound does not apply: the answer is infinite, never a finite guess."""
+    real = np.linalg.eigh
+
+    def skewed(S):
+        lam, V = real(S)
+        return lam, V * 1.6
+
+    M = np.random.default_rng(13).normal(size=(3, 3, 3))
+    good = rg.spectral_norm_up(M, None)
+    monkeypatch.setattr(rg.np.linalg, "eigh", skewed)
+    assert np.all(np.isinf(rg.spectral_norm_up(M, None))) and np.all(np.isfinite(good))
