@@ -214,16 +214,16 @@ def main(argv=None) -> int:
         if unknown:
             ap.error(f"unknown modules {unknown}; modules.toml has {sorted(by_name)}")
         for module in (by_name[w] for w in wanted):
-            names = None
+            names = prev_doc = None
             if args.survivors_of:
                 prev = RESULTS / args.survivors_of / f"{module['name']}.json"
-                names = (sorted(k for k, v in json.loads(prev.read_text())["status"].items()
-                                if v not in ("killed", "no tests")) if prev.exists() else None)
+                prev_doc = json.loads(prev.read_text()) if prev.exists() else None  # read first: label may be it
+                names = (sorted(k for k, v in prev_doc["status"].items() if v not in ("killed", "no tests"))
+                         if prev_doc else None)
                 if names == []:
                     continue
             doc = run_module(module, args.label, args.baseline, args.max_children, args.timeout, names)
             if names is not None:  # the mutants killed before stay killed: the tests only grew
-                prev_doc = json.loads(prev.read_text())
                 doc["status"] = {**prev_doc["status"], **doc["status"]}
                 doc["rerun_of"] = args.survivors_of
                 (RESULTS / args.label / f"{module['name']}.json").write_text(json.dumps(doc, indent=1, sort_keys=True))
