@@ -218,7 +218,7 @@ def main(argv=None) -> int:
             if args.survivors_of:
                 prev = RESULTS / args.survivors_of / f"{module['name']}.json"
                 prev_doc = json.loads(prev.read_text()) if prev.exists() else None  # read first: label may be it
-                names = (sorted(k for k, v in prev_doc["status"].items() if v not in ("killed", "no tests"))
+                names = (sorted(k for k, v in prev_doc["status"].items() if v != "killed")  # new tests may reach them
                          if prev_doc else None)
                 if names == []:
                     continue
