@@ -181,7 +181,7 @@ def test_a_mutant_cannot_pass_for_the_production_cell_test(cases):
     class Impostor(DropHessian):
         name = "production"
 
-    with pytest.raises(ConfigError, match="production"):
+    with pytest.raises(ConfigError, match="^Impostor changes the cell test.*'production'"):  # names the class
         verify_level(case1, QuadraticCandidate(np.eye(2)), 0.01, cell_test=Impostor())
     honest = verify_level(case1, QuadraticCandidate(np.eye(2)), 1e-4, exclude=sep_neighbourhood(case1))
     assert honest.strategy == "production" and honest.proven == honest.verified
