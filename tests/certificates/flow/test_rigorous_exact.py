@@ -119,6 +119,10 @@ def test_matvec_with_interval_vector():
             y = [F(v[m, j]) + np.sign(v[m, j]) * F(rv[m, j]) for j in range(4)]
             val = sum(a * b for a, b in zip(x, y, strict=True))
             assert abs(val - F(c[m, i])) <= F(r[m, i])
+    c0, r0 = rg.matvec(C, None, v, None)                 # point matrix and vector: the rounding term alone
+    for m in range(5):
+        exact = exact_matmul(fr(C[m]), fr(v[m][:, None]))[:, 0]
+        assert encloses(c0[m], r0[m], exact)
 
 
 def test_upper_bounds_of_non_negative_sums_exactly():
