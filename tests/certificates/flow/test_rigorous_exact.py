@@ -368,11 +368,13 @@ def test_spectral_norm_of_point_matrices_exactly():
     M = rng.normal(size=(40, 4, 4))
     M[:10] = np.linalg.qr(M[:10])[0]
     M[10:15] = rng.normal(size=(5, 4, 1)) * rng.normal(size=(5, 1, 4))
-    bound = rg.spectral_norm_up(M, None)
-    for k in range(M.shape[0]):
-        exact = max(mpmath.svd_r(mpmath.matrix(M[k].tolist()), compute_uv=False))
-        assert mpmath.mpf(float(bound[k])) >= exact
-        assert bound[k] <= float(exact) * (1 + 1e-12)
+    big = rng.normal(size=(6, 16, 16)) * 10.0 ** rng.integers(-2, 3, (6, 16, 16))   # long sums: a larger residual
+    for A in (M, big):
+        bound = rg.spectral_norm_up(A, None)
+        for k in range(A.shape[0]):
+            exact = max(mpmath.svd_r(mpmath.matrix(A[k].tolist()), compute_uv=False))
+            assert mpmath.mpf(float(bound[k])) >= exact
+            assert bound[k] <= float(exact) * (1 + 1e-12)
 
 
 def test_spectral_norm_without_a_near_orthogonal_basis_gives_no_bound(monkeypatch):
@@ -380,11 +382,21 @@ def test_spectral_norm_without_a_near_orthogonal_basis_gives_no_bound(monkeypatc
     Bauer-Fike bound does not apply: the answer is infinite, never a finite guess."""
     real = np.linalg.eigh
 
-    def skewed(S):
-        lam, V = real(S)
-        return lam, V * 1.6
-
     M = np.random.default_rng(13).normal(size=(3, 3, 3))
     good = rg.spectral_norm_up(M, None)
-    monkeypatch.setattr(rg.np.linalg, "eigh", skewed)
-    assert np.all(np.isinf(rg.spectral_norm_up(M, None))) and np.all(np.isfinite(good))
+    for skew in (1.2, 1.6):             # ||V^T V - I||_F = 0.76 (a finite but invalid scale) and 2.7
+        monkeypatch.setattr(rg.np.linalg, "eigh", lambda S, skew=skew: (real(S)[0], real(S)[1] * skew))
+        assert np.all(np.isinf(rg.spectral_norm_up(M, None))) and np.all(np.isfinite(good))
+
+
+def test_inverse_enclosure_uses_the_row_sum_norm():
+    """`E = M B - I` with one non-zero row (`-d, -d`): `||E||_inf = 2 d` but its column sums are d; the deviation
+    `(F M)_0j = 2 d / (1 - d)` needs the row-sum norm (a column-sum norm would bound it by about d)."""
+    d = 2.0**-20
+    H = np.array([[1.0, 1.0], [1.0, -1.0]])
+    E = np.array([[-d, -d], [0.0, 0.0]])
+    B = (0.5 * H) @ (np.eye(2) + E)
+    c, r, ok = rg.inverse_enclosure(B[None], H[None])
+    exact = _exact_inverse(B)
+    assert ok.all() and abs(exact[0, 0] - F(H[0, 0])) == 2 * F(d) / (1 - F(d))
+    assert encloses(c[0], r[0], exact)
