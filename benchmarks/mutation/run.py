@@ -141,6 +141,8 @@ def _reason(name: str, diff: str, reasons: dict) -> str | None:
     if name in reasons.get("mutant", {}):
         return reasons["mutant"][name]
     for rule in reasons.get("pattern", []):
+        if rule.get("module") and rule["module"] not in name:  # a rule written for one module's formulas
+            continue
         if re.search(rule["regex"], diff, re.S):
             return rule["reason"]
     minus = [x[2:] for x in diff.splitlines() if x.startswith("- ")]
