@@ -207,6 +207,8 @@ def main(argv=None) -> int:
     ap.add_argument("--max-children", type=int, default=1)
     ap.add_argument("--timeout", type=float, default=3600.0, help="seconds per module")
     ap.add_argument("--survivors-of", help="re-run only the mutants not killed under results/<label>/ (e.g. before)")
+    ap.add_argument("--only-survived", action="store_true",
+                    help="with --survivors-of: re-run only the mutants that survived (not the unchecked ones)")
     ap.add_argument("--report", action="store_true", help="only rewrite survivors.md")
     args = ap.parse_args(argv)
     if not args.report:
@@ -220,7 +222,9 @@ def main(argv=None) -> int:
             if args.survivors_of:
                 prev = RESULTS / args.survivors_of / f"{module['name']}.json"
                 prev_doc = json.loads(prev.read_text()) if prev.exists() else None  # read first: label may be it
-                names = (sorted(k for k, v in prev_doc["status"].items() if v != "killed")  # new tests may reach them
+                keep = ("survived",) if args.only_survived else None      # else every status but killed
+                names = (sorted(k for k, v in prev_doc["status"].items()
+                                if (v in keep if keep else v != "killed"))  # new tests may reach "no tests" ones
                          if prev_doc else None)
                 if names == []:
                     continue
