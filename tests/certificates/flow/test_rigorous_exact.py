@@ -400,3 +400,34 @@ def test_inverse_enclosure_uses_the_row_sum_norm():
     exact = _exact_inverse(B)
     assert ok.all() and abs(exact[0, 0] - F(H[0, 0])) == 2 * F(d) / (1 - F(d))
     assert encloses(c[0], r[0], exact)
+
+
+def test_lohner_parts_that_are_absent_are_zero():
+    """A set without a ball part or a quadratic part: `ball_box` is zero of the right shape (identity or R),
+    `q_midrad` is zero, and the image is that of `C r0 + B r` alone."""
+    rng = np.random.default_rng(14)
+    S = LohnerSet.from_boxes(rng.uniform(-1, 0, (4, 3)), rng.uniform(0, 1, (4, 3)))
+    R = rng.normal(size=(2, 3))
+    assert np.array_equal(S.ball_box(), np.zeros((4, 3))) and np.array_equal(S.ball_box(R), np.zeros((4, 2)))
+    qc, qr = S.q_midrad()
+    assert np.array_equal(qc, np.zeros((4, 3))) and np.array_equal(qr, np.zeros((4, 3)))
+    c, r = S.image(R)
+    assert c.shape == (4, 2) and np.all(r > 0)
+
+
+def test_lohner_image_takes_a_matrix_per_set_and_follows_a_new_q():
+    """`R` `(m, k, n)` (one per set) gives the image of `R` `(k, n)` broadcast; the cached `Q[r0, r0] / 2`
+    enclosure is recomputed when Q is replaced."""
+    rng = np.random.default_rng(15)
+    S = _general(rng, m=5)
+    R = rng.normal(size=(2, 3))
+    c2, r2 = S.image(R)
+    c3, r3 = S.image(np.broadcast_to(R, (5, 2, 3)).copy())
+    assert np.array_equal(c2, c3) and np.array_equal(r2, r3)
+    assert np.array_equal(S.ball_box(R), S.ball_box(np.broadcast_to(R, (5, 2, 3)).copy()))
+    before = S.image()
+    S.Q = S.Q * 3.0                                      # a new array: the cache must not answer for it
+    fresh = LohnerSet(S.xhat, S.C, S.r0_lo, S.r0_hi, S.B, S.r_lo, S.r_hi, S.Q, S.rho, S.Wi)
+    after = S.image()
+    assert np.array_equal(after[0], fresh.image()[0]) and np.array_equal(after[1], fresh.image()[1])
+    assert not np.array_equal(after[1], before[1])
