@@ -141,6 +141,8 @@ def _reason(name: str, diff: str, reasons: dict) -> str | None:
     if name in reasons.get("mutant", {}):
         return reasons["mutant"][name]
     for rule in reasons.get("pattern", []):
+        if rule.get("module") and rule["module"] not in name:  # a rule written for one module's formulas
+            continue
         if re.search(rule["regex"], diff, re.S):
             return rule["reason"]
     minus = [x[2:] for x in diff.splitlines() if x.startswith("- ")]
@@ -205,6 +207,8 @@ def main(argv=None) -> int:
     ap.add_argument("--max-children", type=int, default=1)
     ap.add_argument("--timeout", type=float, default=3600.0, help="seconds per module")
     ap.add_argument("--survivors-of", help="re-run only the mutants not killed under results/<label>/ (e.g. before)")
+    ap.add_argument("--only-survived", action="store_true",
+                    help="with --survivors-of: re-run only the mutants that survived (not the unchecked ones)")
     ap.add_argument("--report", action="store_true", help="only rewrite survivors.md")
     args = ap.parse_args(argv)
     if not args.report:
@@ -214,16 +218,18 @@ def main(argv=None) -> int:
         if unknown:
             ap.error(f"unknown modules {unknown}; modules.toml has {sorted(by_name)}")
         for module in (by_name[w] for w in wanted):
-            names = None
+            names = prev_doc = None
             if args.survivors_of:
                 prev = RESULTS / args.survivors_of / f"{module['name']}.json"
-                names = (sorted(k for k, v in json.loads(prev.read_text())["status"].items()
-                                if v not in ("killed", "no tests")) if prev.exists() else None)
+                prev_doc = json.loads(prev.read_text()) if prev.exists() else None  # read first: label may be it
+                keep = ("survived",) if args.only_survived else None      # else every status but killed
+                names = (sorted(k for k, v in prev_doc["status"].items()
+                                if (v in keep if keep else v != "killed"))  # new tests may reach "no tests" ones
+                         if prev_doc else None)
                 if names == []:
                     continue
             doc = run_module(module, args.label, args.baseline, args.max_children, args.timeout, names)
             if names is not None:  # the mutants killed before stay killed: the tests only grew
-                prev_doc = json.loads(prev.read_text())
                 doc["status"] = {**prev_doc["status"], **doc["status"]}
                 doc["rerun_of"] = args.survivors_of
                 (RESULTS / args.label / f"{module['name']}.json").write_text(json.dumps(doc, indent=1, sort_keys=True))
