@@ -76,9 +76,17 @@ def absmatvec_up(A: np.ndarray, u: np.ndarray) -> np.ndarray:
 
 
 def norm2_up(v: np.ndarray) -> np.ndarray:
-    """Upper bound of the 2-norm of each row `(m, n) -> (m,)` (or last axis)."""
+    """Upper bound of the 2-norm of each row `(m, n) -> (m,)` (or last axis).
+
+    Rows whose largest entry is below 1/2 are first scaled up by a power of two, `u = v 2^-e` (exact: no rounding
+    scaling up), so their squares cannot underflow (|v| ~ 1e-200 would square to 0); the bound of `u` is scaled
+    back by `2^e`, exact unless the result is subnormal, where the loss (< 2^-1074) is covered by the `TINY` added."""
     n = v.shape[-1]
-    return _up(np.sqrt(np.sum(v * v, axis=-1) * (1.0 + gamma(n + 2))), 2) + TINY
+    v = np.asarray(v, dtype=float)
+    _, e = np.frexp(np.max(np.abs(v), axis=-1))
+    e = np.minimum(e, 0)                                            # only scale up (scaling down could round)
+    u = np.ldexp(v, -e[..., None])
+    return np.ldexp(_up(np.sqrt(np.sum(u * u, axis=-1) * (1.0 + gamma(n + 2))), 2), e) + TINY
 
 
 def spectral_norm_up(Mc: np.ndarray, Mr: np.ndarray | None) -> np.ndarray:

@@ -158,11 +158,11 @@ def test_norm2_up_is_tight_and_covers_small_vectors():
     assert F(b[1]) ** 2 >= 2 * F(1e-150) ** 2 and b[2] >= 0.0
 
 
-@pytest.mark.xfail(strict=True, reason="norm2_up squares in float: |v| below ~1e-154 underflows (v*v -> 0) and "
-                   "the bound is TINY = 1e-300 < |v|; never reached by the flow certifier's widths, reported to #13")
 def test_norm2_up_below_the_square_underflow():
-    b = rg.norm2_up(np.array([[1e-200, 1e-200]]))
-    assert F(b[0]) ** 2 >= 2 * F(1e-200) ** 2
+    # squares of |v| below ~1e-154 underflow in float; the row is scaled by a power of two first
+    b = rg.norm2_up(np.array([[1e-200, 1e-200], [3e-310, 0.0], [1e-200, 1.0], [0.0, 0.0]]))
+    assert F(b[0]) ** 2 >= 2 * F(1e-200) ** 2 and F(b[1]) >= F(3e-310) and F(b[2]) ** 2 >= F(1.0) + F(1e-200) ** 2
+    assert b[0] < 1.5e-200 and b[3] > 0.0  # still tight, and never 0
 
 
 def test_quadratic_form_over_a_box_exactly():
