@@ -71,8 +71,16 @@ class NetworkArrays:
     def value(self, X: np.ndarray) -> np.ndarray:
         """`(m,)` values of V on `(m, n)` states."""
         X = np.asarray(X, float)
-        r = self.phi_jac(X)[0] - self.phi_jac(np.zeros((1, self.n)))[0]
+        r = self.phi(X) - self.phi(np.zeros((1, self.n)))
         return np.sum(r * r, axis=1) + self.eps * np.sum(X * X, axis=1)
+
+    def phi(self, X: np.ndarray) -> np.ndarray:
+        """`phi(X)` `(m, p)`: the forward pass of `phi_jac` without the Jacobian (the same float operations, so the
+        same values bit for bit)."""
+        a = np.asarray(X, float)
+        for W, b in zip(self.Ws[:-1], self.bs[:-1], strict=True):
+            a = np.tanh(a @ W.T + b)
+        return a @ self.Ws[-1].T + self.bs[-1]
 
     def grad(self, X: np.ndarray) -> np.ndarray:
         """`(m, n)` gradients `grad V = 2 J^T (phi(x) - phi(0)) + 2 eps x` (reverse mode, plain matmuls)."""

@@ -1,6 +1,8 @@
 """First-order Taylor models of the neural V (`affine.py`): never exceeded by samples, and a broken remainder
 would be caught by the same check."""
 
+from pathlib import Path
+
 import numpy as np
 import pytest
 
@@ -111,3 +113,13 @@ def test_affine_lie_bound_is_tighter_than_intervals(cases, rng):
     ua, ui = af.lie_upper(net, system, lo, hi), nb.lie_upper(net, system, lo, hi)
     top = np.array([cand.lie(system, _samples(rng, lo[k], hi[k], 300)).max() for k in range(200)])
     assert np.median(ua - top) < 0.7 * np.median(ui - top)
+
+
+def test_value_forward_pass_equals_the_jacobian_pass():
+    # `value` uses the forward pass alone; it must give phi_jac's values bit for bit (regions' contains rely on it)
+    from certroa.regions import load_region
+
+    net = load_region(Path(__file__).parents[2] / "data" / "neural_case2.npz").net
+    X = np.random.default_rng(4).uniform(-1.2, 1.2, (3000, net.n))
+    r = net.phi_jac(X)[0] - net.phi_jac(np.zeros((1, net.n)))[0]
+    np.testing.assert_array_equal(net.value(X), np.sum(r * r, axis=1) + net.eps * np.sum(X * X, axis=1))
