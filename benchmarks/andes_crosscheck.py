@@ -102,7 +102,8 @@ def agreement(a) -> None:
         row["t_max"], row["label_cpu_s"], row["label_wall_s"] = ours.settings["t_max"], cpu, wall
         print(row, flush=True)
         rows.append(row)
-        save("agreement" + ("_" + a.tag if a.tag else ""), {**header(), "rows": rows})  # after every case: a long run cut short keeps its rows
+        # after every case: a long run cut short keeps its rows
+        save("agreement" + ("_" + a.tag if a.tag else ""), {**header(), "rows": rows})
 
 
 # -- throughput -----------------------------------------------------------------------------------------

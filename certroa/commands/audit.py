@@ -1,5 +1,5 @@
-"""`certroa audit REGION --samples N [--confidence 1-beta] [--seed S] [--oracle andes-regcv1]`: a statistical bound on the unstable fraction
-of a saved region (`certroa.evaluation.audit`).
+"""`certroa audit REGION --samples N [--confidence 1-beta] [--seed S] [--oracle andes-regcv1]`: a statistical
+bound on the unstable fraction of a saved region (`certroa.evaluation.audit`).
 
 N states are drawn uniformly from the region (fixed before sampling: the file is read as it is), labelled by the
 case's oracle (early stable exit only into the foundation's SEP neighbourhood, never into the region under audit),
@@ -14,7 +14,6 @@ import json
 from pathlib import Path
 
 from certroa.commands.check import system_of
-
 
 #: `--oracle` choices: certroa's own, or ANDES with the unit model named after the dash
 ORACLES = ("simulation", "andes-gencls", "andes-regcv1")
