@@ -80,15 +80,15 @@ def box_exit(lo: np.ndarray, hi: np.ndarray, index, X: np.ndarray, grid: int = B
     return t, found
 
 
-def _parts(core: Region) -> tuple[list[Region], list[FlowCertified]]:
+def core_parts(core: Region) -> tuple[list[Region], list[FlowCertified]]:
     """`(regions without boxes, box sets)` whose union is `core`."""
     if isinstance(core, FlowCertified):
-        plain, boxes = _parts(core.core)
+        plain, boxes = core_parts(core.core)
         return plain, boxes + [core]
     if isinstance(core, Union):
         plain, boxes = [], []
         for member in core.members:
-            p, b = _parts(member)
+            p, b = core_parts(member)
             plain += p
             boxes += b
         return plain, boxes
@@ -99,7 +99,7 @@ def core_exit(core: Region, X: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """`(t, found)` `(m,)`: for each row x, a `t in [0, 1)` with `t x` in the core, as far out as the searches
     find (module docstring); `found` False where none is (the core does not hold the SEP)."""
     X = np.asarray(X, np.float64)
-    plain, boxes = _parts(core)
+    plain, boxes = core_parts(core)
     if not boxes:
         return _grid_exit(core.contains, X)
     plain = list({id(r): r for r in plain}.values())

@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from certroa.active.core_exit import core_parts
 from certroa.active.readout import core_exit  # the same search the readout rule uses
 from certroa.errors import ConfigError
 from certroa.regions import QuadraticSublevel, Region
@@ -59,8 +60,42 @@ def core_samples(core: Region, m: int, rng: np.random.Generator, max_rounds: int
         # so rejection draws nothing: sample it directly (uniform in the ellipsoid, x = sqrt(c) L^-T u)
         return np.concatenate([np.zeros((1, core.n)), ellipsoid_samples(core.P, core.c, m, rng)])
     if got < m:
+        parts = _parts_samples(core, m - got, rng)
+        if parts is not None:
+            return np.concatenate(out + [parts])
         raise ConfigError(f"drew only {got} of {m} core samples; the core's bounding box is far too loose")
     return np.concatenate(out)
+
+
+def _parts_samples(core: Region, m: int, rng: np.random.Generator) -> np.ndarray | None:
+    """`(m, n)` states of a core made of parts (a flow certificate, a union), or None for a core of one part.
+
+    A flow certificate's boxes spread over the window while their volume is tiny in n-D (Case III: 1 of 30
+    rejection draws), so rejection from the union's bounding box fails; each part is sampled on its own instead:
+    half the states in the plain parts (each by `core_samples`, parts it cannot sample skipped), the rest
+    uniform in proven boxes chosen uniformly at random.  Every state lies in the core (each part is a subset);
+    the draw is no longer uniform over the core, which D_0's positives do not need."""
+    plain, flows = core_parts(core)
+    if not flows and len(plain) <= 1:
+        return None
+    got = []
+    k_plain = m // 2 if flows else m
+    usable = []
+    for part in plain:
+        try:
+            usable.append(core_samples(part, max(k_plain // max(len(plain), 1), 1), rng)[1:])
+        except ConfigError:
+            continue
+    if usable:
+        got.append(np.concatenate(usable)[:k_plain])
+    lo = np.concatenate([f.boxes["lo"] for f in flows]) if flows else np.zeros((0, core.n))
+    hi = np.concatenate([f.boxes["hi"] for f in flows]) if flows else np.zeros((0, core.n))
+    rest = m - sum(len(g) for g in got)
+    if rest > 0 and len(lo):
+        pick = rng.integers(0, len(lo), rest)
+        got.append(rng.uniform(lo[pick], hi[pick]))
+    X = np.concatenate(got) if got else np.zeros((0, core.n))
+    return X[core.contains(X)] if len(X) >= m // 2 else None
 
 
 def ellipsoid_samples(P: np.ndarray, c: float, m: int, rng: np.random.Generator) -> np.ndarray:
@@ -81,7 +116,13 @@ def ellipsoid_samples(P: np.ndarray, c: float, m: int, rng: np.random.Generator)
 
 def core_boundary_samples(core: Region, m: int, rng: np.random.Generator) -> np.ndarray:
     """`(m', n)` states of the core near its boundary, `m' <= m`: along `m` random directions (uniform on the
-    sphere, scaled to the core's bounding box), the last core point the readout's `core_exit` finds."""
+    sphere, scaled to the core's bounding box), the last core point the readout's `core_exit` finds.
+
+    Exits inside a flow certificate's proven boxes are dropped: a Lyapunov level set's boundary lies deep inside
+    the ROA, so positives there let the LCB clear the level where the readout's segments start; the flow boxes
+    reach up to the ROA's own boundary, and positives there make the smooth GP claim a shell of unstable states
+    just beyond it (Case I with the flow core: worst-slice false inclusion 1.17 % with them, 0.09 % without;
+    benchmarks/results/expansion.md, session 5)."""
     if m == 0:
         return np.zeros((0, core.n))
     lo, hi = core_bounding_box(core, rng)
@@ -90,7 +131,10 @@ def core_boundary_samples(core: Region, m: int, rng: np.random.Generator) -> np.
     reach = np.max(np.abs(U) / np.maximum(np.maximum(np.abs(lo), np.abs(hi)), 1e-300), axis=1)
     X = U / reach[:, None]  # the point where the ray leaves the bounding box
     t, found = core_exit(core, X)
-    return (X * t[:, None])[found & (t > 0)]
+    B = (X * t[:, None])[found & (t > 0)]
+    for boxes in core_parts(core)[1]:
+        B = B[~boxes.index.contains_points(B)]
+    return B
 
 
 def far_field(n: int, m: int, half_width: float, rng: np.random.Generator) -> np.ndarray:

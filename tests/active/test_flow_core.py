@@ -85,3 +85,28 @@ def test_union_core_puts_the_flow_certificate_first(pendulum):
         assert core.contains(out[found] * t[found, None]).all()
     name, core = choose_core(pendulum, {"lqr": sep, "flow": FlowCertified(sep, flow.boxes)})  # no record
     assert name == "lqr" and core is sep
+
+
+def test_boundary_positives_stay_off_the_flow_boxes(chain):
+    # D_0's boundary positives sit on K's boundary (deep in the ROA), never at the end of the flow boxes (which
+    # reach the ROA's own boundary: positives there make the GP claim unstable states beyond it)
+    from certroa.active.initial_data import core_boundary_samples
+
+    B = core_boundary_samples(chain, 400, np.random.default_rng(2))
+    assert len(B) > 100 and not chain.index.contains_points(B).any()
+    np.testing.assert_allclose(np.linalg.norm(B, axis=1), 0.1, atol=0.01)  # on K's sphere (the bisection's step)
+    ball = core_boundary_samples(Ball(0.1, 2, name="K"), 400, np.random.default_rng(2))
+    assert len(ball) == 400 and len(B) < len(ball)  # the rays that leave through the chain are dropped
+
+
+def test_core_samples_of_a_flow_core_in_high_dimension():
+    # boxes spread over a 6-D window fill almost none of their bounding box: rejection alone draws nothing, the
+    # parts are sampled one by one, and every state returned lies in the core
+    from certroa.active.initial_data import core_samples
+
+    rng = np.random.default_rng(0)
+    c = rng.uniform(-0.9, 0.9, (50, 6))
+    flow = FlowCertified(Ball(0.01, 6, name="K"), boxes(c - 0.005, c + 0.005), name="flow")
+    X = core_samples(flow, 30, np.random.default_rng(1))
+    assert len(X) >= 16 and flow.contains(X).all()
+    assert (np.linalg.norm(X, axis=1) > 0.02).sum() >= 10  # states of the boxes, not only of K
