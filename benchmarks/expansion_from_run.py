@@ -1,0 +1,70 @@
+"""Re-run the expansion of a finished `certroa run` from its saved verified regions, with settings overrides, and
+measure the readout against that run's truth maps (slices and box).
+
+    python benchmarks/expansion_from_run.py CASE RUN_DIR TAG '{"n_core_boundary": 0}'
+
+Prints one JSON line: core, overrides, queries, CPU s, per-slice coverage of the truth and false inclusion (% of
+the window), box coverage and false inclusion.  Used for the session-5 boundary-positive comparison
+(benchmarks/results/expansion.md).
+"""
+
+import dataclasses
+import json
+import os
+import sys
+import time
+
+import numpy as np
+import torch
+
+import certroa
+from certroa.active import expand
+from certroa.oracle import SimulationOracle
+from certroa.pipeline.methods.proposed import choose_core
+from certroa.regions import load_region
+from certroa.settings.expansion import ExpansionSettings
+
+
+def slice_grid(d, n):
+    """States `(101^2, n)` of a saved truth slice (`labels` indexed [i, j] = (axis[i], axis[j]))."""
+    a, b = d["pair"]
+    ax = d["axis"]
+    G = np.stack(np.meshgrid(ax, ax, indexing="ij"), -1).reshape(-1, 2)
+    X = np.zeros((len(G), n))
+    X[:, [a, b]] = G
+    return X, d["labels"].reshape(-1), [int(a), int(b)]
+
+
+def main() -> None:
+    torch.set_num_threads(1)
+    case, run, tag = sys.argv[1:4]
+    over = json.loads(sys.argv[4]) if len(sys.argv) > 4 else {}
+    system = certroa.load_case(case)
+    regs = {m: load_region(f"{run}/regions/{m}.npz") for m in ("flow", "neural", "quadratic", "lqr")
+            if os.path.exists(f"{run}/regions/{m}.npz")}
+    name, core = choose_core(system, regs)
+    st = ExpansionSettings.from_system(system)
+    st = dataclasses.replace(st, **{k: tuple(v) if isinstance(v, list) else v for k, v in over.items()})
+    t0 = time.process_time()
+    res = expand(system, core, SimulationOracle(system), st)
+    out = {"tag": tag, "core": name, "over": over, "queries": int(res.queries), "cpu": time.process_time() - t0,
+           "slices": []}
+    R = res.readout
+    for f in sorted(os.listdir(f"{run}/truth")):
+        d = np.load(f"{run}/truth/{f}")
+        if "axis" not in d:
+            continue
+        X, lab, pair = slice_grid(d, system.n)
+        inR = R.contains(X)
+        out["slices"].append({"pair": pair, "coverage": float((inR & (lab == 1)).sum() / (lab == 1).sum()),
+                              "false_pct": float(100 * (inR & (lab == 0)).mean())})
+    d = np.load(f"{run}/truth/box.npz")
+    inR = R.contains(d["X"])
+    lab = d["labels"]
+    out["box_coverage"] = float((inR & (lab == 1)).sum() / (lab == 1).sum())
+    out["box_false_pct"] = float(100 * (inR & (lab == 0)).mean())
+    print(json.dumps(out))
+
+
+if __name__ == "__main__":
+    main()
