@@ -23,3 +23,13 @@ def cases():
 @pytest.fixture
 def rng():
     return np.random.default_rng(12345)
+
+
+@pytest.fixture(scope="session")
+def flow_pendulum(tmp_path_factory):
+    """A damped pendulum case file (window 1) with a flow budget small enough for unit tests (grid 4, depth 1,
+    80 boxes); a case file, so region files record it."""
+    case = tmp_path_factory.mktemp("case") / "pendulum.toml"
+    case.write_text('[system]\nkind = "generic"\nequations = ["x2", "-sin(x1) - 0.5*x2"]\n\n[evaluation]\n'
+                    'window = 1.0\n\n[flow]\ngrid = 4\nmax_depth = 1\nmax_boxes = 80\nt_max = 20.0\n')
+    return certroa.load_case(case)

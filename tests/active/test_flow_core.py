@@ -4,7 +4,6 @@ searches its boxes, and the readout holds its core and starts every segment in i
 import numpy as np
 import pytest
 
-import certroa
 from certroa.active import GPPosterior, LCBReadout, core_exit
 from certroa.active.core_exit import EXIT_GRID, EXIT_REFINE, _grid_exit
 from certroa.certificates import sep_neighbourhood
@@ -62,28 +61,20 @@ def test_readout_holds_its_flow_core_and_segments_start_in_it(chain):
     assert radial_segments_hold(ro, Z) > 50  # rule 6 on the held states outside the core (segments from core_exit)
 
 
-@pytest.fixture(scope="module")
-def pendulum(tmp_path_factory):
-    case = tmp_path_factory.mktemp("case") / "pendulum.toml"
-    case.write_text('[system]\nkind = "generic"\nequations = ["x2", "-sin(x1) - 0.5*x2"]\n\n[evaluation]\n'
-                    'window = 1.0\n\n[flow]\ngrid = 4\nmax_depth = 1\nmax_boxes = 80\nt_max = 20.0\n')
-    return certroa.load_case(case)
-
-
-def test_union_core_puts_the_flow_certificate_first(pendulum):
+def test_union_core_puts_the_flow_certificate_first(flow_pendulum):
     assert CORE_ORDER[0] == "flow"
-    cfg = PipelineConfig.build(pendulum, progress=False, samples=2000, box_samples=1000)
-    flow = run_flow(pendulum, cfg, {"regions": {}}).region
-    sep = sep_neighbourhood(pendulum)
-    name, core = choose_core(pendulum, {"lqr": sep, "flow": flow})
-    assert name == "union(flow,lqr)" and check(core, pendulum).ok
+    cfg = PipelineConfig.build(flow_pendulum, progress=False, samples=2000, box_samples=1000)
+    flow = run_flow(flow_pendulum, cfg, {"regions": {}}).region
+    sep = sep_neighbourhood(flow_pendulum)
+    name, core = choose_core(flow_pendulum, {"lqr": sep, "flow": flow})
+    assert name == "union(flow,lqr)" and check(core, flow_pendulum).ok
     X = np.random.default_rng(2).uniform(-1, 1, (2000, 2))
     assert np.array_equal(core.contains(X), flow.contains(X) | sep.contains(X))
     out = X[~core.contains(X)]
     if len(out):
         t, found = core_exit(core, out)
         assert core.contains(out[found] * t[found, None]).all()
-    name, core = choose_core(pendulum, {"lqr": sep, "flow": FlowCertified(sep, flow.boxes)})  # no record
+    name, core = choose_core(flow_pendulum, {"lqr": sep, "flow": FlowCertified(sep, flow.boxes)})  # no record
     assert name == "lqr" and core is sep
 
 

@@ -3,7 +3,6 @@ the region carries its flow record, and the proposed readout's share proven by f
 that lie in the flow region."""
 
 import numpy as np
-import pytest
 
 import certroa
 from certroa.certificates import sep_neighbourhood
@@ -14,38 +13,30 @@ from certroa.regions import Ball, QuadraticSublevel
 from certroa.regions.trust import check
 
 
-@pytest.fixture(scope="module")
-def pendulum(tmp_path_factory):
-    case = tmp_path_factory.mktemp("case") / "pendulum.toml"
-    case.write_text('[system]\nkind = "generic"\nequations = ["x2", "-sin(x1) - 0.5*x2"]\n\n[evaluation]\n'
-                    'window = 1.0\n\n[flow]\ngrid = 4\nmax_depth = 1\nmax_boxes = 80\nt_max = 20.0\n')
-    return certroa.load_case(case)
-
-
 def config(system, **kw):
     return PipelineConfig.build(system, progress=False, samples=2000, box_samples=1000, **kw)
 
 
-def test_core_is_the_union_of_trusted_regions(pendulum):
-    sep = sep_neighbourhood(pendulum)
+def test_core_is_the_union_of_trusted_regions(flow_pendulum):
+    sep = sep_neighbourhood(flow_pendulum)
     fake = QuadraticSublevel(np.eye(2), 0.5, name="neural")      # hand-made: kind reference, never a target
-    names, K = flow_core(pendulum, {"neural": fake, "lqr": sep})
+    names, K = flow_core(flow_pendulum, {"neural": fake, "lqr": sep})
     assert names == ["lqr"] and K is sep
-    names, K = flow_core(pendulum, {"quadratic": sep, "lqr": sep_neighbourhood(pendulum)})
-    assert names == ["quadratic", "lqr"] and K.type_name == "union" and check(K, pendulum).ok
-    assert flow_core(pendulum, {})[0] == ["sep_neighbourhood"]
+    names, K = flow_core(flow_pendulum, {"quadratic": sep, "lqr": sep_neighbourhood(flow_pendulum)})
+    assert names == ["quadratic", "lqr"] and K.type_name == "union" and check(K, flow_pendulum).ok
+    assert flow_core(flow_pendulum, {})[0] == ["sep_neighbourhood"]
 
 
-def test_run_flow_gives_a_recorded_region(pendulum):
-    out = run_flow(pendulum, config(pendulum), {"regions": {}})
+def test_run_flow_gives_a_recorded_region(flow_pendulum):
+    out = run_flow(flow_pendulum, config(flow_pendulum), {"regions": {}})
     r = out.region
-    assert r.kind == "verified" and r.proof.kind == "flow" and check(r, pendulum).ok
+    assert r.kind == "verified" and r.proof.kind == "flow" and check(r, flow_pendulum).ok
     assert out.summary["core"] == ["sep_neighbourhood"] and out.summary["boxes"] == r.n_boxes > 0
     assert out.settings["max_boxes"] == 80
 
 
-def test_proven_share_counts_the_readout_samples_in_the_flow_region(pendulum):
-    slices = slices_of(pendulum)
+def test_proven_share_counts_the_readout_samples_in_the_flow_region(flow_pendulum):
+    slices = slices_of(flow_pendulum)
     inner, outer = Ball(0.3, 2), Ball(0.6, 2)
     share = proven_share(outer, inner, slices, 20_000, seed=0, box=20_000)
     assert abs(share["slices"]["x1,x2"] - 25.0) < 2.0 and abs(share["box_pct"] - 25.0) < 2.0  # (0.3/0.6)^2
@@ -53,15 +44,15 @@ def test_proven_share_counts_the_readout_samples_in_the_flow_region(pendulum):
     assert "proven by flow" in share["statement"]
 
 
-def test_a_run_with_flow_states_the_share_of_the_readout(pendulum, tmp_path):
+def test_a_run_with_flow_states_the_share_of_the_readout(flow_pendulum, tmp_path):
     def proposed(system, config, context):
         return MethodOutput(Ball(0.5, 2, name="proposed"), queries=0, history=[])
 
     impls = {"flow": run_flow, "proposed": proposed}
-    run_pipeline(pendulum, tmp_path, config(pendulum, methods="flow,proposed", figures=False), impls=impls)
+    run_pipeline(flow_pendulum, tmp_path, config(flow_pendulum, methods="flow,proposed", figures=False), impls=impls)
     doc = results.read(tmp_path)
     share = doc["methods"]["proposed"]["summary"]["proven_by_flow"]
     assert doc["methods"]["flow"]["status"] == "verified" and 0 < share["mean_pct"] <= 100
     assert doc["methods"]["flow"]["proof"]["kind"] == "flow"
     back = certroa.load_region(tmp_path / "regions" / "flow.npz")
-    assert back.kind == "verified" and check(back, pendulum).ok
+    assert back.kind == "verified" and check(back, flow_pendulum).ok
