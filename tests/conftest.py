@@ -1,5 +1,7 @@
 """Shared fixtures: the paper cases, loaded once per session."""
 
+from pathlib import Path
+
 import numpy as np
 import pytest
 import torch
@@ -8,6 +10,16 @@ import certroa
 
 torch.set_num_threads(1)
 CASES = ("case1", "case2", "case3")
+_NOTEBOOKS = Path(__file__).resolve().parents[1] / "notebooks"
+
+
+def pytest_collection_modifyitems(items):
+    """The notebooks are slow checks: each runs the whole pipeline (smoke budgets, truth maps, figures) and asserts
+    its key outputs.  The `slow` mark keeps them out of the default suite (`-m "not slow"`) and in the second half
+    of the test command (`-m slow --nbmake tests notebooks`), which collects tests/ and so loads this hook."""
+    for item in items:
+        if Path(str(item.fspath)).resolve().is_relative_to(_NOTEBOOKS):
+            item.add_marker(pytest.mark.slow)
 
 
 @pytest.fixture(scope="session", params=CASES)

@@ -55,6 +55,7 @@ def test_certify_neural_restores_the_thread_count(cases, two_threads, monkeypatc
     assert torch.get_num_threads() == two_threads
 
 
+@pytest.mark.slow
 def test_plots_touch_no_global_matplotlib_state(tmp_path):
     code = textwrap.dedent(f"""
         import matplotlib

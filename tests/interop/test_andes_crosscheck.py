@@ -24,6 +24,7 @@ def _reference(system, X0, t):
                                atol=1e-12, t_eval=t).y.T for x0 in X0])
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name", CASES)
 def test_trajectories_agree_over_30_s(andes_systems, crosscheck_states, name):
     system = andes_systems[name]

@@ -11,6 +11,7 @@ from certroa.oracle import OracleSettings, SimulationOracle
 TEST_SETTINGS = OracleSettings(rho_max=5.0, eps_s=0.2, t_max=40.0)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("case", ["case1", "case2", "case3"])
 def test_labels_agree_with_dop853(systems, case):
     system = systems[case]

@@ -26,6 +26,7 @@ def _same(a, b):
     assert a.queries == b.queries == 60
 
 
+@pytest.mark.slow
 def test_chunking(systems, safe_regions, states, baseline):
     assert 0 < baseline.labels.mean() < 1
     for chunk in (3, 23):
@@ -33,11 +34,13 @@ def test_chunking(systems, safe_regions, states, baseline):
             states, safe_region=safe_regions["case2"], n_traj=3))
 
 
+@pytest.mark.slow
 def test_process_pool(systems, safe_regions, states, baseline):
     with SimulationOracle(systems["case2"], n_jobs=2, chunk_size=9) as oracle:
         _same(baseline, oracle.label(states, safe_region=safe_regions["case2"], n_traj=3))
 
 
+@pytest.mark.slow
 def test_dask_local_cluster(systems, safe_regions, states, baseline):
     from dask.distributed import Client, LocalCluster
 

@@ -27,6 +27,7 @@ def _simulator(system):
     return simulate
 
 
+@pytest.mark.slow
 def test_function_oracle_matches_simulation_oracle(systems, safe_regions):
     s = systems["case1"]
     X = np.random.default_rng(4).uniform(-1, 1, size=(30, 2)) * [1.0, 1.5]

@@ -25,6 +25,7 @@ def cluster():
         yield handle
 
 
+@pytest.mark.slow
 def test_flow_boxes_on_a_cluster_equal_the_serial_run(cluster):
     s = certroa.load_case("case1")
     K = sep_neighbourhood(s)

@@ -59,9 +59,11 @@ def _exclusion(system, region):
 # window, 0.907 of the true ROA; benchmarks/results/neural_issue17.md).
 STORED = [("case1", "case1"), ("case2", "case2"), ("case1", "case1_R1"), ("case2", "case2_R08"),
           ("case3", "case3_R01"), ("case1", "case1_zubov")]
+_SLOW = {"case2", "case2_R08", "case3_R01"}  # 30-60 s each (n = 4, 6 re-verification): the slow half of the suite
 
 
-@pytest.mark.parametrize(("case", "name"), STORED)
+@pytest.mark.parametrize(("case", "name"), [pytest.param(*s, marks=pytest.mark.slow) if s[1] in _SLOW else s
+                                            for s in STORED])
 def test_stored_certificate_reverifies_and_passes_the_contract(cases, case, name):
     system, region = cases[case], _load(name)
     E = _exclusion(system, region)
