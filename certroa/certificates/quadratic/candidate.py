@@ -65,11 +65,21 @@ class QuadraticCandidate(Candidate):
         self.absR = np.abs(self.R)
         self.r_err = (np.linalg.norm(self.P - self.R.T @ self.R, "fro")
                       + 8 * (self.n + 2) * np.finfo(float).eps * np.sum(np.abs(lam))) * (1 + 1e-9)
-        self._tapes: dict[int, tuple] = {}
+        self._tapes: dict = {}
+        self._systems: dict[int, object] = {}
 
     def __getstate__(self) -> dict:
         # the tapes hold SX graphs (unpicklable) keyed by id(system): a worker builds its own
-        return {**self.__dict__, "_tapes": {}}
+        return {**self.__dict__, "_tapes": {}, "_systems": {}}
+
+    def _cached(self, key, system, build):
+        """`self._tapes[key]`, built once by `build()`.  The keys hold `id(system)`, so the system is kept alive
+        beside its entries: a system freed while its tapes are cached would let a new system reuse its id and be
+        handed another field's tapes (unsound bounds for the wrong f)."""
+        if key not in self._tapes:
+            self._tapes[key] = build()
+            self._systems[id(system)] = system
+        return self._tapes[key]
 
     def identity(self) -> dict:
         """`{"type": "quadratic", "digest": array_digest(P), "P": P}` (P itself: small, and `recheck` needs it)."""
@@ -176,11 +186,8 @@ class QuadraticCandidate(Candidate):
 
     # -- direct bound of the Lie derivative ---------------------------------------------------
     def _lie_tape(self, system):
-        key = id(system)
-        if key not in self._tapes:
-            x = system.x_sym
-            self._tapes[key] = Tape(x, 2.0 * ca.mtimes([x.T, ca.DM(self.P), system.f_expr]))
-        return self._tapes[key]
+        x = system.x_sym
+        return self._cached(id(system), system, lambda: Tape(x, 2.0 * ca.mtimes([x.T, ca.DM(self.P), system.f_expr])))
 
     def lie_upper(self, system, lo, hi, level=None, exclude=None):
         """`(m,)` rigorous upper bounds of `sup 2 x^T P f(x)` over each box (module docstring)."""
@@ -200,12 +207,12 @@ class QuadraticCandidate(Candidate):
         return out
 
     def _second_order_tapes(self, system):
-        key = ("second", id(system))
-        if key not in self._tapes:
+        def build():
             x = system.x_sym
             g = 2.0 * ca.mtimes([x.T, ca.DM(self.P), system.f_expr])
-            self._tapes[key] = (Tape(x, ca.vertcat(g, ca.gradient(g, x))), Tape(x, ca.hessian(g, x)[0]))
-        return self._tapes[key]
+            return Tape(x, ca.vertcat(g, ca.gradient(g, x))), Tape(x, ca.hessian(g, x)[0])
+
+        return self._cached(("second", id(system)), system, build)
 
     def _second_order_upper(self, system, lo, hi, level=None):
         """Taylor form with Lagrange remainder, `g(z + d) = g(z) + grad g(z) . d + d^T Hess g(xi) d / 2`:
@@ -299,8 +306,7 @@ class QuadraticCandidate(Candidate):
 
     def _q_matrix(self, system):
         """`Q = -(A^T P + P A)` and a rigorous lower bound of its smallest eigenvalue (may be <= 0)."""
-        key = ("Q", id(system))
-        if key not in self._tapes:
+        def build():
             A = system.A
             Q = -(A.T @ self.P + self.P @ A)
             Q = 0.5 * (Q + Q.T)
@@ -313,8 +319,9 @@ class QuadraticCandidate(Candidate):
             aA = np.abs(A)
             q_err = 2 * (self.n + 2) * np.finfo(float).eps * np.linalg.norm(aA.T @ self.absP + self.absP @ aA, 2)
             q_err *= 1 + 1e-9
-            self._tapes[key] = (Q, lam, q_err)
-        return self._tapes[key]
+            return Q, lam, q_err
+
+        return self._cached(("Q", id(system)), system, build)
 
     def _taylor_upper(self, system, lo, hi):
         """`g(x) = -x^T Q x + 2 (P x) . r(x)`, `r = f - A x`, with the Taylor expansion of r around 0
