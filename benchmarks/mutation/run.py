@@ -85,7 +85,8 @@ def _statuses(scratch: Path, env: dict) -> dict[str, str]:
 def _diff(scratch: Path, env: dict, name: str) -> str:
     out = subprocess.run([sys.executable, "-m", "mutmut", "show", name], cwd=scratch, env=env, capture_output=True,
                          text=True).stdout
-    return "\n".join(x for x in out.splitlines() if x[:2] in ("- ", "+ ")).strip()
+    keep = ("- ", "+ ", "-def ", "+def ")  # a top-level `def` line (mutated default arguments) has no indent
+    return "\n".join(x for x in out.splitlines() if x.startswith(keep)).strip()
 
 
 def run_module(module: dict, label: str, baseline: str | None, max_children: int, timeout: float,

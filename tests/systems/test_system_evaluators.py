@@ -66,10 +66,14 @@ def test_boxes_and_states_are_checked_at_the_boundary(cubic):
     lo = np.zeros((1, 3))
     assert cubic.f_interval(lo, lo)[0].shape == (1, 3)                  # lo == hi is a box
     assert cubic.f_interval(np.zeros(3), np.ones(3))[0].shape == (1, 3)  # one (n,) box
-    with pytest.raises(ModelError, match="lo <= hi"):
+    msg = r"^box bounds must have equal shapes and lo <= hi elementwise$"
+    with pytest.raises(ModelError, match=msg):
         cubic.jacobian_interval(np.array([[0.0, 0.1, 0.0]]), np.array([[0.0, 0.0, 0.0]]))
-    with pytest.raises(ModelError, match="equal shapes"):
+    with pytest.raises(ModelError, match=msg):
         cubic.f_interval(np.zeros((2, 3)), np.zeros((1, 3)))
+    assert cubic.f(np.zeros((3, 3))).shape == (3, 3)                    # m = n rows stay rows
+    big = np.array([[2**40, 0, 1]])                                      # integer states are read as float64
+    assert np.array_equal(cubic.f(big), cubic.f(big.astype(float))) and cubic.f(big)[0, 1] == 2.0**80
     with pytest.raises(ModelError, match=r"cubic3: expected an \(m, 3\) array of states, got shape \(2, 2\)"):
         cubic.f(np.zeros((2, 2)))
 
@@ -81,7 +85,9 @@ def test_a_pickled_system_proves_with_the_parents_numbers(cubic):
     assert np.array_equal(back.f(X), cubic.f(X)) and np.array_equal(back.hessian(X), cubic.hessian(X))
     for a, b in zip(back.jacobian_interval(X, X + 0.5), cubic.jacobian_interval(X, X + 0.5), strict=True):
         assert np.array_equal(a, b)
-    assert back.n == 3 and back.name == "cubic3"
+    assert back.n == 3 and back.name == "cubic3" and back.identity() == cubic.identity()
+    assert cubic.identity() == {"fingerprint": cubic.fingerprint, "name": "cubic3", "n": 3, "case": None}
+    assert cubic.settings.evaluation is cubic.evaluation
 
 
 def test_equilibrium_box_is_a_copy_and_the_rates_are_the_linearisation(cubic):
@@ -94,17 +100,21 @@ def test_equilibrium_box_is_a_copy_and_the_rates_are_the_linearisation(cubic):
 
 def test_fields_without_the_needed_derivatives_or_sep_are_refused():
     x = symbols(2)
+    assert [str(v) for v in ca.vertsplit(symbols(3))] == ["x1", "x2", "x3"]
     with pytest.raises(ModelError, match=r"vector field has shape \(3, 1\), expected \(2, 1\)"):
         System(x, ca.vertcat(-x[0], -x[1], x[0]), "bad")
-    with pytest.raises(ModelError, match="one state name and one unit per state"):
+    with pytest.raises(ModelError, match=r"^names: give one state name and one unit per state \(2\)$"):
         System(x, -x, "names", state_names=["a"])
     with pytest.raises(ModelError, match="one state name and one unit per state"):
         System(x, -x, "units", state_units=["s"])
-    with pytest.raises(ModelError, match=r"the origin is not an equilibrium \(\|f\(0\)\| = 2e-09\)"):
+    with pytest.raises(ModelError, match=r"^offset: the origin is not an equilibrium \(\|f\(0\)\| = 2e-09\); write the "
+                                         r"vector field in SEP-shifted coordinates$"):
         System(x, ca.vertcat(-x[0] + 2e-9, -x[1]), "offset")
     assert System(x, ca.vertcat(-x[0] + 5e-10, -x[1]), "near", check_equilibrium=True).n == 2
-    with pytest.raises(ModelError, match="not asymptotically stable"):
-        System(x, ca.vertcat(-x[0], 0 * x[1]), "marginal")  # eigenvalue 0: not Hurwitz
+    with pytest.raises(ModelError, match=r"^marginal: the equilibrium is not asymptotically stable \(linearisation "
+                                         r"eigenvalues \[-1\.234568, 0\.0\]\); certroa needs a Hurwitz Jacobian at "
+                                         r"the SEP \(check damping and operating point\)$"):
+        System(x, ca.vertcat(-1.2345678 * x[0], 0.5 * x[0] ** 2 + 0 * x[1]), "marginal")  # eigenvalue 0
     smooth = generic(lambda z: ca.vertcat(-z[0], -z[1] + 0.1 * z[0] ** 2), 2)
     kinked = generic(lambda z: ca.vertcat(-z[0], -z[1] + 0.1 * ca.fabs(z[0])), 2)
     assert smooth.twice_differentiable and not kinked.twice_differentiable
