@@ -21,7 +21,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from certroa.systems.interval import Interval
+from certroa.systems.interval import Interval, round_down, round_up
 from certroa.systems.system import System
 
 _SVD_SLACK = 1e-12
@@ -102,14 +102,20 @@ class Bounds:
 
 
 def ball_boxes(n: int, radius: float, split: int = 1, center: np.ndarray | None = None):
-    """Sub-boxes `(lo, hi)` (each `(k, n)`) of a `split`^n grid on the ball's bounding box that meet the ball."""
+    """Sub-boxes `(lo, hi)` (each `(k, n)`) of a `split`^n grid on the ball's bounding box that meet the ball (every
+    box that meets it in exact arithmetic; shifted to a centre with outward rounding, so their union covers the exact
+    closed ball)."""
     c = np.zeros(n) if center is None else np.asarray(center, float)
     edges = np.linspace(-radius, radius, split + 1)
     idx = np.stack(np.meshgrid(*[np.arange(split)] * n, indexing="ij"), -1).reshape(-1, n)
     lo, hi = edges[idx], edges[idx + 1]
     nearest = np.clip(0.0, lo, hi)
-    keep = np.sum(nearest**2, axis=1) <= radius**2
-    return lo[keep] + c, hi[keep] + c
+    # a box that meets the ball in exact arithmetic must not be dropped by the rounding of the squares: the float
+    # sum may exceed the float r^2 by a few ulps where the box only touches the sphere
+    keep = np.sum(nearest**2, axis=1) <= radius**2 * _sum_slack(n)
+    if center is None:
+        return lo[keep], hi[keep]
+    return round_down(lo[keep] + c), round_up(hi[keep] + c)  # fl(e + c) may lie inside the exact e + c
 
 
 def bounds_box(system: System, lo, hi) -> Bounds:

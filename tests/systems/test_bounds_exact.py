@@ -9,7 +9,7 @@ import mpmath
 import numpy as np
 import pytest
 
-from certroa.systems.bounds import bounds_ball, f_norm, hess_norm, jac_norm, spectral_upper
+from certroa.systems.bounds import ball_boxes, bounds_ball, f_norm, hess_norm, jac_norm, spectral_upper
 from certroa.systems.generic import from_equations
 
 
@@ -121,3 +121,32 @@ def test_ball_bound_around_a_centre_and_its_default_split(linear):
     s14 = from_equations([f"-x{i + 1}" for i in range(14)], name="linear14")
     b14 = bounds_ball(s14, 0.5)
     assert 0.5 * np.sqrt(14) <= b14.f <= 0.5 * np.sqrt(14) * (1 + 1e-14)
+
+
+def test_ball_boxes_keep_every_box_that_meets_the_ball_in_exact_arithmetic():
+    """n = 3, r = 1.1, split 6: corners such as (-2.2/3, -2.2/3, -1.1/3) lie on the sphere in real arithmetic; for
+    some of them the float sum of squares exceeds fl(r)^2 although the exact one does not (such boxes were dropped:
+    the ball points in them had no bound)."""
+    n, r, split = 3, 1.1, 6
+    edges = np.linspace(-r, r, split + 1)
+    kept = {tuple(b) for b in np.hstack(ball_boxes(n, r, split))}
+    for idx in np.ndindex(*(split,) * n):
+        lo, hi = edges[list(idx)], edges[[i + 1 for i in idx]]
+        nearest = np.clip(0.0, lo, hi)
+        if sum(Fraction(v) ** 2 for v in nearest) <= Fraction(r) ** 2:
+            assert tuple(np.hstack([lo, hi])) in kept
+
+
+def test_ball_boxes_around_a_centre_enclose_the_exact_shifted_boxes():
+    """`e + c` is rounded outward: the shifted boxes hold the exact shifted grid, so their union covers the exact
+    ball around c (rounding to nearest put the outer faces up to half an ulp inside c +- r)."""
+    rng = np.random.default_rng(0)
+    for _ in range(20):
+        c, r = rng.uniform(-1, 1, 2), float(rng.uniform(0.1, 1))
+        lo0, hi0 = ball_boxes(2, r, 4)
+        lo, hi = ball_boxes(2, r, 4, c)
+        assert lo.shape == lo0.shape
+        for k, i in np.ndindex(*lo.shape):
+            assert Fraction(lo[k, i]) <= Fraction(lo0[k, i]) + Fraction(c[i])
+            assert Fraction(hi[k, i]) >= Fraction(hi0[k, i]) + Fraction(c[i])
+        assert np.all(hi - lo <= hi0 - lo0 + 4 * np.spacing(np.abs(c) + r))
