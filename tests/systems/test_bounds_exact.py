@@ -57,7 +57,7 @@ def test_spectral_upper_of_tiny_entries_covers_the_underflowed_squares():
     allowance sqrt(k) 2^-510 remains; it must still cover the exact norm 2e-163."""
     A = np.full((1, 2, 2), 1e-163)
     b = spectral_upper(A)
-    assert Fraction(b[0]) ** 2 >= 4 * Fraction(1e-163) ** 2
+    assert b[0] > 0 and Fraction(b[0]) ** 2 >= 4 * Fraction(1e-163) ** 2
     assert b[0] <= 2.0 * 2.0**-510 * (1 + 1e-12)
 
 
@@ -81,9 +81,21 @@ def test_f_norm_of_minus_x_is_the_exact_farthest_corner(linear):
     for k in range(lo.shape[0]):
         far = np.maximum(np.abs(lo[k]), np.abs(hi[k]))
         exact2 = sum(Fraction(v) ** 2 for v in far)
-        assert Fraction(b[k]) ** 2 >= exact2
+        assert b[k] > 0 and Fraction(b[k]) ** 2 >= exact2
         assert b[k] <= float(np.sqrt(float(exact2))) * (1 + 1e-14)
     assert 5.0 <= b[0] <= 5.0 * (1 + 1e-14)
+
+
+def test_norms_of_tiny_values_keep_the_underflow_allowance():
+    """|x| ~ 1e-160: the squares are subnormal or 0, so the bounds rest on the absolute allowance sqrt(k) 2^-510
+    (added, never subtracted)."""
+    s = from_equations(["-x1 + 1e-160*x1*x2", "-x2"], name="tiny")
+    P = np.array([[1e-160, -3e-160]])
+    fb, hb = f_norm(s, P, P)[0], hess_norm(s, P, P)[0]
+    assert fb > 0 and Fraction(fb) ** 2 >= Fraction(1e-160) ** 2 * (1 + 9) * (1 - Fraction(1, 10**6))
+    assert fb <= np.sqrt(2) * 2.0**-510 * (1 + 1e-12) + 1e-159
+    assert hb > 0 and Fraction(hb) >= Fraction(1e-160)          # ||H_1|| = 1e-160 (off-diagonal pair)
+    assert hb <= 8.0 * 2.0**-510
 
 
 def test_f_norm_and_jac_norm_of_an_overflowing_field_are_inf_not_nan():

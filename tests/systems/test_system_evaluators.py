@@ -86,8 +86,21 @@ def test_a_pickled_system_proves_with_the_parents_numbers(cubic):
     for a, b in zip(back.jacobian_interval(X, X + 0.5), cubic.jacobian_interval(X, X + 0.5), strict=True):
         assert np.array_equal(a, b)
     assert back.n == 3 and back.name == "cubic3" and back.identity() == cubic.identity()
-    assert cubic.identity() == {"fingerprint": cubic.fingerprint, "name": "cubic3", "n": 3, "case": None}
-    assert cubic.settings.evaluation is cubic.evaluation
+
+
+def test_identity_and_settings_of_a_new_system(tmp_path):
+    """Built here (a module fixture's construction is not seen by the tests that only use it)."""
+    import hashlib
+
+    from certroa.systems.case_file import load_case
+
+    s = from_equations(EQS, name="cubic3")
+    assert s.identity() == {"fingerprint": s.fingerprint, "name": "cubic3", "n": 3, "case": None}
+    assert s.settings.evaluation is s.evaluation and s.case_source is None
+    text = '[system]\nkind = "generic"\nequations = ["-x1", "-2*x2"]\n'
+    (tmp_path / "two.toml").write_text(text)
+    case = load_case(tmp_path / "two.toml").identity()["case"]
+    assert case["sha256"] == hashlib.sha256(text.encode()).hexdigest() and case["text"] == text
 
 
 def test_equilibrium_box_is_a_copy_and_the_rates_are_the_linearisation(cubic):
