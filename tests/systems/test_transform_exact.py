@@ -34,17 +34,26 @@ def test_inverse_error_bounds_the_exact_residual(T):
 
 
 def test_a_numerically_singular_T_is_refused():
-    with pytest.raises(ModelError, match="numerically singular; pick a better-conditioned T"):
+    with pytest.raises(ModelError, match="^the change of coordinates T is numerically singular; pick a "
+                                         "better-conditioned T$"):
         inverse_error(_hilbert(13), np.linalg.inv(_hilbert(13)))
 
 
 def test_two_changes_of_coordinates_compose_their_errors():
     """z -> y -> x: the graph is M2 M1 f(T1 T2 z); the recorded field error bounds the exact ||(M2 M1 T1 T2)^-1 - I||
     (the parent's error conjugated by T2 and the child's, composed)."""
-    s = from_equations(["-x1 + x2**2", "-2*x2", "-x3 + x1*x2", "-3*x4"], name="four")
-    T1, T2 = _hilbert(4) + np.eye(4), np.random.default_rng(2).standard_normal((4, 4)) + 3 * np.eye(4)
+    from certroa.settings import EvaluationSettings
+
+    s = from_equations(["-x1 + x2**2", "-2*x2", "-x3 + x1*x2", "-3*x4"], name="four",
+                       evaluation=EvaluationSettings(window=0.7))
+    # an ill-conditioned first change (its error, ~1e-12, dominates) and a well-conditioned second one
+    T1, T2 = _hilbert(4), np.random.default_rng(2).standard_normal((4, 4)) + 3 * np.eye(4)
     sy = linear_change(s, T1)
-    sz = linear_change(sy, T2)
+    sz = linear_change(sy, T2, name="z")
+    assert sy.name == "four_linear_change" and sz.name == "z" and sy.state_names == ["y1", "y2", "y3", "y4"]
+    assert sy.evaluation.window == 0.7 and sz.evaluation == sy.evaluation
+    assert sy.meta["linear_change"]["parent_fingerprint"] == s.fingerprint
+    assert sz.meta["linear_change"]["parent_fingerprint"] == sy.fingerprint
     M1, M2 = np.array(sy.meta["linear_change"]["T_inv"]), np.array(sz.meta["linear_change"]["T_inv"])
     assert np.array_equal(M1, np.linalg.inv(T1)) and sz.meta["linear_change"]["parent"] == sy.name
     assert _g_norm(T1, M1) <= sy.meta["field_rel_error"]
@@ -53,4 +62,4 @@ def test_two_changes_of_coordinates_compose_their_errors():
                 * mpmath.matrix(T2.tolist()))
         G = prod**-1 - mpmath.eye(4)
         assert max(mpmath.svd_r(G, compute_uv=False)) <= sz.meta["field_rel_error"]
-    assert sz.meta["field_rel_error"] < 1e-11
+    assert sz.meta["field_rel_error"] < 1e-9
