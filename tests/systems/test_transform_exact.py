@@ -23,14 +23,20 @@ def _hilbert(n):
     return np.array([[1.0 / (i + j + 1) for j in range(n)] for i in range(n)])
 
 
+# a 2x2 T with nearly equal rows (cond ~ 1e8): its float residual I - fl(M T) misses the exact one by more than the
+# residual itself, so only the a-priori allowance gamma_{n+2} || |M| |T| ||_F keeps the bound (found by a search of
+# 1500 near-singular matrices: the bound without it is 12x below the exact ||G||_2)
+NEAR_SINGULAR = np.array([[0.7124528851297495, 0.06147132666942985], [0.7124528785954292, 0.061471317875450966]])
+
+
 @pytest.mark.parametrize("T", [np.eye(3), np.diag([1e-3, 1.0, 1e3]), _hilbert(4), _hilbert(6),
-                               np.random.default_rng(1).standard_normal((5, 5)) + 2 * np.eye(5)],
-                         ids=["identity", "scaled", "hilbert4", "hilbert6", "random5"])
+                               np.random.default_rng(1).standard_normal((5, 5)) + 2 * np.eye(5), NEAR_SINGULAR],
+                         ids=["identity", "scaled", "hilbert4", "hilbert6", "random5", "near_singular2"])
 def test_inverse_error_bounds_the_exact_residual(T):
     M = np.linalg.inv(T)
     delta = inverse_error(T, M)
     assert _g_norm(T, M) <= delta
-    assert delta > 0 and (T.shape[0] > 3 or delta < 1e-14)
+    assert delta > 0 and (T.shape[0] != 3 or delta < 1e-14)
 
 
 def test_a_numerically_singular_T_is_refused():
