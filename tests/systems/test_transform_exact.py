@@ -69,3 +69,19 @@ def test_two_changes_of_coordinates_compose_their_errors():
         G = prod**-1 - mpmath.eye(4)
         assert max(mpmath.svd_r(G, compute_uv=False)) <= sz.meta["field_rel_error"]
     assert sz.meta["field_rel_error"] < 1e-9
+
+
+def test_a_parent_error_is_amplified_by_the_condition_of_the_next_change():
+    """y = diag(1e3, 1) z after the near-singular T: the parent's error G1 is conjugated, `T2^-1 G1 T2`, which
+    scales its (2, 1) entry by 1e3 (exact ||G|| = 7.7e-6, 100x the parent's 7.8e-8): the recorded error must carry
+    the factor cond(T2)."""
+    s = from_equations(["-x1 + x2**2", "-2*x2"], name="two")
+    sy = linear_change(s, NEAR_SINGULAR)
+    T2 = np.diag([1e3, 1.0])
+    sz = linear_change(sy, T2)
+    M1, M2 = np.array(sy.meta["linear_change"]["T_inv"]), np.array(sz.meta["linear_change"]["T_inv"])
+    with mpmath.workdps(60):
+        prod = (mpmath.matrix(M2.tolist()) * mpmath.matrix(M1.tolist()) * mpmath.matrix(NEAR_SINGULAR.tolist())
+                * mpmath.matrix(T2.tolist()))
+        g = max(mpmath.svd_r(prod**-1 - mpmath.eye(2), compute_uv=False))
+    assert 50 * sy.meta["field_rel_error"] < g <= sz.meta["field_rel_error"]
