@@ -1,0 +1,163 @@
+"""Entry tests into K (`targets.py`) against exact references, at the inputs where their bounds have no slack.
+
+* Ellipsoid: ill-conditioned P (eigenvalues 1e-6 ... 1e2), points along the direction where `P - R^T R` (R the
+  float Cholesky factor) is largest relative to P: there the float form `|R x|^2` falls below the exact `x'Px` by
+  more than the rounding factor covers, so only the `eps |x|^2` term keeps the test sound.  The set must be refused
+  for the largest float c below the exact `x'Px` (`fractions`) and accepted just above it, with and without a
+  centre, several sets per call.
+* Neural sublevel set: thin rotated parallelograms around the level set of a stored Case I network: a set whose
+  sampled V exceeds c is refused, most sets well inside are accepted, thin sets beyond their box hull's bound too.
+* `targets_of`: each region type gives its entry test with the region's own parameters, through the trust check.
+Issue #20: kills the mutation gate's survivors in `targets.py`.
+"""
+
+from fractions import Fraction as F
+
+import casadi as ca
+import numpy as np
+import pytest
+
+import certroa
+from certroa.certificates import sep_neighbourhood
+from certroa.certificates.flow import LohnerSet
+from certroa.certificates.flow import targets as tg
+from certroa.certificates.neural.candidate import NeuralCandidate
+from certroa.certificates.neural.region import NeuralSublevel
+from certroa.errors import ConfigError, VerificationError
+from certroa.regions import Ball, Box, QuadraticSublevel, Union
+from certroa.systems import generic
+
+
+def exact_form(P, x, z=None):
+    """`(x - z)' P (x - z)` exactly, for float arrays x, z (None: 0) and P."""
+    n = len(x)
+    d = [F(float(x[i])) - (F(0) if z is None else F(float(z[i]))) for i in range(n)]
+    return sum((d[i] * F(float(P[i, j])) * d[j] for i in range(n) for j in range(n)), F(0))
+
+
+def below(x: F) -> float:
+    """The largest float < x."""
+    c = float(x)
+    while F(c) >= x:
+        c = float(np.nextafter(c, -np.inf))
+    return c
+
+
+def worst_direction(P, R):
+    """Unit direction maximising `d'(P - R^T R)d / d'Pd` (P - R^T R exact, then rounded to float)."""
+    n = P.shape[0]
+    E = np.array([[float(F(float(P[i, j])) - sum((F(float(R[k, i])) * F(float(R[k, j])) for k in range(n)), F(0)))
+                   for j in range(n)] for i in range(n)])
+    w, V = np.linalg.eig(np.linalg.solve(P, E))
+    d = V[:, np.argmax(w.real)].real
+    return d / np.linalg.norm(d)
+
+
+@pytest.mark.parametrize("centred", [False, True])
+def test_ellipsoid_entry_is_exact_for_ill_conditioned_forms(centred):
+    rng = np.random.default_rng(3)
+    n, refused_without_eps = 3, 0
+    for _ in range(12):
+        Qm = np.linalg.qr(rng.normal(size=(n, n)))[0]
+        P = Qm @ np.diag(10.0 ** rng.uniform(-6, 2, n)) @ Qm.T
+        P = 0.5 * (P + P.T)
+        z = rng.uniform(-2, 2, n) if centred else None
+        d = worst_direction(P, tg.EllipsoidTarget(P, 1.0).R)
+        # two points along it, one short (|x| < 1) and one long (|x| > 2), and a far decoy: one set each
+        pts = np.array([0.3 * d, 7.0 * d, 40.0 * d]) + (0 if z is None else z)
+        S = LohnerSet.from_boxes(pts, pts)
+        hull = S.hull()
+        for k in range(2):
+            exact = exact_form(P, pts[k], z)
+            for c, want in ((below(exact), False), (float(exact) * (1 + 1e-9), True)):
+                got = tg.EllipsoidTarget(P, c, centre=z).inside(S, hull)
+                assert got[k] == want and not got[2], (k, c, float(exact), got)
+            t = tg.EllipsoidTarget(P, below(exact), centre=z)
+            t.eps = 0.0
+            refused_without_eps += not t.inside(S, hull)[k]
+    assert refused_without_eps < 24            # the eps term is what refuses some of them (the test has teeth)
+
+
+def parallelograms(centres, a, b, angles):
+    """Lohner sets `xhat + C r0`, `C = rot(angle) diag(a, b)`, `r0 in [-1, 1]^2`, one per centre."""
+    S = LohnerSet.from_boxes(centres - 1.0, centres + 1.0)
+    S.xhat = centres.copy()
+    S.r0_lo, S.r0_hi = -np.ones_like(centres), np.ones_like(centres)
+    c, s = np.cos(angles), np.sin(angles)
+    S.C = np.stack([np.stack([c * a, -s * b], -1), np.stack([s * a, c * b], -1)], -2)
+    return S
+
+
+def test_neural_entry_refuses_every_set_with_a_sampled_value_above_c():
+    r = certroa.load_region("tests/data/neural_case1_R1.npz")
+    cand = NeuralCandidate(r.net)
+    rng = np.random.default_rng(5)
+    m = 300
+    centres = rng.uniform(-0.9, 0.9, (m, 2))
+    S = parallelograms(centres, 0.04, 0.002, rng.uniform(0, np.pi, m))
+    r0 = np.concatenate([np.array([[1, 1], [1, -1], [-1, 1], [-1, -1]], float), rng.uniform(-1, 1, (60, 2))])
+    X = S.xhat[:, None] + np.einsum("mij,kj->mki", S.C, r0)
+    vmax = cand.value(X.reshape(-1, 2)).reshape(m, -1).max(axis=1)
+    K = NeuralSublevel(r.net, r.c, r.lo, r.hi)
+    got = tg.NeuralTarget(K).inside(S, S.hull())
+    straddle = vmax > r.c
+    assert straddle.sum() > 20 and not got[straddle].any()           # sound: sets with V > c somewhere refused
+    well = vmax < r.c - 0.05
+    assert well.sum() > 50 and got[well].mean() > 0.9                # and tight enough to accept most inside
+    # a thin rotated set is judged by its own extent along grad V: some are accepted whose box hull is not
+    H = S.hull()
+    boxes = LohnerSet.from_boxes(H.lo, H.hi)
+    as_box = tg.NeuralTarget(K).inside(boxes, boxes.hull())
+    assert np.all(as_box <= got) and np.sum(got & ~as_box) >= 3
+    # the same sets, each with c just below its own sampled maximum: all refused (one target per level)
+    for k in np.flatnonzero(well)[:10]:
+        Kk = NeuralSublevel(r.net, float(vmax[k]) * (1 - 1e-9), r.lo, r.hi)
+        assert not tg.NeuralTarget(Kk).inside(S.take([k]), S.take([k]).hull())[0]
+
+
+def _recording_trust(monkeypatch):
+    seen = []
+    monkeypatch.setattr(tg, "require_verified", lambda region, system: seen.append((region, system)) or region)
+    return seen
+
+
+def test_targets_of_maps_each_region_type_to_its_entry_test(monkeypatch):
+    seen = _recording_trust(monkeypatch)
+    system = object()
+    P = np.array([[2.0, 0.5], [0.5, 1.0]])
+    (q,) = tg.targets_of(QuadraticSublevel(P, 0.3, name="quad"), system)
+    assert isinstance(q, tg.EllipsoidTarget) and q.c == 0.3 and q.name == "quad" and np.allclose(q.R.T @ q.R, P)
+    assert np.array_equal(q.z, np.zeros(2))
+    (b,) = tg.targets_of(Ball(0.5, 2, center=[0.25, -1.0], name="ball"), system)
+    assert isinstance(b, tg.EllipsoidTarget) and b.c == 0.25 and b.name == "ball"
+    assert np.array_equal(b.z, [0.25, -1.0]) and np.array_equal(b.R, np.eye(2))
+    (x,) = tg.targets_of(Box([-1.0, -2.0], [1.0, 0.5], name="box"), system)
+    assert isinstance(x, tg.BoxTarget) and x.name == "box"
+    assert np.array_equal(x.index.lo, [[-1.0, -2.0]]) and np.array_equal(x.index.hi, [[1.0, 0.5]])
+    r = certroa.load_region("tests/data/neural_case1_R1.npz")
+    (nt,) = tg.targets_of(NeuralSublevel(r.net, r.c, r.lo, r.hi, name="nn"), system)
+    assert isinstance(nt, tg.NeuralTarget) and nt.name == "nn" and nt.c == r.c
+    assert np.array_equal(nt.lo, r.lo) and np.array_equal(nt.hi, r.hi)
+    members = [Ball(0.5, 2, name="m0"), Box([0.0, 0.0], [1.0, 1.0], name="m1")]
+    u = tg.targets_of(Union(members, name="u"), system)
+    assert [t.name for t in u] == ["m0", "m1"]
+    assert all(s is system for _, s in seen) and [reg.name for reg, _ in seen[-3:]] == ["u", "m0", "m1"]
+
+    class Chained:
+        def flow_targets(self, sys):
+            return ["own", sys]
+
+    assert tg.targets_of(Chained(), system) == ["own", system]
+    with pytest.raises(ConfigError, match="no entry test for region type object; use a quadratic"):
+        tg.targets_of(object(), system)
+
+
+def test_targets_of_checks_the_record_against_the_given_system():
+    a = generic(lambda x: ca.vertcat(x[1], -x[0] - x[1] - x[0] ** 3), 2, name="a")
+    b = generic(lambda x: ca.vertcat(x[1], -x[0] - 0.5 * x[1] - x[0] ** 3), 2, name="b")
+    K = sep_neighbourhood(a)
+    assert len(tg.targets_of(K, a)) == 1
+    with pytest.raises(VerificationError):
+        tg.targets_of(K, b)
+    with pytest.raises(VerificationError):
+        tg.targets_of(Union([K], name="u", kind="verified", status="verified", proof=K.proof), b)
