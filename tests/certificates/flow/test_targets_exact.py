@@ -161,3 +161,19 @@ def test_targets_of_checks_the_record_against_the_given_system():
         tg.targets_of(K, b)
     with pytest.raises(VerificationError):
         tg.targets_of(Union([K], name="u", kind="verified", status="verified", proof=K.proof), b)
+
+
+def test_target_set_gives_each_set_its_first_target_and_box_targets_need_the_whole_hull():
+    lo = np.array([[0.0, 0.0], [0.5, 0.5], [2.0, 2.0], [-0.1, 0.2], [0.7, 0.7]])
+    S = LohnerSet.from_boxes(lo, lo + 0.2)
+    hull = S.hull()
+    boxes = tg.BoxTarget(np.array([[-1.0, -1.0], [0.6, 0.6]]), np.array([[0.6, 0.6], [1.0, 1.0]]), name="tiles")
+    assert boxes.name == "tiles"
+    # set 0 in tile 0, set 1 straddles both tiles (in neither), set 4 in tile 1, set 2 in none, set 3 in tile 0
+    assert boxes.inside(S, hull).tolist() == [True, False, False, True, True]
+    ball = tg.EllipsoidTarget(np.eye(2), 1.0, name="ball")   # the unit disk holds sets 0, 1 and 3
+    ts = tg.TargetSet([ball, boxes])
+    assert ts.names == ["ball", "tiles"]
+    assert ts.first(S, hull).tolist() == [0, 0, -1, 0, 1]
+    assert tg.TargetSet([boxes, ball]).first(S, hull).tolist() == [1, 0, -1, 1, 1]
+    assert tg.TargetSet([]).first(S, hull).tolist() == [-1] * 5
