@@ -175,5 +175,5 @@ def test_target_set_gives_each_set_its_first_target_and_box_targets_need_the_who
     ts = tg.TargetSet([ball, boxes])
     assert ts.names == ["ball", "tiles"]
     assert ts.first(S, hull).tolist() == [0, 0, -1, 0, 1]
-    assert tg.TargetSet([boxes, ball]).first(S, hull).tolist() == [1, 0, -1, 1, 1]
+    assert tg.TargetSet([boxes, ball]).first(S, hull).tolist() == [0, 1, -1, 0, 0]
     assert tg.TargetSet([]).first(S, hull).tolist() == [-1] * 5
