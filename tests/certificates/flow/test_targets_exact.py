@@ -61,8 +61,8 @@ def test_ellipsoid_entry_is_exact_for_ill_conditioned_forms(centred):
         Qm = np.linalg.qr(rng.normal(size=(n, n)))[0]
         P = Qm @ np.diag(10.0 ** rng.uniform(-6, 2, n)) @ Qm.T
         P = 0.5 * (P + P.T)
-        z = rng.uniform(-2, 2, n) if centred else None
         d = worst_direction(P, tg.EllipsoidTarget(P, 1.0).R)
+        z = -3.5 * d if centred else None         # the long point z + 7 d has x + z = 0: `|x - z|` must be used
         # two points along it, one short (|x| < 1) and one long (|x| > 2), and a far decoy: one set each
         pts = np.array([0.3 * d, 7.0 * d, 40.0 * d]) + (0 if z is None else z)
         S = LohnerSet.from_boxes(pts, pts)
@@ -157,7 +157,7 @@ def test_targets_of_checks_the_record_against_the_given_system():
     b = generic(lambda x: ca.vertcat(x[1], -x[0] - 0.5 * x[1] - x[0] ** 3), 2, name="b")
     K = sep_neighbourhood(a)
     assert len(tg.targets_of(K, a)) == 1
-    with pytest.raises(VerificationError):
+    with pytest.raises(VerificationError, match="flow target K 'sep_neighbourhood' cannot be trusted: the sep_"):
         tg.targets_of(K, b)
     with pytest.raises(VerificationError):
         tg.targets_of(Union([K], name="u", kind="verified", status="verified", proof=K.proof), b)
