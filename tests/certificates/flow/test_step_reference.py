@@ -5,7 +5,8 @@ boxes of half-width 0.1 (large: the interval Jacobian `[S]` over the hull has a 
 radius the step carries, `([S] C - C') r0`, `[S] B`, `[Q^-1]`, matters) at orders 2 and 4, and every corner,
 centre and interior sample must lie in the doubleton coordinates `[r]` of every step (`flow_reference`, slack
 1e-9).  A step of a box must not depend on the other boxes of the batch (the per-box determinism of issue #13).
-Issue #20: kills the mutation gate's survivors in `step.py`.
+The a-priori enclosure is checked on a linear field with exact solutions, at steps that need one, two and three
+Picard iterations and at steps where it must fail.  Issue #20: kills the mutation gate's survivors in `step.py`.
 """
 
 import casadi as ca
@@ -14,6 +15,7 @@ import pytest
 from flow_reference import check_trace, sample_points
 
 from certroa.certificates.flow import FlowSettings, LohnerSet, TargetSet, TaylorStep, TaylorTapes, integrate
+from certroa.certificates.flow import rigorous as rg
 from certroa.systems import generic
 from certroa.systems.interval import Interval
 
@@ -53,3 +55,49 @@ def test_a_step_of_each_box_does_not_depend_on_the_batch():
         assert zk[0] == zr[k]
         for name in ("xhat", "C", "B", "r_lo", "r_hi", "r0_lo", "r0_hi"):
             assert np.array_equal(getattr(one, name)[0], getattr(new, name)[k]), name
+
+
+class Linear:
+    """`x1' = x1`, `x2' = -x2` (exact flow `(x1 e^t, x2 e^-t)`): the parts of a `System` that `TaylorTapes` reads
+    (a `System` needs a stable equilibrium, which this field lacks)."""
+
+    n, name, twice_differentiable = 2, "saddle", True
+
+    def __init__(self):
+        self.x_sym = ca.SX.sym("x", 2)
+        self.f_expr = ca.vertcat(self.x_sym[0], -self.x_sym[1])
+
+
+def test_apriori_enclosure_holds_the_exact_solutions_or_fails():
+    step = TaylorStep(TaylorTapes(Linear(), 2))            # 3 Picard iterations, 10 % inflation (defaults)
+    # h = 0.05, 0.2, 0.4 pass after 1, 2 and 3 iterations (0.6 would need 5); h = 2 can never pass (h L > 1)
+    h = np.array([0.05, 0.2, 0.4, 0.6, 2.0])
+    lo, hi = np.ones((5, 2)), np.full((5, 2), 1.1)
+    Y, ok = step.apriori(Interval(lo, hi), h)
+    assert ok.dtype == bool and ok.tolist() == [True, True, True, False, False]
+    grow, decay = np.exp(h) * (1 + 1e-15), np.exp(-h) * (1 - 1e-15)   # every solution for t in [0, h]
+    assert np.all(Y.lo[ok, 0] <= lo[ok, 0]) and np.all(Y.hi[ok, 0] >= hi[ok, 0] * grow[ok])
+    assert np.all(Y.lo[ok, 1] <= lo[ok, 1] * decay[ok]) and np.all(Y.hi[ok, 1] >= hi[ok, 1])
+    # the box that needs three iterations is still iterated when it is the last one left
+    _, ok2 = step.apriori(Interval(lo[1:3], hi[1:3]), h[1:3])
+    assert ok2.tolist() == [True, True]
+
+
+def test_the_fallback_basis_keeps_the_step_sound(monkeypatch):
+    """Where the enclosed inverse of Q fails (never seen in practice) the step uses B' = I, whose inverse is exact."""
+    real = rg.orthogonal_inverse
+
+    def failing(Q):
+        Mc, Mr, ok = real(Q)
+        ok = ok.copy()
+        ok[::2] = False
+        return Mc, Mr, ok
+
+    monkeypatch.setattr(rg, "orthogonal_inverse", failing)
+    system = pendulum()
+    lo, hi = CENTRES - 0.05, CENTRES + 0.05
+    s = FlowSettings(order=4, degree=1, t_max=1.0, width_limit=5.0, domain=8.0).resolve(system)
+    pts, owner = sample_points(lo, hi, 10, np.random.default_rng(1))
+    out = integrate(TaylorStep(TaylorTapes(system, 4)), TargetSet([]), lo, hi, s, trace=True)
+    assert check_trace(system, lo, hi, out, pts, owner)["end_checks"] > 200
+    assert any(np.array_equal(rec["set"].B[0], np.eye(2)) for rec in out.trace[1:])
