@@ -16,6 +16,7 @@ from flow_reference import check_trace, sample_points
 from certroa.certificates.flow import FlowSettings, SecondOrderStep, TargetSet, TaylorStep, TaylorTapes, integrate
 from certroa.certificates.flow.step2 import lyapunov_metric, make_step
 from certroa.systems import generic
+from certroa.systems.interval import Interval
 
 
 def pendulum():
@@ -47,7 +48,20 @@ def test_the_ball_takes_over_near_the_sep():
     out, counts = run(system, step, centres, 0.03, 3.0, seed=1)
     assert counts["end_checks"] > 2000
     rho = np.concatenate([rec["set"].rho for rec in out.trace if rec["set"].rho is not None])
-    assert np.any(rho > 0)                        # the ball part was used (and checked above)
+    assert np.any(rho > 0) and np.all(rho < 0.01)  # the ball part was used (and checked above), and stays small
+    last = out.trace[-1]
+    assert np.all(last["hull_hi"] - last["hull_lo"] < 0.05)   # the enclosures contract (width 0.06 at t = 0)
+    # one step from the traced sets with every part in use (C, Q, B, the ball): per box, not per batch
+    S = next(rec["set"] for rec in out.trace[::-1] if rec["set"].m > 1 and np.all(rec["set"].rho > 0))
+    X, h = S.hull(), np.linspace(0.05, 0.15, S.m)
+    Y, ok = step.apriori(X, h)
+    assert ok.all()
+    new, zr = step.advance(S, X, Y, h)
+    for k in range(S.m):
+        one, zk = step.advance(S.take([k]), Interval(X.lo[[k]], X.hi[[k]]), Interval(Y.lo[[k]], Y.hi[[k]]), h[[k]])
+        assert zk[0] == zr[k]
+        for name in ("xhat", "C", "B", "Q", "r_lo", "r_hi", "rho"):
+            assert np.array_equal(getattr(one, name)[0], getattr(new, name)[k]), name
 
 
 def test_lyapunov_metric_is_the_contracting_norm():
