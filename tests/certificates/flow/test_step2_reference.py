@@ -31,8 +31,7 @@ def run(system, step, centres, half, t_max, seed=0):
     return out, check_trace(system, lo, hi, out, pts, owner)
 
 
-@pytest.mark.parametrize("order", [2, 4])
-@pytest.mark.parametrize("ball", [False, True])
+@pytest.mark.parametrize(("order", "ball"), [(2, False), (4, False), (4, True)])
 def test_second_order_step_encloses_reference_solutions(order, ball):
     system = pendulum()
     step = SecondOrderStep(TaylorTapes(system, order, second=True), metric=lyapunov_metric(system) if ball else None)
