@@ -113,11 +113,14 @@ def test_instructions_count_every_tape():
 
 def test_non_smooth_fields_are_refused_where_the_series_is_wrong():
     kinked = generic(lambda x: ca.vertcat(-x[0] + ca.fabs(x[1]), -x[1]), 2, name="kinked")
-    with pytest.raises(ModelError, match=r"kinked: the vector field uses fabs.*remainder of order 2 .*order=1"):
+    with pytest.raises(ModelError, match=r"kinked: the vector field uses fabs, so it is only Lipschitz and the Taylor "
+                       r"remainder of order 2 is not available; use FlowSettings\(order=1\) \(interval Euler steps, "
+                       r"no derivatives\) or write f with smooth operations"):
         TaylorTapes(kinked, 2)
     assert TaylorTapes(kinked, 1).order == 1                              # interval Euler needs continuity only
     jump = Field(lambda x: ca.vertcat(-x[0] - 0.1 * ca.sign(x[1]), -x[1]), "jump")
-    with pytest.raises(ModelError, match=r"jump: the vector field uses sign\(\), so it is discontinuous"):
+    with pytest.raises(ModelError, match=r"jump: the vector field uses sign\(\), so it is discontinuous; validated "
+                       r"integration needs a continuous field \(fabs is fine with order = 1\)"):
         TaylorTapes(jump, 1)
     with pytest.raises(ModelError, match="second-order step needs Taylor order >= 2"):
         TaylorTapes(quadratic_flow(), 1, second=True)
