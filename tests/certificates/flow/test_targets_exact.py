@@ -26,6 +26,7 @@ from certroa.certificates.neural.region import NeuralSublevel
 from certroa.errors import ConfigError, VerificationError
 from certroa.regions import Ball, Box, QuadraticSublevel, Union
 from certroa.systems import generic
+from certroa.systems.interval import Interval
 
 
 def exact_form(P, x, z=None):
@@ -51,6 +52,26 @@ def worst_direction(P, R):
     w, V = np.linalg.eig(np.linalg.solve(P, E))
     d = V[:, np.argmax(w.real)].real
     return d / np.linalg.norm(d)
+
+
+def test_ellipsoid_eps_bounds_the_exact_cholesky_residual():
+    """`eps >= ||P - R^T R||_2` exactly (R the float Cholesky factor; 50-digit eigenvalues of the exact residual)."""
+    mpmath = pytest.importorskip("mpmath")
+    mpmath.mp.dps = 50
+    rng = np.random.default_rng(0)
+    for _ in range(60):
+        n = int(rng.integers(1, 4))
+        Qm = np.linalg.qr(rng.normal(size=(n, n)))[0]
+        P = Qm @ np.diag(10.0 ** rng.uniform(-3, 2, n)) @ Qm.T
+        P = 0.5 * (P + P.T)
+        t = tg.EllipsoidTarget(P, 1.0)
+        E = mpmath.matrix(n, n)
+        for i in range(n):
+            for j in range(n):
+                E[i, j] = mpmath.mpf(float(P[i, j])) - mpmath.fsum(mpmath.mpf(float(t.R[k, i])) *
+                                                                  mpmath.mpf(float(t.R[k, j])) for k in range(n))
+        spectral = max(abs(v) for v in mpmath.eigsy(E)[0])
+        assert mpmath.mpf(t.eps) >= spectral, (P, t.eps, spectral)
 
 
 @pytest.mark.parametrize("centred", [False, True])
@@ -148,7 +169,8 @@ def test_targets_of_maps_each_region_type_to_its_entry_test(monkeypatch):
             return ["own", sys]
 
     assert tg.targets_of(Chained(), system) == ["own", system]
-    with pytest.raises(ConfigError, match="no entry test for region type object; use a quadratic"):
+    with pytest.raises(ConfigError, match="no entry test for region type object; use a quadratic, ball, box, neural, "
+                                          "union or flow region as K"):
         tg.targets_of(object(), system)
 
 
@@ -177,3 +199,6 @@ def test_target_set_gives_each_set_its_first_target_and_box_targets_need_the_who
     assert ts.first(S, hull).tolist() == [0, 0, -1, 0, 1]
     assert tg.TargetSet([boxes, ball]).first(S, hull).tolist() == [0, 1, -1, 0, 0]
     assert tg.TargetSet([]).first(S, hull).tolist() == [-1] * 5
+    # the last set left is still tried against the later targets; all found early: the rest are skipped
+    assert ts.first(S.take([0, 4]), Interval(hull.lo[[0, 4]], hull.hi[[0, 4]])).tolist() == [0, 1]
+    assert ts.first(S.take([0, 1, 3]), Interval(hull.lo[[0, 1, 3]], hull.hi[[0, 1, 3]])).tolist() == [0, 0, 0]
