@@ -101,3 +101,25 @@ def test_the_fallback_basis_keeps_the_step_sound(monkeypatch):
     out = integrate(TaylorStep(TaylorTapes(system, 4)), TargetSet([]), lo, hi, s, trace=True)
     assert check_trace(system, lo, hi, out, pts, owner)["end_checks"] > 200
     assert any(np.array_equal(rec["set"].B[0], np.eye(2)) for rec in out.trace[1:])
+
+
+def test_a_box_carried_in_the_error_part_is_enclosed_after_one_step():
+    """The whole box in `B r` (C = 0, r0 = 0): the nonlinearity then enters only through `([S] B) r`, so the
+    radius of `[S]` over the hull must reach `r'`; reference solutions from the box's corners and interior at
+    t = h lie in `xhat' + B' [r']` (slack 1e-12)."""
+    from flow_reference import reference
+
+    system = pendulum()
+    step = TaylorStep(TaylorTapes(system, 4))
+    lo, hi = CENTRES - 0.1, CENTRES + 0.1
+    S = LohnerSet.from_boxes(lo, hi)
+    S.r_lo, S.r_hi = S.r0_lo.copy(), S.r0_hi.copy()
+    S.C, S.r0_lo, S.r0_hi = np.zeros_like(S.C), np.zeros_like(S.r0_lo), np.zeros_like(S.r0_hi)
+    X, h = S.hull(), np.full(3, 0.1)
+    Y, ok = step.apriori(X, h)
+    assert ok.all()
+    new, _ = step.advance(S, X, Y, h)
+    pts, owner = sample_points(lo, hi, 30, np.random.default_rng(2))
+    x = reference(system, pts, 0.1)(0.1)
+    coords = np.einsum("mij,mj->mi", np.linalg.inv(new.B[owner]), x - new.xhat[owner])
+    assert np.all(coords >= new.r_lo[owner] - 1e-12) and np.all(coords <= new.r_hi[owner] + 1e-12)
