@@ -122,5 +122,5 @@ def test_non_smooth_fields_are_refused_where_the_series_is_wrong():
     with pytest.raises(ModelError, match=r"jump: the vector field uses sign\(\), so it is discontinuous; validated "
                        r"integration needs a continuous field \(fabs is fine with order = 1\)"):
         TaylorTapes(jump, 1)
-    with pytest.raises(ModelError, match="second-order step needs Taylor order >= 2"):
+    with pytest.raises(ModelError, match=r"^the second-order step needs Taylor order >= 2$"):
         TaylorTapes(quadratic_flow(), 1, second=True)
