@@ -94,3 +94,52 @@ def test_make_step_builds_the_step_of_the_settings():
     with pytest.raises(ValueError, match=r"SecondOrderStep needs TaylorTapes\(\.\.\., second=True\)"):
         SecondOrderStep(TaylorTapes(system, 3))
     assert SecondOrderStep(TaylorTapes(system, 3, second=True)).Wi is None
+
+
+def _in_set(S, k, x, r0, slack=1e-12):
+    """Is each point x `(p, n)` (with its initial-state offsets r0 `(p, n)`) in set k of S: the residual
+    `x - xhat - C r0 - Q[r0, r0]/2` in `B [r] + W^-1 {|y| <= rho}` (bounded least squares, as `flow_reference`)."""
+    from scipy.optimize import lsq_linear
+
+    resid = x - S.xhat[k] - r0 @ S.C[k].T
+    if S.Q is not None:
+        resid -= 0.5 * np.einsum("ijl,pj,pl->pi", S.Q[k], r0, r0)
+    rho = 0.0 if S.rho is None else float(S.rho[k])
+    W = np.eye(S.n) if S.Wi is None else np.linalg.inv(S.Wi)
+    bounds = (S.r_lo[k] - slack, S.r_hi[k] + slack)
+    return np.array([np.linalg.norm(lsq_linear(W @ S.B[k], W @ d, bounds=bounds).fun) <= rho + slack for d in resid])
+
+
+def test_one_step_of_a_set_with_every_part_large():
+    """A set `xhat + C r0 + B r + W^-1 y` whose three parts are each 0.05-0.08 wide (the cross terms `H[C r0, B r]`,
+    `H[B r, B r]` and the ball's image then matter): reference solutions from points of all three parts lie in the
+    set after one second-order step, with and without the ball part."""
+    from flow_reference import reference
+
+    from certroa.certificates.flow import LohnerSet
+
+    system = pendulum()
+    W = lyapunov_metric(system)
+    rng = np.random.default_rng(4)
+    centres = np.array([[1.0, 1.0], [2.0, -1.0], [-0.5, 0.8]])
+    for ball in (False, True):
+        step = SecondOrderStep(TaylorTapes(system, 4, second=True), metric=W if ball else None)
+        S = LohnerSet.from_boxes(centres - 0.04, centres + 0.04)
+        S.B = np.linalg.qr(rng.normal(size=(3, 2, 2)))[0]
+        S.r_lo, S.r_hi = np.full((3, 2), -0.03), np.full((3, 2), 0.03)
+        if ball:
+            S.rho, S.Wi = np.full(3, 0.03), np.linalg.inv(W)
+        X, h = S.hull(), np.full(3, 0.1)
+        Y, ok = step.apriori(X, h)
+        assert ok.all()
+        new, _ = step.advance(S, X, Y, h)
+        for k in range(3):
+            r0 = rng.uniform(S.r0_lo[k], S.r0_hi[k], (40, 2))
+            r0[:4] = [[S.r0_lo[k, 0], S.r0_lo[k, 1]], [S.r0_lo[k, 0], S.r0_hi[k, 1]],
+                      [S.r0_hi[k, 0], S.r0_lo[k, 1]], [S.r0_hi[k, 0], S.r0_hi[k, 1]]]
+            r = rng.choice([-0.03, 0.03], (40, 2))
+            y = rng.normal(size=(40, 2))
+            y *= (0.03 if ball else 0.0) / np.linalg.norm(y, axis=1, keepdims=True)
+            x0 = S.xhat[k] + r0 @ S.C[k].T + r @ S.B[k].T + y @ np.linalg.inv(W).T
+            x = reference(system, x0, 0.1)(0.1)
+            assert np.all(_in_set(new, k, x, r0)), (ball, k)
