@@ -121,14 +121,16 @@ def test_one_step_of_a_set_with_every_part_large():
     system = pendulum()
     W = lyapunov_metric(system)
     rng = np.random.default_rng(4)
-    centres = np.array([[1.0, 1.0], [2.0, -1.0], [-0.5, 0.8]])
-    for ball in (False, True):
+    far = np.array([[1.0, 1.0], [2.0, -1.0], [-0.5, 0.8]])
+    near = np.array([[0.2, 0.1], [-0.1, 0.2], [0.1, -0.2]])   # the ball contracts: the box part joins it
+    for ball, centres, r_lo, r_hi, rho in ((False, far, -0.03, 0.03, 0.0), (True, far, -0.03, 0.03, 0.03),
+                                           (True, near, 0.0, 0.02, 0.05)):
         step = SecondOrderStep(TaylorTapes(system, 4, second=True), metric=W if ball else None)
         S = LohnerSet.from_boxes(centres - 0.04, centres + 0.04)
         S.B = np.linalg.qr(rng.normal(size=(3, 2, 2)))[0]
-        S.r_lo, S.r_hi = np.full((3, 2), -0.03), np.full((3, 2), 0.03)
+        S.r_lo, S.r_hi = np.full((3, 2), r_lo), np.full((3, 2), r_hi)    # r not centred in the last case
         if ball:
-            S.rho, S.Wi = np.full(3, 0.03), np.linalg.inv(W)
+            S.rho, S.Wi = np.full(3, rho), np.linalg.inv(W)
         X, h = S.hull(), np.full(3, 0.1)
         Y, ok = step.apriori(X, h)
         assert ok.all()
@@ -137,9 +139,9 @@ def test_one_step_of_a_set_with_every_part_large():
             r0 = rng.uniform(S.r0_lo[k], S.r0_hi[k], (40, 2))
             r0[:4] = [[S.r0_lo[k, 0], S.r0_lo[k, 1]], [S.r0_lo[k, 0], S.r0_hi[k, 1]],
                       [S.r0_hi[k, 0], S.r0_lo[k, 1]], [S.r0_hi[k, 0], S.r0_hi[k, 1]]]
-            r = rng.choice([-0.03, 0.03], (40, 2))
+            r = rng.choice([r_lo, r_hi], (40, 2))
             y = rng.normal(size=(40, 2))
-            y *= (0.03 if ball else 0.0) / np.linalg.norm(y, axis=1, keepdims=True)
+            y *= rho / np.linalg.norm(y, axis=1, keepdims=True)
             x0 = S.xhat[k] + r0 @ S.C[k].T + r @ S.B[k].T + y @ np.linalg.inv(W).T
             x = reference(system, x0, 0.1)(0.1)
             assert np.all(_in_set(new, k, x, r0)), (ball, k)
