@@ -91,7 +91,7 @@ def test_make_step_builds_the_step_of_the_settings():
     step = make_step(system, s1)
     assert type(step) is TaylorStep and step.order == 3 and not step.tapes.second
     assert step.iters == 4 and step.inflate == 0.2
-    with pytest.raises(ValueError, match=r"SecondOrderStep needs TaylorTapes\(\.\.\., second=True\)"):
+    with pytest.raises(ValueError, match=r"^SecondOrderStep needs TaylorTapes\(\.\.\., second=True\)$"):
         SecondOrderStep(TaylorTapes(system, 3))
     assert SecondOrderStep(TaylorTapes(system, 3, second=True)).Wi is None
 
