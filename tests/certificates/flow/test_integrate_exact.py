@@ -18,6 +18,7 @@ from scipy.linalg import expm
 from certroa.certificates.flow import FlowSettings, TargetSet, TaylorStep, TaylorTapes, integrate
 from certroa.certificates.flow.integrate import DOMAIN, ENTERED, REASONS, STALLED, STEPS, TIME, WIDTH
 from certroa.certificates.flow.targets import BoxTarget, EllipsoidTarget
+from certroa.errors import ConfigError
 from certroa.systems import generic
 from certroa.systems.interval import Interval
 
@@ -177,3 +178,15 @@ def test_step_sizes_follow_the_documented_rule(step):
             assert b["h"][i] == pytest.approx(nxt, rel=1e-12)
             seen += 1
     assert seen > 10
+
+
+def test_a_box_inside_the_first_target_is_proven_at_time_zero(step, system):
+    """Target index 0 counts at t = 0 as at any step; the outcome's arrays are integer indices and counters, and
+    the trace is recorded only when asked."""
+    K = TargetSet([EllipsoidTarget(np.eye(2), C_K)])
+    out = integrate(step, K, LO[2:4], HI[2:4], settings())
+    assert list(out.reason) == [ENTERED, ENTERED] and list(out.target) == [0, 0] and out.trace == []
+    assert out.t[0] == 0.0 and out.steps[0] == 0 and out.steps[1] > 0
+    assert out.reason.dtype == np.int64 and out.steps.dtype == np.int64 and out.target.dtype == np.int64
+    with pytest.raises(ConfigError, match="concrete t_max, width_limit and domain: pass settings.resolve"):
+        integrate(step, K, LO, HI, FlowSettings())

@@ -119,3 +119,48 @@ def test_a_negative_margin_is_caught(monkeypatch):
     ok = np.flatnonzero(t.inside(None, H))
     escaped = [k for k in ok if not idx.contains_points(np.vstack([H.lo[k], H.hi[k]])).all()]
     assert escaped
+
+
+def test_only_aligned_boxes_inside_the_window_are_registered():
+    """Pitch 0.1 (w = 0.8, 16 cells): a box 3.5 cells wide, or one reaching past the window, is left out (a hull in
+    the half cell it covers is refused); corners within ALIGN of the grid count; all 256 cells of a full tiling
+    count, the window's edges included."""
+    w, N = 0.8, 16
+    half = TilingTarget(np.array([[-0.8, -0.8]]), np.array([[-0.45, -0.4]]), w, N)
+    assert half.registered == 0
+    assert not half.inside(None, Interval(np.array([[-0.75, -0.75]]), np.array([[-0.72, -0.72]])))[0]
+    near = TilingTarget(np.array([[-0.8, -0.8]]), np.array([[-0.4 + 1e-9, -0.4]]), w, N)   # 1e-8 cells off
+    assert near.registered == 1 and near.inside(None, Interval(np.array([[-0.75, -0.75]]),
+                                                               np.array([[-0.42, -0.42]])))[0]
+    past = TilingTarget(np.array([[-0.9, -0.8], [0.7, 0.7]]), np.array([[-0.7, -0.7], [0.9, 0.8]]), w, N)
+    assert past.registered == 0
+    c = cl.children(cl.children(cl.window_cells(2, w, 4)))
+    assert TilingTarget(c.lo, c.hi, w, N).registered == c.m == 256
+
+
+def test_a_hull_one_nanometre_past_any_face_of_a_block_is_refused():
+    """A 3 x 2 block of proven cells inside a larger unproven grid: the block shrunk by 1e-5 cells is inside, the
+    same hull pushed 1e-9 past any one of its four faces is not (the index margins point outward on both ends);
+    with every cell proven a hull 1e-9 past the window's upper edge is refused too."""
+    w, N = 0.8, 16
+    d = 2 * w / N
+    lo, hi = np.array([-0.3, 0.1]), np.array([0.0, 0.3])
+    grid = [(a, b) for a in range(5, 8) for b in range(9, 11)]
+    blo = np.array([[-w + a * d, -w + b * d] for a, b in grid])
+    t = TilingTarget(blo, blo + d, w, N)
+    assert t.registered == 6
+    inset = 1e-5 * d
+    H = Interval((lo + inset)[None], (hi - inset)[None])
+    assert t.inside(None, H)[0]
+    for axis in range(2):
+        out_lo, out_hi = H.lo.copy(), H.hi.copy()
+        out_lo[0, axis] = lo[axis] - 1e-9
+        assert not t.inside(None, Interval(out_lo, H.hi))[0]
+        out_hi[0, axis] = hi[axis] + 1e-9
+        assert not t.inside(None, Interval(H.lo, out_hi))[0]
+    c = cl.children(cl.children(cl.window_cells(2, w, 4)))
+    full = TilingTarget(c.lo, c.hi, w, N)
+    top = np.array([[w - 0.05, w - 0.05]])
+    assert full.inside(None, Interval(top, top + 0.05 - inset))[0]
+    assert not full.inside(None, Interval(top, top + np.array([[0.05 + 1e-9, 0.0]])))[0]
+    assert not full.inside(None, Interval(top, top + np.array([[0.0, 0.05 + 1e-9]])))[0]
