@@ -47,7 +47,7 @@ BACKENDS = ("auto", "c", "numpy")
 
 _PLAIN = {ca.OP_ASSIGN: "ASSIGN", ca.OP_NEG: "NEG", ca.OP_TWICE: "TWICE", ca.OP_SQ: "SQ", ca.OP_SQRT: "SQRT",
           ca.OP_EXP: "EXP", ca.OP_LOG: "LOG", ca.OP_TANH: "TANH", ca.OP_ATAN: "ATAN", ca.OP_FABS: "FABS",
-          ca.OP_SIGN: "SIGN", ca.OP_SIN: "SIN", ca.OP_COS: "COS"}
+          ca.OP_SIGN: "SIGN", ca.OP_SIN: "SIN", ca.OP_COS: "COS", ca.OP_INV: "RECIP"}  # OP_INV: CasADi's 1 / x
 
 
 class CompileError(ModelError):

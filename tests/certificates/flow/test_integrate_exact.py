@@ -131,6 +131,8 @@ def test_each_stop_reason_as_documented(step):
     assert out.reason[0] == DOMAIN and out.steps[0] == 0
     neg = integrate(step, K, -hi, -lo, settings(domain=0.519))               # lo = -0.52 < -0.519
     assert neg.reason[0] == DOMAIN and neg.steps[0] == 0
+    two = integrate(step, K, np.vstack([lo, lo - 0.1]), np.vstack([hi, hi - 0.1]), settings(domain=0.519, t_max=0.02))
+    assert list(two.reason) == [DOMAIN, TIME] and list(two.steps > 0) == [False, True]   # per box, not per batch
     few = integrate(step, K, lo, hi, settings(max_steps=3))
     assert few.reason[0] == STEPS and few.steps[0] == 3
     short = integrate(step, K, lo, hi, settings(t_max=0.12, h0=0.05))

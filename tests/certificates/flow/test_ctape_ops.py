@@ -1,0 +1,116 @@
+"""The compiled interpreter's remaining operations (`ctape.py`): negation, `k - x`, `x / k` and `k x` with negative
+constants, CasADi's reciprocal `1 / x` (OP_INV, also how `x**-k` is built) on intervals with and without 0, and
+`x^y` with a variable exponent, against mpmath at 50 digits and against the numpy replay."""
+
+import itertools
+from fractions import Fraction
+
+import casadi as ca
+import numpy as np
+import pytest
+
+from certroa.certificates.flow import ctape
+from certroa.certificates.flow.ckernel import OPS
+from certroa.systems.tape import Tape
+
+mpmath = pytest.importorskip("mpmath")
+
+x = ca.SX.sym("x", 3)
+EXPRS = [
+    ca.exp(-(x[0] * x[1])) + (0.5 - ca.exp(x[2])),
+    2.0 - x[1] * x[2] + x[0] / 3.0 + x[2] / -7.0 - 2.5 * x[1],
+    1.0 / (2.0 + x[2]) + (1.5 + x[1]) ** -3,
+    (2.0 + x[0]) ** x[1],
+]
+MP = [
+    lambda a, b, c: mpmath.exp(-(a * b)) + (mpmath.mpf(0.5) - mpmath.exp(c)),
+    lambda a, b, c: 2 - b * c + a / 3 + c / -7 - mpmath.mpf(2.5) * b,
+    lambda a, b, c: 1 / (2 + c) + (mpmath.mpf(1.5) + b) ** -3,
+    lambda a, b, c: (2 + a) ** b,
+]
+
+
+@pytest.fixture(scope="module")
+def tape():
+    return Tape(x, ca.vertcat(*EXPRS))
+
+
+def test_the_expressions_use_the_operations_named(tape):
+    (op, *_), _ = ctape.assemble(tape)
+    used = {OPS[i] for i in op}
+    assert {"NEG", "KSUBL", "KDIV", "KMUL", "RECIP", "LOG", "EXP"} <= used
+
+
+@pytest.mark.parametrize("width", [0.0, 1e-7, 0.2])
+def test_enclosures_contain_mpmath_values_and_match_the_replay(tape, width):
+    mpmath.mp.dps = 50
+    rng = np.random.default_rng(int(width * 1e7) + 3)
+    c = rng.uniform(-0.4, 0.4, (30, 3))
+    lo, hi = c - width * rng.random((30, 3)), c + width * rng.random((30, 3))
+    clo, chi = ctape.CompiledTapes({"t": tape}).interval("t", lo, hi)
+    for k in range(30):
+        for p in [lo[k], hi[k], 0.5 * (lo[k] + hi[k]), np.where([1, 0, 1], lo[k], hi[k])] + list(
+                rng.uniform(lo[k], hi[k], (4, 3))):
+            args = [mpmath.mpf(float(v)) for v in p]
+            for j, fn in enumerate(MP):
+                assert mpmath.mpf(float(clo[k, j])) <= fn(*args) <= mpmath.mpf(float(chi[k, j])), (k, j)
+    nlo, nhi = tape.interval(lo, hi)
+    scale = np.maximum(np.abs(nlo), np.abs(nhi)) + (nhi - nlo)
+    assert np.all(np.abs(clo - nlo) <= 1e-13 * scale) and np.all(np.abs(chi - nhi) <= 1e-13 * scale)
+
+
+def test_a_reciprocal_of_an_interval_holding_zero_is_unbounded():
+    t = Tape(x, ca.vertcat(1.0 / x[0], 1.0 / x[1]))
+    lo, hi = np.array([[-0.5, 0.0, 0.0]]), np.array([[0.5, 0.25, 0.0]])
+    clo, chi = ctape.CompiledTapes({"t": t}).interval("t", lo, hi)
+    assert clo[0, 0] == -np.inf and chi[0, 0] == np.inf and clo[0, 1] == -np.inf and chi[0, 1] == np.inf
+
+
+# one operation each, with the exact range over the box from its endpoints (+ - * / are monotone or bilinear there)
+ARITH = {
+    "ADD": (lambda a, b: a + b, lambda p, q: p + q),
+    "SUB": (lambda a, b: a - b, lambda p, q: p - q),
+    "MUL": (lambda a, b: a * b, lambda p, q: p * q),
+    "DIV": (lambda a, b: a / (3.0 + b), lambda p, q: p / (3 + q)),
+    "KADD": (lambda a, b: a + 0.1, lambda p, q: p + Fraction(0.1)),
+    "KSUBL": (lambda a, b: 0.3 - a, lambda p, q: Fraction(0.3) - p),
+    "KSUBR": (lambda a, b: a - 0.7, lambda p, q: p - Fraction(0.7)),
+    "KMUL": (lambda a, b: -1.3 * a, lambda p, q: Fraction(-1.3) * p),
+    "KDIV": (lambda a, b: a / -3.0, lambda p, q: p / -3),
+    "TWICE": (lambda a, b: a + a, lambda p, q: 2 * p),
+    "RECIP": (lambda a, b: 1.0 / (3.0 + b), lambda p, q: 1 / (3 + q)),
+}
+
+
+@pytest.mark.parametrize("name", sorted(ARITH))
+def test_each_arithmetic_operation_encloses_the_exact_range(name):
+    """Exact rationals (Fraction) of every endpoint combination: the compiled bounds hold the exact range, on point
+    boxes and narrow ones whose float results are inexact (an operation without its outward step fails here)."""
+    fx, fq = ARITH[name]
+    (op, *_), _ = ctape.assemble(Tape(x, fx(x[0], x[1])))
+    assert name in {OPS[i] for i in op}
+    rng = np.random.default_rng(len(name))
+    c = rng.normal(size=(200, 3)) * 10.0 ** rng.integers(-3, 3, (200, 1))
+    c[:, 1] = rng.uniform(-1.0, 1.0, 200)                          # keeps 3 + b away from 0
+    w = np.where(rng.random((200, 1)) < 0.5, 0.0, 1e-6 * rng.random((200, 3)) * np.abs(c))
+    lo, hi = c - w, c + w
+    clo, chi = ctape.CompiledTapes({"t": Tape(x, fx(x[0], x[1]))}).interval("t", lo, hi)
+    for k in range(200):
+        vals = [fq(Fraction(float(p)), Fraction(float(q)))
+                for p, q in itertools.product((lo[k, 0], hi[k, 0]), (lo[k, 1], hi[k, 1]))]
+        assert Fraction(float(clo[k, 0])) <= min(vals) and max(vals) <= Fraction(float(chi[k, 0])), (name, k)
+
+
+def test_square_encloses_the_exact_range():
+    t = Tape(x, x[0] ** 2)
+    (op, *_), _ = ctape.assemble(t)
+    assert "SQ" in {OPS[i] for i in op}
+    rng = np.random.default_rng(5)
+    c = rng.normal(size=(200, 3)) * 10.0 ** rng.integers(-3, 3, (200, 1))
+    w = np.where(rng.random((200, 1)) < 0.3, 0.0, rng.random((200, 3)) * np.abs(c))   # some straddle 0
+    lo, hi = c - w, c + w
+    clo, chi = ctape.CompiledTapes({"t": t}).interval("t", lo, hi)
+    for k in range(200):
+        a, b = Fraction(float(lo[k, 0])), Fraction(float(hi[k, 0]))
+        low = 0 if a <= 0 <= b else min(a * a, b * b)
+        assert Fraction(float(clo[k, 0])) <= low and max(a * a, b * b) <= Fraction(float(chi[k, 0]))
