@@ -86,7 +86,10 @@ def test_evidence_counts_every_box_and_round(region, spiral):
     assert ev["settings"] == SETTINGS.resolve(spiral).to_dict() and ev["window"] == 1.2
     assert ev["slices"] == [[0, 1]] and ev["points"] == 2 and ev["box"] is True
     assert ev["families"] == list(cl.FAMILIES) and ev["step"] == "SecondOrderStep"
-    assert ev["K"]["name"] == region.core.name and ev["method"].startswith("flow")
+    assert ev["K"] == {"name": region.core.name, "type": region.core.type_name,
+                       "evidence_keys": sorted(region.core.evidence)}
+    assert ev["method"] == "flow: validated Taylor/Lohner integration into K" and region.name == "flow"
+    assert ev["tape_backend"] in ("c", "numpy")
     assert sum(st["reasons"].values()) == st["integrated"] <= SETTINGS.max_boxes
     assert st["proven"] == region.n_boxes + st["proven_at_t0_in_chain"] and st["skipped_by_probe"] == 0
     assert st["rounds"] == len(ev["history"]) == 1 + SETTINGS.box_depth and st["box_steps"] > st["integrated"]
@@ -95,7 +98,9 @@ def test_evidence_counts_every_box_and_round(region, spiral):
     assert region.proof.claim["n_boxes"] == region.n_boxes
 
 
-def test_budget_stops_inside_a_round(spiral):
+def test_budget_stops_inside_a_round_and_the_executor_changes_nothing(spiral):
+    from concurrent.futures import ThreadPoolExecutor
+
     K = sep_neighbourhood(spiral)
     s = SETTINGS.replace(max_boxes=20, probe=True)
     R = certify_flow(spiral, K, s, slices=None, box=True, progress=False)
@@ -103,7 +108,12 @@ def test_budget_stops_inside_a_round(spiral):
     # round 0: the 12 roots whose centre's float flow reaches K (the 4 corner cells lie outside the disk); round 1:
     # the budget's last 8 go to the children whose probe flows reach K soonest, and those 8 all enter
     assert [h["integrated"] for h in R.evidence["history"]] == [12, 20] and st["rounds"] == 2
-    assert st["integrated"] == 20 and st["skipped_by_probe"] >= 4 and R.n_boxes == st["proven"] == 8
+    assert st["integrated"] == 20 and st["skipped_by_probe"] == 4 + 16 and R.n_boxes == st["proven"] == 8
+    with ThreadPoolExecutor(2) as ex:
+        other = certify_flow(spiral, K, s.replace(chunk=5), slices=None, box=True, progress=False, executor=ex)
+    for key in ("lo", "hi", "t_entry", "width", "target", "depth"):
+        assert np.array_equal(other.boxes[key], R.boxes[key])
+    assert other.evidence["stats"] == st
 
 
 def cells_for_split():
@@ -157,9 +167,12 @@ def test_split_stretch_halves_the_longest_splittable_image():
 def test_slices_and_points_are_checked(spiral):
     assert _slices(spiral, None) == [] and _slices(spiral, "all") == list(spiral.evaluation.slices)
     assert _slices(spiral, [(1, 0)]) == [(1, 0)] and _slices(spiral, np.array([[0, 1]])) == [(0, 1)]
-    for bad in ("none", [(0, 0)], [(0, 2)], [(-1, 1)]):
-        with pytest.raises(ConfigError, match="slice"):
-            _slices(spiral, bad)
+    with pytest.raises(ConfigError, match="slices must be 'all', None or a list of coordinate pairs, got 'none'"):
+        _slices(spiral, "none")
+    for bad in ((0, 0), (0, 2), (2, 0), (-1, 1), (1, -1)):
+        with pytest.raises(ConfigError, match=rf"slice \({bad[0]}, {bad[1]}\) needs two different coordinates among "
+                                              r"0\.\.1"):
+            _slices(spiral, [bad])
     K = sep_neighbourhood(spiral)
     with pytest.raises(ConfigError, match=r"points must be an \(m, 2\) array"):
         certify_flow(spiral, K, SETTINGS, slices=None, points=np.zeros(2), progress=False)

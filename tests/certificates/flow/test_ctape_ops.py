@@ -60,10 +60,11 @@ def test_enclosures_contain_mpmath_values_and_match_the_replay(tape, width):
 
 
 def test_a_reciprocal_of_an_interval_holding_zero_is_unbounded():
-    t = Tape(x, ca.vertcat(1.0 / x[0], 1.0 / x[1]))
-    lo, hi = np.array([[-0.5, 0.0, 0.0]]), np.array([[0.5, 0.25, 0.0]])
+    """`1 / [c, d]` with `c <= 0 <= d` is `[-inf, inf]` (as `Interval.reciprocal`), an end at 0 included."""
+    t = Tape(x, ca.vertcat(1.0 / x[0], 1.0 / x[1], 1.0 / x[2]))
+    lo, hi = np.array([[-0.5, 0.0, -0.25]]), np.array([[0.5, 0.25, 0.0]])
     clo, chi = ctape.CompiledTapes({"t": t}).interval("t", lo, hi)
-    assert clo[0, 0] == -np.inf and chi[0, 0] == np.inf and clo[0, 1] == -np.inf and chi[0, 1] == np.inf
+    assert np.all(clo == -np.inf) and np.all(chi == np.inf)
 
 
 # one operation each, with the exact range over the box from its endpoints (+ - * / are monotone or bilinear there)
