@@ -167,12 +167,12 @@ def test_split_stretch_halves_the_longest_splittable_image():
 def test_slices_and_points_are_checked(spiral):
     assert _slices(spiral, None) == [] and _slices(spiral, "all") == list(spiral.evaluation.slices)
     assert _slices(spiral, [(1, 0)]) == [(1, 0)] and _slices(spiral, np.array([[0, 1]])) == [(0, 1)]
-    with pytest.raises(ConfigError, match="slices must be 'all', None or a list of coordinate pairs, got 'none'"):
+    with pytest.raises(ConfigError, match="^slices must be 'all', None or a list of coordinate pairs, got 'none'"):
         _slices(spiral, "none")
     for bad in ((0, 0), (0, 2), (2, 0), (-1, 1), (1, -1)):
-        with pytest.raises(ConfigError, match=rf"slice \({bad[0]}, {bad[1]}\) needs two different coordinates among "
+        with pytest.raises(ConfigError, match=rf"^slice \({bad[0]}, {bad[1]}\) needs two different coordinates among "
                                               r"0\.\.1"):
             _slices(spiral, [bad])
     K = sep_neighbourhood(spiral)
-    with pytest.raises(ConfigError, match=r"points must be an \(m, 2\) array"):
+    with pytest.raises(ConfigError, match=r"^points must be an \(m, 2\) array, got shape \(2,\)$"):
         certify_flow(spiral, K, SETTINGS, slices=None, points=np.zeros(2), progress=False)

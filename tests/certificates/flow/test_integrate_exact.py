@@ -190,5 +190,6 @@ def test_a_box_inside_the_first_target_is_proven_at_time_zero(step, system):
     assert list(out.reason) == [ENTERED, ENTERED] and list(out.target) == [0, 0] and out.trace == []
     assert out.t[0] == 0.0 and out.steps[0] == 0 and out.steps[1] > 0
     assert out.reason.dtype == np.int64 and out.steps.dtype == np.int64 and out.target.dtype == np.int64
-    with pytest.raises(ConfigError, match="concrete t_max, width_limit and domain: pass settings.resolve"):
+    with pytest.raises(ConfigError, match=r"^integrate needs concrete t_max, width_limit and domain: pass "
+                                          r"settings\.resolve\(system\)$"):
         integrate(step, K, LO, HI, FlowSettings())
