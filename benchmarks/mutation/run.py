@@ -209,6 +209,8 @@ def main(argv=None) -> int:
     ap.add_argument("--survivors-of", help="re-run only the mutants not killed under results/<label>/ (e.g. before)")
     ap.add_argument("--only-survived", action="store_true",
                     help="with --survivors-of: re-run only the mutants that survived (not the unchecked ones)")
+    ap.add_argument("--only-unchecked", action="store_true",
+                    help="with --survivors-of: re-run only the mutants a run stopped before checking")
     ap.add_argument("--report", action="store_true", help="only rewrite survivors.md")
     args = ap.parse_args(argv)
     if not args.report:
@@ -223,6 +225,7 @@ def main(argv=None) -> int:
                 prev = RESULTS / args.survivors_of / f"{module['name']}.json"
                 prev_doc = json.loads(prev.read_text()) if prev.exists() else None  # read first: label may be it
                 keep = ("survived",) if args.only_survived else None      # else every status but killed
+                keep = ("not checked",) if args.only_unchecked else keep
                 names = (sorted(k for k, v in prev_doc["status"].items()
                                 if (v in keep if keep else v != "killed"))  # new tests may reach "no tests" ones
                          if prev_doc else None)
@@ -231,6 +234,8 @@ def main(argv=None) -> int:
             doc = run_module(module, args.label, args.baseline, args.max_children, args.timeout, names)
             if names is not None:  # the mutants killed before stay killed: the tests only grew
                 doc["status"] = {**prev_doc["status"], **doc["status"]}
+                doc["survivors"] = {**{k: v for k, v in prev_doc.get("survivors", {}).items()  # not re-run here
+                                       if doc["status"].get(k) == "survived"}, **doc["survivors"]}
                 doc["rerun_of"] = args.survivors_of
                 (RESULTS / args.label / f"{module['name']}.json").write_text(json.dumps(doc, indent=1, sort_keys=True))
             print(f"{module['name']}: {_count(doc)} in {doc['wall_s']} s", flush=True)
