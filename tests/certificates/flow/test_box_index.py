@@ -53,7 +53,7 @@ def test_find_is_the_lowest_box_containing_the_query():
         idx = BoxIndex(lo, hi)
         qlo, qhi = queries(rng, lo, hi, 400)
         got, ref = idx.find(qlo, qhi), brute(lo, hi, qlo, qhi)
-        assert np.array_equal(got, ref)
+        assert np.array_equal(got, ref) and got.dtype == np.int64 and idx.n == n
         assert 0.2 < np.mean(ref >= 0) < 0.95                        # both outcomes occur
         assert np.array_equal(idx.contains_points(qlo), brute(lo, hi, qlo, qlo) >= 0)
         assert len(idx) == m
