@@ -96,9 +96,9 @@ def test_flow_region_is_k_or_a_box_everywhere(tmp_path):
     X = np.vstack([rng.uniform(-1.5, 1.5, (4000, 2)), lo, hi, 0.5 * (lo + hi), np.nextafter(hi, np.inf)])
     ref = core.contains(X) | (brute(lo, hi, X, X) >= 0)
     assert np.array_equal(R.contains(X), ref) and 0.1 < ref.mean() < 0.9
-    assert R.n_boxes == 60 and R.kind == "reference" and R.proof is None
+    assert R.n_boxes == 60 and R.kind == "reference" and R.proof is None and R.name == "flow"
     back = certroa.load_region(R.save(tmp_path / "r.npz"))
-    assert np.array_equal(back.contains(X), ref) and back.kind == "reference"
+    assert np.array_equal(back.contains(X), ref) and back.kind == "reference" and back.name == "flow"
     for k in R.boxes:
         assert np.array_equal(back.boxes[k], R.boxes[k])
 
@@ -119,3 +119,13 @@ class NoBox(Ball):
 
     def bounding_box(self):
         return None
+
+
+def test_box_arrays_are_stored_as_float_rows():
+    """One box given as `(n,)` integer arrays is stored as `(1, n)` float rows (the saved arrays and the index)."""
+    one = {"lo": np.array([0, 0]), "hi": np.array([1, 2]), "t_entry": [0.5], "width": [1.0], "target": [0],
+           "family": [2], "depth": [0]}
+    R = FlowCertified(Ball(0.1, 2, center=np.array([5.0, 5.0])), one)
+    for k in ("lo", "hi"):
+        assert R.boxes[k].shape == (1, 2) and R.boxes[k].dtype == np.float64
+    assert list(R.contains(np.array([[0.5, 1.5], [1.5, 0.5], [5.0, 5.05]]))) == [True, False, True]

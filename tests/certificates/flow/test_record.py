@@ -4,6 +4,7 @@ re-integrates every box (a forged box is not re-proven), and trust in K goes thr
 
 from __future__ import annotations
 
+import casadi as ca
 import numpy as np
 import pytest
 
@@ -14,7 +15,7 @@ from certroa.errors import VerificationError
 from certroa.regions import load_region
 from certroa.regions.proof import ProofRecord, subject_digest
 from certroa.regions.trust import check, require_verified
-from certroa.systems import load_case
+from certroa.systems import generic, load_case
 
 SETTINGS = FlowSettings(t_max=20.0, point_width=0.05, point_depth=1, width_limit=1.0, domain=6.0, window=1.0)
 POINTS = np.array([[0.4, 0.3], [-0.5, 0.2], [0.2, -0.6], [0.8, 0.8]])
@@ -112,3 +113,16 @@ def test_cli_recheck_of_a_saved_flow_region(pendulum, region, tmp_path, capsys):
     path = region.save(tmp_path / "flow.npz", system=pendulum)
     assert main(["recheck", str(path)]) == 0
     assert "re-integrated" in capsys.readouterr().out
+
+
+def test_flow_targets_check_the_core_against_the_system(pendulum, region):
+    """A flow region as K of a later run: K's entry test, then its boxes; for another system its core is refused
+    (the core's record names the pendulum's fingerprint)."""
+    from certroa.certificates.flow.targets import BoxTarget
+
+    out = region.flow_targets(pendulum)
+    assert len(out) == 2 and isinstance(out[1], BoxTarget) and out[1].name == f"{region.name}_boxes"
+    assert np.array_equal(out[1].index.lo, region.boxes["lo"])
+    other = generic(lambda x: [x[1], -ca.sin(x[0]) - 0.4 * x[1]], 2, name="other")
+    with pytest.raises(VerificationError, match="another system"):
+        region.flow_targets(other)
