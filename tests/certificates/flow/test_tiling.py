@@ -164,3 +164,20 @@ def test_a_hull_one_nanometre_past_any_face_of_a_block_is_refused():
     assert full.inside(None, Interval(top, top + 0.05 - inset))[0]
     assert not full.inside(None, Interval(top, top + np.array([[0.05 + 1e-9, 0.0]])))[0]
     assert not full.inside(None, Interval(top, top + np.array([[0.0, 0.05 + 1e-9]])))[0]
+
+
+def test_grid_size_name_and_empty_targets():
+    """`window_tiling` uses the window tree's finest grid `box_grid 2^box_depth` (depth 3: 32 cells per axis, every
+    cell of a depth-3 tree registered), the name "tiling"; a target without boxes holds nothing; `inside` is bool."""
+    s = FlowSettings(window=0.8, box_grid=4, box_depth=3)
+    c = cl.window_cells(2, 0.8, 4)
+    for _ in range(3):
+        c = cl.children(c)
+    t = window_tiling(c.lo, c.hi, c.family, s)
+    assert t.N == 32 and t.registered == c.m == 1024 and t.name == "tiling"
+    assert TilingTarget(c.lo[:1], c.hi[:1], 0.8, 32).name == "tiling"
+    H = Interval(np.array([[-0.5, -0.5]]), np.array([[-0.4, -0.4]]))
+    got = t.inside(None, H)
+    assert got.dtype == bool and got[0]
+    empty = TilingTarget(np.zeros((0, 2)), np.zeros((0, 2)), 0.8, 32)
+    assert empty.inside(None, H).tolist() == [False]
