@@ -193,3 +193,16 @@ def test_a_box_inside_the_first_target_is_proven_at_time_zero(step, system):
     with pytest.raises(ConfigError, match=r"^integrate needs concrete t_max, width_limit and domain: pass "
                                           r"settings\.resolve\(system\)$"):
         integrate(step, K, LO, HI, FlowSettings())
+
+
+def test_order_one_keeps_its_step(system):
+    """Order 1: the remainder `h f(Y)` is the whole motion, so h stays h0 (cut only at t_max); the sets still hold
+    the exact flow."""
+    one = TaylorStep(TaylorTapes(system, 1))
+    out = integrate(one, TargetSet([EllipsoidTarget(np.eye(2), 1e-6)]), LO[:1], HI[:1],
+                    settings(order=1, t_max=0.105, h0=0.01, h_max=0.3), trace=True)
+    hs = [rec["h"][0] for rec in out.trace]
+    assert len(hs) >= 10 and all(h == 0.01 for h in hs[:-1]) and out.reason[0] == TIME
+    for rec in out.trace:
+        X = image(LO[0], HI[0], rec["t0"][0] + rec["h"][0])
+        assert np.all(rec["hull_lo"][0] <= X.min(0) - ERR) and np.all(X.max(0) + ERR <= rec["hull_hi"][0])
