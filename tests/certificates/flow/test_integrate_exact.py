@@ -58,7 +58,7 @@ LO = np.array([[0.5, 0.3], [-0.6, 0.4], [0.05, -0.05], [0.7, -0.5], [-0.3, -0.7]
 HI = LO + np.array([[0.02, 0.01], [0.01, 0.03], [0.02, 0.02], [0.03, 0.02], [0.02, 0.02]])
 
 
-@pytest.fixture(scope="module")
+@pytest.fixture  # per test: mutmut selects the tests that call integrate themselves, a cached result hides it
 def run(step):
     K = EllipsoidTarget(np.eye(2), C_K)
     never = BoxTarget(np.array([[3.0, 3.0]]), np.array([[3.1, 3.1]]), name="never")
@@ -68,6 +68,8 @@ def run(step):
 def test_every_step_encloses_the_exact_flow(run):
     assert len(run.trace) > 5
     for rec in run.trace:
+        assert set(rec) == {"idx", "t0", "h", "Y_lo", "Y_hi", "set", "hull_lo", "hull_hi"}
+        assert np.array_equal(rec["set"].hull().lo, rec["hull_lo"])
         for j, k in enumerate(rec["idx"]):
             t0, h = rec["t0"][j], rec["h"][j]
             assert h > 0 and t0 >= 0
