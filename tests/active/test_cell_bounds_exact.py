@@ -168,7 +168,8 @@ def _cheap_case():
     sd_lo, sd_hi = np.maximum(hints.sd_lo - err, 0), hints.sd_hi + err
     sl_lo, sl_hi = np.maximum(hints.sl_lo - err, 0), hints.sl_hi + err
     base, top, rs = f["mu"] - f["dmu"] - f["slack"], f["mu"] + f["dmu"] + f["slack"], f["rs"]
-    ends = dict(lo_min=base - beta * (sd_hi + _dsig(rs, s2, sl_hi)), lo_max=base - beta * (sd_lo + _dsig(rs, s2, sl_lo)),
+    ends = dict(lo_min=base - beta * (sd_hi + _dsig(rs, s2, sl_hi)),
+                lo_max=base - beta * (sd_lo + _dsig(rs, s2, sl_lo)),
                 hi_max=top - beta * np.maximum(sd_lo - _dsig(rs, s2, sl_hi), 0),
                 hi_min=top - beta * np.maximum(sd_hi - _dsig(rs, s2, sl_lo), 0))
     return post, C, U, r, beta, hints, f, ends
@@ -263,3 +264,15 @@ def test_empty_and_single_batch():
     b = lcb_cell_bounds(post, C, 0.1, 2.0, batch=1024)
     _close(a[0], b[0])
     _close(a[1], b[1])
+
+
+def test_slack_covers_the_accumulated_sums_of_large_weights():
+    """Weights +-1e8 on two centres 1e-6 apart: `mu` stays small, but its float sum has errors of order
+    eps |a| s2, which the slack `64 eps M s2 sum|a|` (2.8e-6, above ROUNDOFF) covers; a tiny cell isolates it."""
+    s2 = 0.5
+    post = GPPosterior(np.array([[0.0], [1e-6]]), [1e8, -1e8], np.zeros((2, 2)), s2, 1.0, 1e-3, 0.0)
+    lo, hi = lcb_cell_bounds(post, [[0.3]], 1e-10, 0.0)
+    ref = _reference(post, np.array([[0.3]]), np.array([1e-10]), 0.0, np.eye(1))
+    slack = 64 * EPS * 2 * s2 * 2e8 + ROUNDOFF
+    assert slack > 3 * ROUNDOFF and ref["dmu"][0] < 1e-3 * slack
+    np.testing.assert_allclose(0.5 * (hi - lo), ref["dmu"] + slack, rtol=1e-6)

@@ -1,0 +1,125 @@
+"""QuadraticCandidate's cell bounds against the documented formulas, and their soundness where they are tight.
+
+`cell_bounds` is what the verifier relies on (V range, gradient and Hessian sups of a box): each output is checked
+against a plain numpy rendering of the module docstring's formulas with the stated round-off allowances, and the
+V range against exact rational values at the box's corners and at the point of the box nearest the origin.
+"""
+
+from fractions import Fraction
+
+import numpy as np
+import pytest
+
+from certroa.certificates.quadratic.candidate import QuadraticCandidate
+
+SUM, EIG = 1e-12, 1e-9
+EPS = np.finfo(float).eps
+
+
+def _P(n=3, seed=0, cond=50.0):
+    rng = np.random.default_rng(seed)
+    U = np.linalg.qr(rng.standard_normal((n, n)))[0]
+    P = U @ np.diag(np.geomspace(1.0, cond, n)) @ U.T
+    return 0.5 * (P + P.T)
+
+
+def _boxes(n, m=200, seed=1):
+    rng = np.random.default_rng(seed)
+    z = rng.uniform(-1, 1, (m, n))
+    h = rng.uniform(0.0, 0.3, (m, n)) * rng.uniform(0, 1, (m, 1)) ** 2
+    h[:20] = rng.uniform(0.5, 2.0, (20, n))  # boxes around the origin (dist = 0)
+    return z - h, z + h
+
+
+def _exact_v(P, x):
+    F = [[Fraction(float(v)) for v in row] for row in P]
+    X = [Fraction(float(v)) for v in x]
+    return sum(X[i] * F[i][j] * X[j] for i in range(len(X)) for j in range(len(X)))
+
+
+def test_eigen_bounds_and_factor():
+    P = _P(4, cond=1e3)
+    cand = QuadraticCandidate(P)
+    eig = np.linalg.eigvalsh(cand.P)
+    e = 8 * 4 * EPS * eig[-1]
+    assert cand.lam_min == pytest.approx(eig[0] * (1 - EIG) - e, rel=1e-15)
+    assert cand.lam_max == pytest.approx(eig[-1] * (1 + EIG) + e, rel=1e-15)
+    lam, U = np.linalg.eigh(cand.P)
+    np.testing.assert_allclose(cand.R.T @ cand.R, cand.P, rtol=1e-12, atol=1e-12)
+    r_err = (np.linalg.norm(cand.P - cand.R.T @ cand.R, "fro") + 8 * 6 * EPS * np.abs(lam).sum()) * (1 + 1e-9)
+    assert cand.r_err == pytest.approx(r_err, rel=1e-6)
+    np.testing.assert_array_equal(cand.absP, np.abs(cand.P))
+    np.testing.assert_allclose(QuadraticCandidate(np.array([[2.0, 1.0], [0.0, 2.0]])).P, [[2, 0.5], [0.5, 2]])
+
+
+@pytest.mark.parametrize("n", [2, 3])
+def test_cell_bounds_are_the_documented_formulas(n):
+    # n = 3: mixed signs, so ||P||_2 = 4 < || |P| ||_2 = 5 and each gradient bound is the smaller on some boxes
+    cand = QuadraticCandidate(_P(n) if n == 2 else np.array([[3.0, 1, 1], [1, 3, -1], [1, -1, 3]]))
+    lo, hi = _boxes(n)
+    cb = cand.cell_bounds(lo, hi)
+    P, aP = cand.P, np.abs(cand.P)
+    z, h = 0.5 * (lo + hi), 0.5 * (hi - lo)
+    Pz = z @ P
+    vz = np.sum(z * Pz, 1)
+    vabs = np.einsum("mi,ij,mj->m", np.abs(z), aP, np.abs(z))
+    lin = 2 * np.sum(np.abs(Pz) * h, 1)
+    quad = np.einsum("mi,ij,mj->m", h, aP, h)
+    dist = np.linalg.norm(np.clip(0.0, lo, hi), axis=1)
+    w, sp = z @ cand.R.T, h @ np.abs(cand.R).T
+    sp = sp * (1 + SUM) + SUM * (np.abs(z) @ np.abs(cand.R).T) + 1e-300
+    dd = np.maximum(np.maximum(w - sp, -(w + sp)), 0.0)
+    factor = np.sum(dd * dd, 1) * (1 - SUM) - cand.r_err * np.sum(np.maximum(np.abs(lo), np.abs(hi)) ** 2, 1)
+    v_lo = np.maximum.reduce([vz - lin - SUM * (vabs + lin), max(cand.lam_min, 0) * dist**2 * (1 - SUM),
+                              np.zeros(len(z)), factor])
+    v_hi = (vz + lin + quad) * (1 + SUM) + SUM * vabs
+    g = 2 * np.minimum(np.linalg.norm(Pz, axis=1) + cand.lam_max * np.linalg.norm(h, axis=1),
+                       np.linalg.norm(np.abs(Pz) + h @ aP, axis=1)) * (1 + SUM)
+    for got, want in ((cb.v_lo, v_lo), (cb.v_hi, v_hi), (cb.grad_sup, g)):
+        np.testing.assert_allclose(got, want, rtol=1e-14, atol=1e-300)
+    np.testing.assert_allclose(cb.hess_sup, 2 * cand.lam_max, rtol=1e-15)
+    # each lower bound decides some boxes, and each gradient bound some
+    parts = np.stack([vz - lin - SUM * (vabs + lin), max(cand.lam_min, 0) * dist**2, factor])
+    assert set(np.argmax(parts, 0)) == {0, 1, 2} and np.any(v_lo == 0)
+    g1 = np.linalg.norm(Pz, axis=1) + cand.lam_max * np.linalg.norm(h, axis=1)
+    g2 = np.linalg.norm(np.abs(Pz) + h @ aP, axis=1)
+    assert np.any(g2 < g1) and (n == 2 or np.any(g1 < g2))
+
+
+def test_value_range_encloses_exact_corners_and_nearest_point():
+    """Exact rationals: V at every corner (the max is at a corner) and at a point where V is least on the box."""
+    cand = QuadraticCandidate(_P(2, seed=3, cond=10.0))
+    lo, hi = _boxes(2, m=120, seed=4)
+    cb = cand.cell_bounds(lo, hi)
+    for k in range(len(lo)):
+        corners = [(lo[k, 0], lo[k, 1]), (lo[k, 0], hi[k, 1]), (hi[k, 0], lo[k, 1]), (hi[k, 0], hi[k, 1])]
+        vmax = max(_exact_v(cand.P, c) for c in corners)
+        g = np.stack(np.meshgrid(np.linspace(lo[k, 0], hi[k, 0], 41), np.linspace(lo[k, 1], hi[k, 1], 41)), -1)
+        x = g.reshape(-1, 2)[np.argmin(cand.value(g.reshape(-1, 2)))]
+        assert cb.v_lo[k] <= _exact_v(cand.P, x) and vmax <= cb.v_hi[k]
+
+
+def test_quad_lower_for_indefinite_Q_is_the_documented_bound():
+    rng = np.random.default_rng(5)
+    Q = rng.standard_normal((3, 3))
+    Q = 0.5 * (Q + Q.T)
+    lam = np.linalg.eigvalsh(Q)[0] - 1e-9
+    assert lam < 0
+    lo, hi = _boxes(3, m=100, seed=6)
+    got = QuadraticCandidate._quad_lower(Q, lam, lo, hi)
+    z, h = 0.5 * (lo + hi), 0.5 * (hi - lo)
+    aQ = np.abs(Q)
+    Qz = z @ Q
+    lin = 2 * np.sum(np.abs(Qz) * h, 1)
+    off = aQ - np.diag(np.diag(aQ))
+    dd = np.maximum(np.sum(np.minimum(np.diag(Q), 0) * h * h, 1) - np.einsum("mi,ij,mj->m", h, off, h),
+                    lam * np.sum(h * h, 1))
+    dd_abs = np.einsum("mi,ij,mj->m", h, aQ, h) + abs(lam) * np.sum(h * h, 1)
+    qabs = np.einsum("mi,ij,mj->m", np.abs(z), aQ, np.abs(z))
+    centred = np.sum(z * Qz, 1) - lin + dd - SUM * (qabs + lin + dd_abs)
+    eig = lam * np.sum(np.maximum(np.abs(lo), np.abs(hi)) ** 2, 1) * (1 + SUM)
+    np.testing.assert_allclose(got, np.maximum(centred, eig), rtol=1e-13, atol=1e-300)
+    # sampled: the bound holds
+    for k in range(len(lo)):
+        X = rng.uniform(lo[k], hi[k], (300, 3))
+        assert np.einsum("mi,ij,mj->m", X, Q, X).min() >= got[k]
