@@ -19,7 +19,7 @@ EPS = np.finfo(np.float64).eps
 LS = np.array([0.3, 0.5, 0.4])
 
 
-def _posterior(n=3, kind="exact", m=60, seed=0, s2=0.5):
+def _posterior(n=3, kind="exact", m=60, seed=0, s2=0.3):  # s2 not a float32: a float32 s2 I would show
     rng = np.random.default_rng(seed)
     if kind == "bumps":  # a few bumps of one sign: the first-order bound is the smallest at middle radii
         Z = rng.uniform(-0.05, 0.05, (4, n))
@@ -198,24 +198,28 @@ def test_cheap_decisions_take_the_interval_ends():
 
 def test_cheap_decisions_at_their_thresholds():
     """gamma a hair (1e-8, below the slack 1e-6) inside each decision's threshold of one cell: that cell is decided
-    cheaply (its bounds are the interval ends), so every term of each threshold is the documented one."""
+    cheaply (its bounds are the interval ends); a hair outside (and no other decision): it gets the full bounds.
+    So every term of each threshold is the documented one."""
     post, C, U, r, beta, hints, f, e = _cheap_case()
     delta = 1e-8
-    cases = [("accept", "lo_min", -delta), ("refuse", "hi_max", delta), ("split", "lo_max", delta),
-             ("split", "hi_min", -delta)]
-    checked = 0
-    for kind, key, shift in cases:
-        for j in np.argsort(np.abs(f["lo"] - np.median(f["lo"])))[:20]:
-            gamma = e[key][j] + shift
-            if not _decisions(e, gamma)[kind][j] or np.isclose(e["lo_min"][j], f["lo"][j], rtol=1e-7):
-                continue
-            lo, hi = lcb_cell_bounds(post, C[j:j + 1], r[j:j + 1], beta, basis=U[j:j + 1, :, None], gamma=gamma,
-                                     hints=hints.take(slice(j, j + 1)))
-            _close(lo, e["lo_min"][j:j + 1], 1e-8)
-            _close(hi, e["hi_max"][j:j + 1], 1e-8)
-            checked += 1
-            break
-    assert checked == 4
+    cases = [("accept", "lo_min", -1), ("refuse", "hi_max", 1), ("split", "lo_max", 1), ("split", "hi_min", -1)]
+    checked = {True: 0, False: 0}
+    for kind, key, sign in cases:
+        for inside in (True, False):
+            for j in np.argsort(np.abs(f["lo"] - np.median(f["lo"])))[:30]:
+                gamma = e[key][j] + (sign if inside else -sign) * delta
+                # the cell is decided by this threshold alone: `kind` a hair inside, nothing a hair outside
+                near = _decisions(e, e[key][j] + sign * delta)[kind][j]
+                far = not any(v[j] for v in _decisions(e, e[key][j] - sign * delta).values())
+                if np.isclose(e["lo_min"][j], f["lo"][j], rtol=1e-7) or not (near and far):
+                    continue
+                lo, hi = lcb_cell_bounds(post, C[j:j + 1], r[j:j + 1], beta, basis=U[j:j + 1, :, None],
+                                         gamma=gamma, hints=hints.take(slice(j, j + 1)))
+                _close(lo, (e["lo_min"] if inside else f["lo"])[j:j + 1], 1e-8)
+                _close(hi, (e["hi_max"] if inside else f["hi"])[j:j + 1], 1e-8)
+                checked[inside] += 1
+                break
+    assert checked == {True: 4, False: 4}
 
 
 def _dsig(rs, s2, s):
