@@ -280,3 +280,16 @@ def test_slack_covers_the_accumulated_sums_of_large_weights():
     slack = 64 * EPS * 2 * s2 * 2e8 + ROUNDOFF
     assert slack > 3 * ROUNDOFF and ref["dmu"][0] < 1e-3 * slack
     np.testing.assert_allclose(0.5 * (hi - lo), ref["dmu"] + slack, rtol=1e-6)
+
+
+def test_outputs_follow_the_flags_and_info_is_clipped():
+    """No cells: two outputs unless `centre` / `info` ask for more.  At a nearly noise-free observation sigma is
+    below its round-off (1e-5 < 1.5e-5) and the gradient's std is the prior's: `info` clips to [0, sqrt(s2)]."""
+    post = _posterior()
+    assert len(lcb_cell_bounds(post, np.zeros((0, 3)), 0.1, 2.0)) == 2
+    assert len(lcb_cell_bounds(post, np.zeros((0, 3)), 0.1, 2.0, centre=True)) == 4
+    assert len(lcb_cell_bounds(post, np.zeros((0, 3)), 0.1, 2.0, info=True)) == 4
+    one = GPPosterior.from_data(np.zeros((1, 1)), [0.5], 0.3, 0.4, 1e-10)
+    cb = lcb_cell_bounds(one, [[0.0]], 1e-3, 2.0, info=True)[2]
+    assert round_off(one) > one.mean_std([[0.0]])[1][0]
+    assert cb.sd_lo[0] == 0.0 and cb.sl_hi[0] == np.sqrt(0.3)
