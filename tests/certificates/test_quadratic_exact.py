@@ -123,3 +123,41 @@ def test_quad_lower_for_indefinite_Q_is_the_documented_bound():
     for k in range(len(lo)):
         X = rng.uniform(lo[k], hi[k], (300, 3))
         assert np.einsum("mi,ij,mj->m", X, Q, X).min() >= got[k]
+
+
+def test_identity_rebuilds_the_candidate_for_recheck():
+    """`identity()` is what a proof record stores; the recheck rebuilds the candidate from it (its `P`)."""
+    from certroa.certificates.recheck_kinds import _candidate
+    from certroa.digest import array_digest
+
+    cand = QuadraticCandidate(_P(3))
+    ident = cand.identity()
+    assert ident["type"] == "quadratic" and ident["digest"] == array_digest(cand.P)
+    back, why = _candidate(ident, None, None)
+    assert why == "" and isinstance(back, QuadraticCandidate)
+    np.testing.assert_array_equal(back.P, cand.P)
+
+
+@pytest.mark.parametrize("angle", [0.3, 0.5, 1.1])
+def test_contract_keeps_points_on_the_thin_axis_of_an_ill_conditioned_P(angle):
+    """cond(P) = 1e12: the float eigenvalue of the thin axis is off by ~eps ||P|| (1e-4 relative), so `|R x|^2`
+    can exceed `x^T P x` by that much; the factorisation allowance `r_err |x|^2` must keep every point of
+    `{x^T P x <= c}`.  Points on the exact thin axis (40-digit eigenvector of the float P), exactly inside."""
+    import mpmath
+
+    c, s = np.cos(angle), np.sin(angle)
+    U = np.array([[c, -s], [s, c]])
+    P = U @ np.diag([1.0, 1e-12]) @ U.T
+    cand = QuadraticCandidate(0.5 * (P + P.T))
+    mp = mpmath.MPContext()
+    mp.dps = 40
+    E, Q = mp.eigsy(mp.matrix([[mp.mpf(float(v)) for v in row] for row in cand.P]))
+    k = int(np.argmin([float(E[i]) for i in range(2)]))
+    level = 2.0
+    for frac in (1 - 1e-9, 1 - 1e-6, 0.5):
+        t = mp.sqrt(level * frac / E[k])
+        x = np.array([float(Q[0, k] * t), float(Q[1, k] * t)])
+        assert _exact_v(cand.P, x) <= Fraction(level)
+        for box in ((x, x), (x - 1e-3 * np.abs(x), x + 1e-3 * np.abs(x))):
+            lo, hi = cand.contract(box[0][None], box[1][None], level)
+            assert np.all(lo[0] <= x) and np.all(x <= hi[0]), (frac, box)
