@@ -161,3 +161,21 @@ def test_contract_keeps_points_on_the_thin_axis_of_an_ill_conditioned_P(angle):
         for box in ((x, x), (x - 1e-3 * np.abs(x), x + 1e-3 * np.abs(x))):
             lo, hi = cand.contract(box[0][None], box[1][None], level)
             assert np.all(lo[0] <= x) and np.all(x <= hi[0]), (frac, box)
+
+
+@pytest.mark.parametrize("P", [np.eye(2), np.diag([4.0, 0.25]), np.array([[2.0, 0.5], [0.5, 1.0]])])
+def test_contract_keeps_boundary_points(P):
+    """Points exactly on `{x^T P x = c}` (exact rationals), in boxes that reach past them: `contract` keeps each
+    (the slab pads of 1e-12 are what keep a point whose float image lands a hair outside)."""
+    cand = QuadraticCandidate(P)
+    level = 1.0
+    for ang in np.linspace(0, 2 * np.pi, 24, endpoint=False):
+        d = np.array([np.cos(ang), np.sin(ang)])
+        x = d / np.sqrt(d @ cand.P @ d)
+        for _ in range(8):  # step inwards until exactly inside or on
+            if _exact_v(cand.P, x) <= Fraction(level):
+                break
+            x = np.nextafter(x, 0.0)
+        assert _exact_v(cand.P, x) <= Fraction(level)
+        lo, hi = cand.contract(np.array([x - 0.3 * np.abs(d)]), np.array([x + 0.3 * np.abs(d)]), level)
+        assert np.all(lo[0] <= x) and np.all(x <= hi[0]), ang
