@@ -179,3 +179,33 @@ def test_contract_keeps_boundary_points(P):
         assert _exact_v(cand.P, x) <= Fraction(level)
         lo, hi = cand.contract(np.array([x - 0.3 * np.abs(d)]), np.array([x + 0.3 * np.abs(d)]), level)
         assert np.all(lo[0] <= x) and np.all(x <= hi[0]), ang
+
+
+def _system(a, name):
+    """`x' = -a x + x^3 / 3` per coordinate (2-D), a smooth field with cubic terms."""
+    import casadi as ca
+
+    from certroa.systems.system import System
+
+    x = ca.SX.sym("x", 2)
+    return System(x, ca.vertcat(-a * x[0] + x[0] ** 3 / 3, -a * x[1] - x[0] * x[1]), name)
+
+
+@pytest.mark.parametrize("second_order", [True, False])
+def test_lie_bounds_of_one_candidate_on_two_systems(second_order):
+    """One candidate used with two systems (the tapes are cached per system): each system gets its own bound,
+    the same as a fresh candidate's, finite on every box, and above sampled values of 2 x^T P f(x)."""
+    P = np.array([[2.0, 0.3], [0.3, 1.0]])
+    rng = np.random.default_rng(7)
+    z = rng.uniform(-0.8, 0.8, (40, 2))
+    lo, hi = z - 0.05, z + 0.05
+    shared = QuadraticCandidate(P, second_order=second_order)
+    for a in (1.0, 0.2):
+        sys_a = _system(a, f"a{a}")
+        got = shared.lie_upper(sys_a, lo, hi)
+        fresh = QuadraticCandidate(P, second_order=second_order).lie_upper(sys_a, lo, hi)
+        np.testing.assert_array_equal(got, fresh)
+        assert np.all(np.isfinite(got))
+        for k in range(len(lo)):
+            X = np.vstack([rng.uniform(lo[k], hi[k], (200, 2)), lo[k], hi[k]])
+            assert shared.lie(sys_a, X).max() <= got[k]
