@@ -168,7 +168,7 @@ def test_contract_keeps_boundary_points(P):
     """Points exactly on `{x^T P x = c}` (exact rationals), in boxes that reach past them: `contract` keeps each
     (the slab pads of 1e-12 are what keep a point whose float image lands a hair outside)."""
     cand = QuadraticCandidate(P)
-    level = 1.0
+    level, pts = 1.0, []
     for ang in np.linspace(0, 2 * np.pi, 24, endpoint=False):
         d = np.array([np.cos(ang), np.sin(ang)])
         x = d / np.sqrt(d @ cand.P @ d)
@@ -179,6 +179,11 @@ def test_contract_keeps_boundary_points(P):
         assert _exact_v(cand.P, x) <= Fraction(level)
         lo, hi = cand.contract(np.array([x - 0.3 * np.abs(d)]), np.array([x + 0.3 * np.abs(d)]), level)
         assert np.all(lo[0] <= x) and np.all(x <= hi[0]), ang
+        pts.append(x)
+    X = np.array(pts)  # all boxes in one batch: each box's own sums
+    D = 0.3 * np.abs(X) + 0.01
+    lo, hi = cand.contract(X - D, X + D, level)
+    assert np.all(lo <= X) and np.all(X <= hi)
 
 
 def _system(a, name):
