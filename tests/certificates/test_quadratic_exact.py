@@ -184,6 +184,9 @@ def test_contract_keeps_boundary_points(P):
     D = 0.3 * np.abs(X) + 0.01
     lo, hi = cand.contract(X - D, X + D, level)
     assert np.all(lo <= X) and np.all(X <= hi)
+    far = np.array([[-100.0, -100.0]])  # a box far outside in the batch: its sums must not enter the others'
+    lo, hi = cand.contract(np.vstack([X - D, far - 1]), np.vstack([X + D, far + 1]), level)
+    assert np.all(lo[:-1] <= X) and np.all(X <= hi[:-1]) and np.all(lo[-1] > hi[-1])
 
 
 def _system(a, name):
