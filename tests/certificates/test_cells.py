@@ -1,0 +1,117 @@
+"""Cells (certificates/cells.py) against hand-written exact answers: the bisection, the grid, the face cover and
+the box a level is verified on.  Every coordinate below is a dyadic number, so the expected corners are exact
+(no tolerance): a cell put on the wrong axis, at the wrong place or left out is a difference of a whole cell."""
+
+import numpy as np
+import pytest
+
+from certroa.certificates import QuadraticCandidate
+from certroa.certificates.cells import domain_box, faces, grid, split
+from certroa.errors import ConfigError
+from certroa.regions import Box
+
+
+def test_split_bisects_each_box_along_its_own_longest_edge():
+    # box 0: longest edge is axis 1 although its corners have the larger values on axis 0 (|lo| + |hi| misleads);
+    # box 1: longest edge is axis 0; the halves of every box come first, then the second halves
+    lo = np.array([[10.0, 0.0], [-3.0, 5.0]])
+    hi = np.array([[11.0, 4.0], [1.0, 6.0]])
+    clo, chi = split(lo, hi)
+    np.testing.assert_array_equal(clo, [[10.0, 0.0], [-3.0, 5.0], [10.0, 2.0], [-1.0, 5.0]])
+    np.testing.assert_array_equal(chi, [[11.0, 2.0], [-1.0, 6.0], [11.0, 4.0], [1.0, 6.0]])
+    np.testing.assert_array_equal(lo, [[10.0, 0.0], [-3.0, 5.0]])  # the inputs are not changed
+    np.testing.assert_array_equal(hi, [[11.0, 4.0], [1.0, 6.0]])
+
+
+def test_split_of_a_3d_box_and_of_a_degenerate_face_cell():
+    lo = np.array([[0.0, -1.0, 2.0], [0.5, 0.0, 0.0]])
+    hi = np.array([[1.0, 1.0, 2.5], [0.5, 0.25, 1.0]])  # box 1 has zero width on axis 0 (a face cell)
+    clo, chi = split(lo, hi)
+    np.testing.assert_array_equal(clo, [[0.0, -1.0, 2.0], [0.5, 0.0, 0.0], [0.0, 0.0, 2.0], [0.5, 0.0, 0.5]])
+    np.testing.assert_array_equal(chi, [[1.0, 0.0, 2.5], [0.5, 0.25, 0.5], [1.0, 1.0, 2.5], [0.5, 0.25, 1.0]])
+
+
+def test_grid_lists_every_cell_of_the_box_once():
+    lo, hi = np.array([-1.0, 2.0]), np.array([1.0, 3.0])
+    glo, ghi = grid(lo, hi, 2)
+    # row-major in the axes ("ij"): axis 0 is the slow index
+    np.testing.assert_array_equal(glo, [[-1.0, 2.0], [-1.0, 2.5], [0.0, 2.0], [0.0, 2.5]])
+    np.testing.assert_array_equal(ghi, [[0.0, 2.5], [0.0, 3.0], [1.0, 2.5], [1.0, 3.0]])
+    glo, ghi = grid(np.array([0.0, 0.0, 0.0]), np.array([4.0, 2.0, 1.0]), 4)
+    assert glo.shape == ghi.shape == (64, 3)
+    np.testing.assert_array_equal(ghi - glo, np.tile([1.0, 0.5, 0.25], (64, 1)))
+    cells = {tuple(x) for x in glo}  # 64 distinct cells, together exactly the box
+    assert len(cells) == 64 and glo.min(0).tolist() == [0, 0, 0] and ghi.max(0).tolist() == [4, 2, 1]
+    np.testing.assert_array_equal(grid(lo, hi, 1)[0], [lo])
+    np.testing.assert_array_equal(grid(lo, hi, 1)[1], [hi])
+
+
+def test_faces_cover_the_boundary_of_the_box():
+    lo, hi = np.array([-1.0, 0.0]), np.array([1.0, 4.0])
+    flo, fhi = faces(lo, hi, 2)
+    # a k^(n-1) grid per face, in the order x0 = lo, x0 = hi, x1 = lo, x1 = hi (each face's grid is built as a
+    # k^n grid of a box with one zero-width axis, so every face cell appears k times: the set is what counts)
+    expect = [[(-1.0, 0.0), (-1.0, 2.0)], [(-1.0, 2.0), (-1.0, 4.0)],   # x0 = -1
+              [(1.0, 0.0), (1.0, 2.0)], [(1.0, 2.0), (1.0, 4.0)],       # x0 = +1
+              [(-1.0, 0.0), (0.0, 0.0)], [(0.0, 0.0), (1.0, 0.0)],      # x1 = 0
+              [(-1.0, 4.0), (0.0, 4.0)], [(0.0, 4.0), (1.0, 4.0)]]      # x1 = 4
+    got = [[tuple(a), tuple(b)] for a, b in zip(flo.tolist(), fhi.tolist(), strict=True)]
+    assert {tuple(x) for x in got} == {tuple(x) for x in expect} and len(got) == 2 * 2 * 2 ** 2
+    firsts = list(dict.fromkeys(tuple(x) for x in got))  # order of first appearance
+    assert firsts == [tuple(x) for x in expect]
+    np.testing.assert_array_equal(lo, [-1.0, 0.0])  # the inputs are not changed
+    np.testing.assert_array_equal(hi, [1.0, 4.0])
+    flo, fhi = faces(np.zeros(3), np.ones(3), 3)
+    assert np.all(np.sum(flo == fhi, 1) == 1)  # each a degenerate box of one face
+    assert len({(tuple(a), tuple(b)) for a, b in zip(flo.tolist(), fhi.tolist(), strict=True)}) == 6 * 9
+
+
+def test_domain_box_prefers_the_candidate_box_when_it_fits():
+    cand = QuadraticCandidate(np.diag([1.0, 4.0]))  # {V <= 1}: |x0| <= 1, |x1| <= 1/2
+    blo, bhi = cand.sublevel_box(1.0)
+    assert np.all(blo <= [-1.0, -0.5]) and np.all(bhi >= [1.0, 0.5]) and np.all(bhi < [1.001, 0.5001])
+    lo, hi, face = domain_box(cand, 1.0, None)
+    np.testing.assert_array_equal(lo, blo)
+    np.testing.assert_array_equal(hi, bhi)
+    assert face is False
+    lo, hi, face = domain_box(cand, 1.0, Box([-2.0, -1.0], [2.0, 1.0]))  # the box fits inside the domain
+    np.testing.assert_array_equal(lo, blo)
+    assert face is False
+    lo, hi, face = domain_box(cand, 1.0, (blo, bhi))  # exactly equal (closed comparisons)
+    np.testing.assert_array_equal(hi, bhi)
+    assert face is False
+
+
+@pytest.mark.parametrize("dom", [([-2.0, -0.25], [2.0, 1.0]), ([-2.0, -1.0], [2.0, 0.25]),
+                                 ([-0.5, -1.0], [2.0, 1.0]), ([-2.0, -1.0], [0.5, 1.0])])
+def test_domain_box_falls_back_to_a_domain_that_cuts_the_level_set(dom):
+    cand = QuadraticCandidate(np.diag([1.0, 4.0]))
+    lo, hi, face = domain_box(cand, 1.0, Box(*dom))
+    np.testing.assert_array_equal(lo, dom[0])
+    np.testing.assert_array_equal(hi, dom[1])
+    assert face is True
+    lo, hi, face = domain_box(cand, 1.0, (list(dom[0]), list(dom[1])))  # a plain (lo, hi) pair
+    assert face is True and lo.dtype == hi.dtype == np.float64
+    np.testing.assert_array_equal(lo, dom[0])
+
+
+class _NoBox(QuadraticCandidate):
+    def sublevel_box(self, c):
+        return None
+
+
+def test_domain_box_without_a_candidate_box():
+    cand = _NoBox(np.eye(2))
+    lo, hi, face = domain_box(cand, 1.0, ([-1.0, -2.0], [3.0, 2.0]))
+    np.testing.assert_array_equal(lo, [-1.0, -2.0])
+    np.testing.assert_array_equal(hi, [3.0, 2.0])
+    assert face is True
+    with pytest.raises(ConfigError, match=r"cannot bound \{V <= c\}; pass domain=\(lo, hi\)"):
+        domain_box(cand, 1.0, None)
+
+
+@pytest.mark.parametrize("dom", [([0.0, 0.0], [1.0, 0.0]), ([0.0, 2.0], [1.0, 1.0]), ([0.0], [1.0]),
+                                 ([0.0, 0.0], [1.0, 1.0, 1.0]), ([0.0, 0.0, 0.0], [1.0, 1.0])])
+def test_domain_box_refuses_a_bad_domain(dom):
+    with pytest.raises(ConfigError, match=r"domain must be a Box or \(lo, hi\) of shape \(2,\) with lo < hi"):
+        domain_box(QuadraticCandidate(np.eye(2)), 1.0, dom)
