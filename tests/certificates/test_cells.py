@@ -95,6 +95,14 @@ def test_domain_box_falls_back_to_a_domain_that_cuts_the_level_set(dom):
     np.testing.assert_array_equal(lo, dom[0])
 
 
+def test_domain_box_reads_integer_corners_as_floats():
+    cand = QuadraticCandidate(np.diag([1.0, 4.0]))
+    lo, hi, face = domain_box(cand, 4.0, ([-1, -2], [3, 2]))  # {V <= 4}: |x0| <= 2 reaches out of [-1, 3]
+    assert face is True and lo.dtype == hi.dtype == np.float64
+    np.testing.assert_array_equal(lo, [-1.0, -2.0])
+    np.testing.assert_array_equal(hi, [3.0, 2.0])
+
+
 class _NoBox(QuadraticCandidate):
     def sublevel_box(self, c):
         return None
@@ -106,12 +114,13 @@ def test_domain_box_without_a_candidate_box():
     np.testing.assert_array_equal(lo, [-1.0, -2.0])
     np.testing.assert_array_equal(hi, [3.0, 2.0])
     assert face is True
-    with pytest.raises(ConfigError, match=r"cannot bound \{V <= c\}; pass domain=\(lo, hi\)"):
+    with pytest.raises(ConfigError, match=r"^this candidate cannot bound \{V <= c\}; pass domain=\(lo, hi\), a box "
+                                          r"whose boundary lies outside the sublevel set$"):
         domain_box(cand, 1.0, None)
 
 
 @pytest.mark.parametrize("dom", [([0.0, 0.0], [1.0, 0.0]), ([0.0, 2.0], [1.0, 1.0]), ([0.0], [1.0]),
                                  ([0.0, 0.0], [1.0, 1.0, 1.0]), ([0.0, 0.0, 0.0], [1.0, 1.0])])
 def test_domain_box_refuses_a_bad_domain(dom):
-    with pytest.raises(ConfigError, match=r"domain must be a Box or \(lo, hi\) of shape \(2,\) with lo < hi"):
+    with pytest.raises(ConfigError, match=r"^domain must be a Box or \(lo, hi\) of shape \(2,\) with lo < hi$"):
         domain_box(QuadraticCandidate(np.eye(2)), 1.0, dom)
