@@ -18,7 +18,7 @@ import numpy as np
 import pytest
 
 from certroa.digest import array_digest
-from certroa.errors import ModelError
+from certroa.errors import ModelError, VerificationError
 from certroa.regions.proof import check
 from certroa.systems import generic
 from certroa.systems.bounds import bounds_ball
@@ -85,6 +85,24 @@ def test_product_error_bounds_the_float_residual_of_the_lyapunov_product():
 
 
 # -- the Taylor constants -------------------------------------------------------------------------------------------
+def test_lam_q_covers_the_rounding_of_a_non_normal_lyapunov_product():
+    # A = [[-1, a], [0, -1]] with a in [1e6, 1e7]: ||P|| ~ a^2, so A^T P + P A cancels from ~a^3 down to Q = I and
+    # its float value errs by far more than the eigenvalue slack 1e-9 |lambda|: only _product_error covers that
+    rng = np.random.default_rng(5)
+    for _ in range(25):
+        A = np.array([[-1.0 - 0.1 * rng.uniform(), 10.0 ** rng.uniform(6, 7)], [0.0, -1.0 - 0.1 * rng.uniform()]])
+        system = generic(lambda x, A=A: ca.vertcat(A[0, 0] * x[0] + A[0, 1] * x[1], A[1, 1] * x[1]), 2,
+                         name="nonnormal")
+        np.testing.assert_array_equal(system.A, A)
+        P = sep.lyapunov_matrix(A, np.eye(2))
+        k = sep.taylor_margin(system, P)
+        Af = [[Fraction(v) for v in row] for row in A.tolist()]
+        Pf = [[Fraction(v) for v in row] for row in P.tolist()]
+        Qe = [[-sum(Af[m][i] * Pf[m][j] + Pf[i][m] * Af[m][j] for m in range(2)) for j in range(2)] for i in range(2)]
+        a, b, d = (mp.mpf(q.numerator) / q.denominator for q in (Qe[0][0], Qe[0][1], Qe[1][1]))
+        assert mp.mpf(k["lam_q"]) <= (a + d) / 2 - mp.sqrt(((a - d) / 2) ** 2 + b * b)
+
+
 def test_taylor_margin_is_below_its_exact_formula(offset):
     A = offset.A
     P = sep.lyapunov_matrix(A, np.eye(2))
@@ -127,6 +145,13 @@ def test_radius_bound_is_below_the_exact_radius(cubic):
         assert b2 == bounds_ball(cubic, np.nextafter(np.nextafter(r + k["r_eq"], 1.0), 1.0)).d2f
         exact = mp.mpf(k["margin"]) / (mp.mpf(k["p_norm"]) * mp.mpf(b2))
         assert mp.mpf(r_star) <= exact and r_star > float(exact) * (1 - 1e-14)
+    # x* = -1e-10 (to 1e-30) for x1' = -x1 + x1^3 - 1e-10: the ball of radius r around x* reaches |x1| = r + r_eq
+    moved = from_equations(["-x1 + x1**3 - 1e-10", "-x2"], name="moved_cubic")
+    km = sep.taylor_margin(moved, sep.lyapunov_matrix(moved.A, np.eye(2)))
+    assert 0.9e-10 < km["r_eq"] < 1e-9
+    for r in (1e-8, 1e-6):
+        b2, _ = sep.radius_bound(moved, km, r)
+        assert b2 >= 6.0 * (r + km["r_eq"])
     linear = generic(lambda x: ca.vertcat(-x[0] + 0.5 * x[1], -x[1]), 2, name="linear")
     kl = sep.taylor_margin(linear, sep.lyapunov_matrix(linear.A, np.eye(2)))
     b2, r_star = sep.radius_bound(linear, kl, 1.0)  # B2 is the replay's underflow allowance only
@@ -178,6 +203,21 @@ def test_the_record_states_what_the_taylor_proof_proved(cubic):
                                                                                   k["e1"])
     assert ev["equilibrium_box"] == [k["eq_lo"].tolist(), k["eq_hi"].tolist()] and ev["equilibrium_radius"] == k["r_eq"]
     np.testing.assert_array_equal(ev["Q"], Q)
+
+
+def test_the_equilibrium_box_must_lie_inside_the_neighbourhood():
+    # x* = 4e-10 (1e9 x^2 - x + 2.4e-10 = 0), margin 1 - 0.8 = 0.2, B2 = 2e9: r* = 2e-10 < r_eq, no ellipsoid fits
+    s = from_equations(["-x1 + 1e9*x1**2 + 2.4e-10", "-x2"], name="too_far")
+    with pytest.raises(VerificationError, match=r"^too_far: the SEP neighbourhood \(radius 1\.96e-10\) does not "
+                                                r"contain the equilibrium box \(radius [0-9.]+e-10\) in its interior$"):
+        sep.sep_neighbourhood(s)
+
+
+def test_a_non_finite_second_derivative_bound_halves_the_radius():
+    # 1e-300 exp(800 x1): the interval replay overflows (B2 = inf) on balls of radius >= 0.89, B2 is tiny below
+    s = from_equations(["-x1 + 1e-300*(exp(800*x1) - 0.5*exp(800*x1))", "-x2"], name="overflow")
+    assert sep.sep_neighbourhood(s, rho=1.5).evidence["radius"] == 0.75
+    assert sep.sep_neighbourhood(s, rho=2.0).evidence["radius"] == 0.5
 
 
 def test_the_default_weight_is_the_identity_and_rho_caps_the_radius(cubic):
