@@ -43,6 +43,15 @@ def offset():
     return from_equations(["-x1 + 1e9*x1**2 + 1e-10", "-x2"], name="offset_equilibrium")
 
 
+def test_a_lyapunov_solution_that_is_not_positive_definite_is_refused():
+    msg = r"^Lyapunov equation gave a P that is not positive definite; is Df\(0\) Hurwitz\?$"
+    with pytest.raises(ModelError, match=msg):
+        sep.lyapunov_matrix(np.eye(2), np.eye(2))  # A = I: P = -I / 2
+    with pytest.raises(ModelError, match=msg):
+        sep.lyapunov_matrix(-np.eye(2), np.diag([0.0, 1.0]))  # P = diag(0, 1/2): singular, not positive definite
+    np.testing.assert_allclose(sep.lyapunov_matrix(-np.eye(2), np.diag([2.0, 1.0])), np.diag([1.0, 0.5]), rtol=1e-15)
+
+
 # -- eigenvalue bounds ------------------------------------------------------------------------------------------------
 def test_eig_bounds_enclose_exact_eigenvalues_of_ill_conditioned_matrices():
     rng = np.random.default_rng(1)
@@ -132,7 +141,8 @@ def test_a_jacobian_offset_that_eats_the_decrease_is_refused():
     s = from_equations(["-x1 + 1e9*x1**2 + 2.4e-10", "-x2"], name="eaten")
     k = sep.taylor_margin(s, sep.lyapunov_matrix(s.A, np.eye(2)))
     assert 0.19 < k["margin"] < 0.21
-    with pytest.raises(ModelError, match="not strict"):
+    with pytest.raises(ModelError, match=r"^the linearisation's Lyapunov decrease is not strict; cannot certify a SEP "
+                                         r"neighbourhood$"):
         sep.taylor_margin(s, sep.lyapunov_matrix(s.A, np.diag([1.0, 0.05])))
 
 
