@@ -143,7 +143,7 @@ def test_sphere_bound_without_a_bound_somewhere_is_no_bound():
     assert lb == -np.inf and 1.0 <= ub <= 4.0
 
 
-def test_sphere_bound_keeps_only_cells_that_meet_the_sphere_and_refuses_r_0():
+def test_only_cells_meeting_the_sphere_are_kept_and_r_must_be_positive():
     # P = diag(1, 4), R = 1: the minimum 1 is at (+-1, 0); one round on a 4 x 4 grid of [-1, 1]^2 keeps the 12
     # boundary cells (the 4 inner cells lie inside the sphere, ||far corner|| = 0.707 < 1)
     lb, ub = levels.level_on_sphere_lower_bound(QuadraticCandidate(np.diag([1.0, 4.0])), 1.0, max_rounds=1)
