@@ -318,7 +318,7 @@ def test_the_field_error_of_a_linear_change_is_charged_on_both_rules(stable):
     s.meta.pop("field_rel_error")
 
 
-def test_contraction_keeps_the_part_in_the_level_set_and_flags_empty_cells():
+def test_contract_keeps_the_part_in_the_level_set_and_flags_empty_cells():
     class Contracting(QuadraticCandidate):
         def contract(self, lo, hi, c):
             out_lo, out_hi = lo - 1.0, hi.copy()  # row 0: wider than the cell (clipped back)
