@@ -201,6 +201,11 @@ def test_each_cell_gets_its_code(stable, cubic):
         np.testing.assert_array_equal(z, 0.5 * (lo + hi))
     code, _ = classify_cells(stable, cand, 1.0, None, lo, hi, VerifierSettings())
     assert code.tolist() == [OUTSIDE, 0, DIRECT, 0]  # without E the cell around 0 is undecided
+    # a cell whose value bound is exactly the level (v_lo = c) may meet {V <= c}: not outside, it is proven
+    blo, bhi = _cells(([1.0, 0.0], [1.5, 0.5]))
+    c_edge = float(cand.value_bounds(blo, bhi)[0][0])
+    assert 0.999 < c_edge <= 1.0
+    assert classify_cells(stable, cand, c_edge, None, blo, bhi, VerifierSettings())[0].tolist() == [DIRECT]
     # the cubic at c = 5: Vdot > 0 at (1.5, 1.5)
     lo2, hi2 = _cells(([1.375, 1.375], [1.625, 1.625]),  # centre (1.5, 1.5): V = 4.5 <= 5, Vdot > 0: counterexample
                       ([1.5, 1.5], [2.0, 1.75]),          # centre V = 5.70 > 5 (the cell reaches V <= 5): undecided
@@ -219,6 +224,8 @@ def test_a_strategy_that_accepts_everything_still_drops_outside_cells_first(stab
     code, _ = classify_cells(stable, QuadraticCandidate(np.eye(2)), 1.0, Ball(0.25, 2), lo, hi, VerifierSettings(),
                              AcceptAll())
     assert code.tolist() == [OUTSIDE, PROVEN, PROVEN]
+    v = verify_level(stable, QuadraticCandidate(np.eye(2)), 1.0, cell_test=AcceptAll())
+    assert v.verified and not v.proven and v.strategy == "accept_all"  # only the production test proves anything
 
 
 @pytest.mark.parametrize("frac, expect", [(0.999, PROVEN), (1.001, 0)])
@@ -324,18 +331,19 @@ def test_contract_keeps_the_part_in_the_level_set_and_flags_empty_cells():
             out_lo, out_hi = lo - 1.0, hi.copy()  # row 0: wider than the cell (clipped back)
             out_lo[1], out_hi[1] = [0.7, 0.2], [0.6, 0.3]  # row 1: empty (lo' > hi' on axis 0)
             out_hi[0, 1] = 0.25  # row 0: cut on axis 1
+            out_lo[2], out_hi[2] = [0.3, 0.1], [0.3, 0.4]  # row 2: a segment (zero width on axis 0), not empty
             return out_lo, out_hi
 
-    lo, hi = _cells(([0.0, 0.0], [0.5, 0.5]), ([0.25, 0.0], [0.5, 0.5]))
+    lo, hi = _cells(([0.0, 0.0], [0.5, 0.5]), ([0.25, 0.0], [0.5, 0.5]), ([0.0, 0.0], [0.5, 0.5]))
     s = VerifierSettings()
     clo, chi, empty = _contract(Contracting(np.eye(2)), 1.0, lo, hi, s)
-    np.testing.assert_array_equal(clo, [[0.0, 0.0], [0.5, 0.2]])
-    np.testing.assert_array_equal(chi, [[0.5, 0.25], [0.5, 0.2]])  # the empty one: a point of its own cell
-    assert empty.tolist() == [False, True]
+    np.testing.assert_array_equal(clo, [[0.0, 0.0], [0.5, 0.2], [0.3, 0.1]])
+    np.testing.assert_array_equal(chi, [[0.5, 0.25], [0.5, 0.2], [0.3, 0.4]])  # the empty one: a point of its cell
+    assert empty.tolist() == [False, True, False]
     same = _contract(Contracting(np.eye(2)), 1.0, lo, hi, VerifierSettings(contract=False))
-    assert same[0] is lo and same[1] is hi and same[2].tolist() == [False, False]
+    assert same[0] is lo and same[1] is hi and same[2].tolist() == [False] * 3
     plain = _contract(_NoContract(np.eye(2)), 1.0, lo, hi, s)
-    assert plain[0] is lo and plain[1] is hi and plain[2].tolist() == [False, False]
+    assert plain[0] is lo and plain[1] is hi and plain[2].tolist() == [False] * 3
 
 
 class _NoContract(QuadraticCandidate):
@@ -356,14 +364,18 @@ def test_a_verified_verdict_counts_every_cell_and_records_the_claim(stable):
     cand = QuadraticCandidate(np.diag([1.0, 2.0]))
     E = _ball(stable)
     s = VerifierSettings(max_depth=20)
-    v = verify_level(stable, cand, 1.0, exclude=E, settings=s)
+    v = verify_level(stable, cand, 1, exclude=E, settings=s)  # an int level is read as a float
     assert v.status == "verified" and v.verified and v.proven and v.c == 1.0 and isinstance(v.c, float)
     assert v.reason == "Vdot < 0 proven on every cell of {V <= c} outside the exclusion"
     _accounting(v)
     assert v.n_excluded > 0 and v.n_proven > 0 and v.n_unresolved == 0 and not v.domain_boundary
     assert v.n_outside + v.n_proven + v.n_excluded < v.n_cells and v.depth_reached >= 1  # some cells were split
     assert v.counterexamples.shape == v.counterexample_lo.shape == v.counterexample_hi.shape == (0, 2)
-    assert v.settings == asdict(s) and v.strategy == "production" and v.time_s > 0
+    assert v.settings == asdict(s) and v.strategy == "production" and 0 < v.time_s < 60
+    assert v.n_proven_direct > 0  # the quadratic candidate's direct bound proves most cells ...
+    lip = verify_level(stable, cand, 1.0, exclude=E, settings=s.override(use_lie_upper=False))
+    assert lip.verified and lip.n_proven_direct == 0 and lip.n_proven > 0  # ... and none without it
+    _accounting(lip)
     assert v.system == stable.fingerprint and v.candidate == cand.identity() and v.coordinates is None
     blo, bhi = cand.sublevel_box(1.0)
     assert v.domain == {"lo": blo.tolist(), "hi": bhi.tolist(), "contains_sublevel": True}
@@ -393,6 +405,8 @@ def test_a_refuted_verdict_returns_real_counterexamples_in_their_cells(cubic):
         assert np.all(_g_cubic(X) >= 0) and np.all(np.sum(X * X, 1) <= 5.0) and not np.any(E.contains(X))
         assert np.all((v.counterexample_lo <= X) & (X <= v.counterexample_hi))
         np.testing.assert_array_equal(X, 0.5 * (v.counterexample_lo + v.counterexample_hi))
+        assert len(v.evidence()["counterexamples"]) == min(8, X.shape[0])  # the evidence keeps the first 8
+        np.testing.assert_array_equal(v.evidence()["counterexample_lo"], v.counterexample_lo[:8])
         n_bad = int(v.reason.split()[4])
         assert n_bad >= X.shape[0] and (k == 64 or X.shape[0] == min(k, n_bad))
     v0 = verify_level(cubic, cand, 5.0, exclude=E, settings=VerifierSettings(max_counterexamples=0))
