@@ -114,7 +114,8 @@ def test_c_upper_caps_the_search_below_a_known_unprovable_level(threshold):
                                 dict(c_init=1.0, c_upper=0.0), dict(c_init=1.0, c_upper=float("nan"))])
 def test_bad_search_arguments_are_refused(threshold, kw):
     stub = threshold(1.0)
-    with pytest.raises(ConfigError, match="c_init > 0 and rel_tol > 0|c_upper must be > 0"):
+    with pytest.raises(ConfigError, match="^(largest_level needs c_init > 0 and rel_tol > 0|largest_level: c_upper "
+                                          "must be > 0)$"):
         levels.largest_level("sys", "cand", **kw)
     assert stub.calls == []
 
@@ -150,6 +151,8 @@ def test_only_cells_meeting_the_sphere_are_kept_and_r_must_be_positive():
     # the best sphere point: the centre (0.75, 0.25) pushed out to the sphere, V = (0.5625 + 4 0.0625) / 0.625
     assert ub == pytest.approx(1.3, rel=1e-12)
     assert lb <= 1.0
+    lb, ub = levels.level_on_sphere_lower_bound(QuadraticCandidate(np.diag([1.0, 4.0])), 1.0, max_rounds=0)
+    assert lb == -np.inf and ub == np.inf  # no round: no bound either way
     for R in (0.0, -1.0, float("nan")):
-        with pytest.raises(ConfigError, match="radius R must be positive"):
+        with pytest.raises(ConfigError, match="^the sphere radius R must be positive$"):
             levels.level_on_sphere_lower_bound(QuadraticCandidate(np.eye(2)), R)
