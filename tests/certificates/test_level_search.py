@@ -29,7 +29,7 @@ class _Threshold:
     def __call__(self, system, candidate, c, **kw):
         self.calls.append((c, kw))
         ok = c <= self.c_true
-        return SimpleNamespace(verified=ok, status="verified" if ok else "refuted", time_s=0.0, c=c)
+        return SimpleNamespace(verified=ok, status="verified" if ok else "refuted", time_s=0.12345, c=c)
 
 
 @pytest.fixture
@@ -51,7 +51,9 @@ def test_the_largest_level_is_proven_and_within_rel_tol(threshold, c_true, c_ini
     tried = [c for c, _ in stub.calls]
     assert [h[0] for h in res.history] == tried and tried[0] == c_init
     assert [h[1] for h in res.history] == ["verified" if c <= c_true else "refuted" for c in tried]
-    assert res.time_s >= 0.0 and len(tried) <= 40
+    assert all(h[2] == 0.123 for h in res.history)  # each call's time, to the millisecond
+    # doublings (quarterings) up to the bracket, then about log2(log 4 / log 1.02) = 6 geometric means
+    assert 0.0 < res.time_s < 60.0 and len(tried) <= abs(math.log2(c_true / c_init)) + 9
     # the bracket at the end is tight: the smallest refuted level tried is within 1 + rel_tol of the answer
     refuted = min(c for c in tried if c > c_true)
     assert refuted / res.c <= 1.02 + 1e-12
@@ -94,6 +96,12 @@ def test_a_level_nothing_proves_gives_zero_and_no_verdict(threshold):
     assert len(tried) == 14  # 4^-13 = 1.5e-8 is the last
 
 
+def test_the_default_settings_are_the_verifier_defaults(threshold):
+    stub = threshold(1.0)
+    levels.largest_level("sys", "cand", c_init=0.5)
+    assert all(kw["settings"] == levels.VerifierSettings() and kw["exclude"] is None for _, kw in stub.calls)
+
+
 def test_c_upper_caps_the_search_below_a_known_unprovable_level(threshold):
     stub = threshold(100.0)  # everything below 100 is provable, but c_upper = 2 says 2 is not
     res = levels.largest_level("sys", "cand", c_init=10.0, rel_tol=0.02, c_upper=2.0)
@@ -107,6 +115,9 @@ def test_c_upper_caps_the_search_below_a_known_unprovable_level(threshold):
     stub = threshold(1.0)  # the cap is above the true limit: the verifier decides below it
     res = levels.largest_level("sys", "cand", c_init=0.5, rel_tol=0.02, c_upper=2.0)
     assert 1.0 / 1.02 <= res.c <= 1.0
+    stub = threshold(0.1)  # a cap below 1 is a cap like any other
+    res = levels.largest_level("sys", "cand", c_init=0.05, rel_tol=0.02, c_upper=0.5)
+    assert 0.1 / 1.02 <= res.c <= 0.1 and max(c for c, _ in stub.calls) < 0.5
 
 
 @pytest.mark.parametrize("kw", [dict(c_init=0.0), dict(c_init=-1.0), dict(c_init=float("nan")),
@@ -142,6 +153,23 @@ class _NaNBelow(QuadraticCandidate):
 def test_sphere_bound_without_a_bound_somewhere_is_no_bound():
     lb, ub = levels.level_on_sphere_lower_bound(_NaNBelow(np.diag([1.0, 4.0])), 1.0, max_cells=2_000)
     assert lb == -np.inf and 1.0 <= ub <= 4.0
+
+
+class _Counting(QuadraticCandidate):
+    def __init__(self, P):
+        super().__init__(P)
+        self.sizes = []
+
+    def cell_bounds(self, lo, hi):
+        self.sizes.append(lo.shape[0])
+        return super().cell_bounds(lo, hi)
+
+
+def test_sphere_bound_stays_within_its_cell_budget():
+    cand = _Counting(np.diag([1.0, 4.0]))
+    lb, ub = levels.level_on_sphere_lower_bound(cand, 1.0, rel_tol=1e-15, max_cells=500)
+    assert max(cand.sizes) <= 500 and 2 * cand.sizes[-1] > 500  # stopped by the budget, not by rel_tol
+    assert lb <= 1.0 <= ub
 
 
 def test_only_cells_meeting_the_sphere_are_kept_and_r_must_be_positive():
