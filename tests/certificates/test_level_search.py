@@ -98,8 +98,9 @@ def test_a_level_nothing_proves_gives_zero_and_no_verdict(threshold):
 
 def test_the_default_settings_are_the_verifier_defaults(threshold):
     stub = threshold(1.0)
-    levels.largest_level("sys", "cand", c_init=0.5)
+    res = levels.largest_level("sys", "cand", c_init=0.5)
     assert all(kw["settings"] == levels.VerifierSettings() and kw["exclude"] is None for _, kw in stub.calls)
+    assert 1.0 / 1.02 <= res.c <= 1.0  # the default rel_tol is 2 %
 
 
 def test_c_upper_caps_the_search_below_a_known_unprovable_level(threshold):
