@@ -467,12 +467,27 @@ def test_what_verify_level_refuses(stable):
     cand = QuadraticCandidate(np.eye(2))
     with pytest.raises(ConfigError, match=r"candidate lives in R\^3, system in R\^2"):
         verify_level(stable, QuadraticCandidate(np.eye(3)), 1.0)
+    msg = (r"^exclude must be a verified QuadraticSublevel or Ball in R\^n lying in the ROA \(e\.g\. "
+           r"certroa\.certificates\.sep_neighbourhood\(system\)\)$")
     for bad in (Box([-0.1, -0.1], [0.1, 0.1]), assume_verified(Ball(0.1, 3), stable, "wrong n")):
-        with pytest.raises(ConfigError, match="exclude must be a verified QuadraticSublevel or Ball in R\\^n"):
+        with pytest.raises(ConfigError, match=msg):
             verify_level(stable, cand, 1.0, exclude=bad)
-    with pytest.raises(VerificationError, match="verified"):
+    with pytest.raises(VerificationError, match=r"^exclude 'ball' is not a proven \(verified\) set"):
         verify_level(stable, cand, 1.0, exclude=Ball(0.1, 2))  # a reference set proves nothing
+    other = generic(lambda x: ca.vertcat(-x[0], -2.0 * x[1]), 2, name="other")
+    with pytest.raises(VerificationError, match=r"^exclude 'ball' cannot be trusted"):
+        verify_level(other, cand, 1.0, exclude=_ball(stable))  # proven for another system
     Eq = assume_verified(QuadraticSublevel(np.eye(2), 0.04), stable, "f = -x")
     v = verify_level(stable, cand, 1.0, exclude=Eq)
     assert v.verified and v.exclusion["type"] == "quadratic_sublevel" and v.n_excluded > 0
     assert vmod._check_exclusion(None, stable) is None
+
+
+def test_a_linear_change_of_coordinates_is_recorded(stable):
+    from certroa.systems.transform import linear_change
+
+    sy = linear_change(stable, np.array([[2.0, 0.5], [0.0, 1.0]]))
+    v = verify_level(sy, QuadraticCandidate(np.eye(2)), 1.0, settings=VerifierSettings(initial_split=10, max_cells=1))
+    assert v.status == "inconclusive"  # the claim is recorded whatever the outcome
+    assert v.coordinates == {**sy.meta["linear_change"], "field_rel_error": sy.meta["field_rel_error"]}
+    assert v.coordinates["field_rel_error"] > 0 and v.system == sy.fingerprint
