@@ -226,6 +226,7 @@ def test_a_strategy_that_accepts_everything_still_drops_outside_cells_first(stab
     assert code.tolist() == [OUTSIDE, PROVEN, PROVEN]
     v = verify_level(stable, QuadraticCandidate(np.eye(2)), 1.0, cell_test=AcceptAll())
     assert v.verified and not v.proven and v.strategy == "accept_all"  # only the production test proves anything
+    assert v.n_cells == 16 and v.depth_reached == 0  # the first grid decided at once: no split
 
 
 @pytest.mark.parametrize("frac, expect", [(0.999, PROVEN), (1.001, 0)])
@@ -419,6 +420,8 @@ def test_inconclusive_paths_say_why(stable):
     v = verify_level(stable, cand, 1.0, settings=VerifierSettings(initial_split=10, max_cells=99))
     assert v.status == "inconclusive" and v.n_unresolved == 100 and v.n_cells == 0
     assert v.reason == "the initial grid has initial_split^n = 10^2 = 100 cells, more than max_cells=99"
+    assert v.depth_reached == 0
+    assert verify_level(stable, cand, 1.0, settings=VerifierSettings(initial_split=12, max_cells=99)).n_unresolved == 144
     v = verify_level(stable, cand, 1.0, exclude=_ball(stable),
                      settings=VerifierSettings(initial_split=10, max_cells=100))
     assert v.reason.startswith("cell budget")  # a grid of exactly max_cells cells is examined
