@@ -421,7 +421,8 @@ def test_inconclusive_paths_say_why(stable):
     assert v.status == "inconclusive" and v.n_unresolved == 100 and v.n_cells == 0
     assert v.reason == "the initial grid has initial_split^n = 10^2 = 100 cells, more than max_cells=99"
     assert v.depth_reached == 0
-    assert verify_level(stable, cand, 1.0, settings=VerifierSettings(initial_split=12, max_cells=99)).n_unresolved == 144
+    big = verify_level(stable, cand, 1.0, settings=VerifierSettings(initial_split=12, max_cells=99))
+    assert big.n_unresolved == 144
     v = verify_level(stable, cand, 1.0, exclude=_ball(stable),
                      settings=VerifierSettings(initial_split=10, max_cells=100))
     assert v.reason.startswith("cell budget")  # a grid of exactly max_cells cells is examined
