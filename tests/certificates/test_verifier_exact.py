@@ -389,6 +389,9 @@ def test_a_verified_verdict_counts_every_cell_and_records_the_claim(stable):
     with ThreadPoolExecutor(2) as ex:
         w = verify_level(stable, cand, 1.0, exclude=E, settings=s, executor=ex, piece_cells=5)
     u = verify_level(stable, cand, 1.0, exclude=E, settings=s.override(batch=7))
+    with ThreadPoolExecutor(2) as ex:  # the workers use the caller's cell test, not the production one
+        a = verify_level(stable, cand, 1.0, settings=VerifierSettings(max_depth=3), executor=ex, cell_test=AcceptAll())
+    assert a.verified and a.strategy == "accept_all"
     for other in (w, u):
         assert other.status == "verified" and (other.n_cells, other.n_proven, other.n_outside, other.n_excluded,
                                                other.depth_reached) == (v.n_cells, v.n_proven, v.n_outside,
@@ -441,6 +444,10 @@ def test_inconclusive_paths_say_why(stable):
     assert v.n_unresolved > 0 and v.n_cells <= full.n_cells - 1
     assert verify_level(stable, cand, 1.0, exclude=_ball(stable),
                         settings=VerifierSettings(max_cells=full.n_cells)).status == "verified"
+    # a budget of one grid: the first 16 cells are examined, the children of the undecided ones are unresolved
+    v = verify_level(stable, cand, 1.0, settings=VerifierSettings(max_cells=16))
+    assert v.reason == "cell budget max_cells=16 exhausted" and v.n_cells == 16
+    assert v.n_unresolved == 2 * (16 - v.n_outside - v.n_excluded - v.n_proven) > 0
 
 
 class _NoBox(QuadraticCandidate):
