@@ -393,9 +393,9 @@ def test_a_verified_verdict_counts_every_cell_and_records_the_claim(stable):
         a = verify_level(stable, cand, 1.0, settings=VerifierSettings(max_depth=3), executor=ex, cell_test=AcceptAll())
     assert a.verified and a.strategy == "accept_all"
     for other in (w, u):
-        assert other.status == "verified" and (other.n_cells, other.n_proven, other.n_outside, other.n_excluded,
-                                               other.depth_reached) == (v.n_cells, v.n_proven, v.n_outside,
-                                                                        v.n_excluded, v.depth_reached)
+        assert other.status == "verified" and (other.n_cells, other.n_proven, other.n_proven_direct, other.n_outside,
+                                               other.n_excluded, other.depth_reached) == (
+            v.n_cells, v.n_proven, v.n_proven_direct, v.n_outside, v.n_excluded, v.depth_reached)
 
 
 def test_a_refuted_verdict_returns_real_counterexamples_in_their_cells(cubic):
@@ -448,6 +448,13 @@ def test_inconclusive_paths_say_why(stable):
     v = verify_level(stable, cand, 1.0, settings=VerifierSettings(max_cells=16))
     assert v.reason == "cell budget max_cells=16 exhausted" and v.n_cells == 16
     assert v.n_unresolved == 2 * (16 - v.n_outside - v.n_excluded - v.n_proven) > 0
+
+
+def test_cells_the_contraction_empties_count_as_outside(stable):
+    # a tilted ellipse: the corner cells of the grid on its bounding box miss it; contracted to empty, they are outside
+    cand = QuadraticCandidate(np.array([[1.0, 0.9], [0.9, 1.0]]))
+    v = verify_level(stable, cand, 1.0, settings=VerifierSettings(max_depth=2))  # no E: undecided around 0
+    assert v.status == "inconclusive" and v.n_outside > 0 and v.n_excluded == 0
 
 
 class _NoBox(QuadraticCandidate):
