@@ -432,7 +432,10 @@ def test_inconclusive_paths_say_why(stable):
     # without E the cells around 0 (Vdot(0) = 0) are never proven: max_depth
     v = verify_level(stable, cand, 1.0, settings=VerifierSettings(max_depth=3))
     assert v.status == "inconclusive" and v.reason.endswith("cells still undecided at max_depth=3")
-    assert v.depth_reached == 3 and v.n_unresolved >= int(v.reason.split()[0]) > 0
+    assert v.depth_reached == 3 and v.n_unresolved == int(v.reason.split()[0]) > 0  # one batch: no queue left
+    small = verify_level(stable, cand, 1.0, settings=VerifierSettings(max_depth=3, batch=3))
+    n_deep = int(small.reason.split()[0])
+    assert small.status == "inconclusive" and small.n_unresolved > n_deep > 0  # the deep cells and the queue
     assert v.counterexample_lo.shape[0] > 0 and v.counterexamples.shape == (0, 2)
     assert np.all(v.counterexample_lo <= 0) and np.all(v.counterexample_hi >= 0)  # the deep cells hold 0
     # initial cells of side ~1/2, three bisections: an eighth of the area
