@@ -97,10 +97,10 @@ def test_a_level_nothing_proves_gives_zero_and_no_verdict(threshold):
 
 
 def test_the_default_settings_are_the_verifier_defaults(threshold):
-    stub = threshold(1.0)
+    stub = threshold(1.9)
     res = levels.largest_level("sys", "cand", c_init=0.5)
     assert all(kw["settings"] == levels.VerifierSettings() and kw["exclude"] is None for _, kw in stub.calls)
-    assert 1.0 / 1.02 <= res.c <= 1.0  # the default rel_tol is 2 %
+    assert 1.9 / 1.02 <= res.c <= 1.9  # the default rel_tol is 2 %
 
 
 def test_c_upper_caps_the_search_below_a_known_unprovable_level(threshold):
@@ -168,8 +168,9 @@ class _Counting(QuadraticCandidate):
 
 def test_sphere_bound_stays_within_its_cell_budget():
     cand = _Counting(np.diag([1.0, 4.0]))
-    lb, ub = levels.level_on_sphere_lower_bound(cand, 1.0, rel_tol=1e-15, max_cells=500)
-    assert max(cand.sizes) <= 500 and 2 * cand.sizes[-1] > 500  # stopped by the budget, not by rel_tol
+    lb, ub = levels.level_on_sphere_lower_bound(cand, 1.0, rel_tol=1e-15, max_cells=30, max_rounds=12)
+    assert max(cand.sizes) <= 30 and 2 * cand.sizes[-1] > 30  # stopped by the budget, not by rel_tol ...
+    assert len(cand.sizes) < 12  # ... nor by the rounds
     assert lb <= 1.0 <= ub
 
 
