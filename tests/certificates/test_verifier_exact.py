@@ -453,7 +453,7 @@ def test_inconclusive_paths_say_why(stable):
     assert v.n_unresolved == 2 * (16 - v.n_outside - v.n_excluded - v.n_proven) > 0
 
 
-def test_cells_the_contraction_empties_count_as_outside(stable):
+def test_cells_emptied_by_contract_count_as_outside(stable):
     # a tilted ellipse: the corner cells of the grid on its bounding box miss it; contracted to empty, they are outside
     cand = QuadraticCandidate(np.array([[1.0, 0.9], [0.9, 1.0]]))
     v = verify_level(stable, cand, 1.0, settings=VerifierSettings(max_depth=2))  # no E: undecided around 0
