@@ -5,6 +5,8 @@ without the ball part, and boxes near the SEP followed long enough that the ball
 radius grows from 0): every corner, centre and interior sample must lie in the set of every step
 (`flow_reference`: the doubleton coordinates, or the ball around the box part).  The Lyapunov metric W is
 checked by its defining property (the linearised flow contracts in `|W x|_2`), and `make_step` by what it builds.
+On a quadratic field with a closed-form flow (`logistic`), single order-2 steps of sets with a large ball check the
+ball's share of the cross terms and a carried ball of radius > 1 (`rho' = g rho`).
 Issue #20: kills the mutation gate's survivors in `step2.py`.
 """
 
@@ -145,3 +147,73 @@ def test_one_step_of_a_set_with_every_part_large():
             x0 = S.xhat[k] + r0 @ S.C[k].T + r @ S.B[k].T + y @ np.linalg.inv(W).T
             x = reference(system, x0, 0.1)(0.1)
             assert np.all(_in_set(new, k, x, r0)), (ball, k)
+
+
+def logistic():
+    """`x1' = -x1 + x1^2, x2' = -2 x2`: a quadratic field (the second-order step's Hessian `h [H_f]` is exact, no
+    hull remainder at order 2), SEP 0, saddle (1, 0); the flow in closed form (Bernoulli), `flow(x0, t)`."""
+    system = generic(lambda x: ca.vertcat(-x[0] + x[0] ** 2, -2.0 * x[1]), 2, name="logistic")
+
+    def flow(x0, t):
+        e = np.exp(-t)
+        return np.stack([x0[:, 0] * e / (1.0 - x0[:, 0] * (1.0 - e)), x0[:, 1] * e * e], axis=1)
+
+    return system, flow
+
+
+def _step_and_check(xhat, half, r_half, rho, h, rng):
+    """One order-2 step of the set `xhat + C r0 + B r + W^-1 y` (C = B = I, |r0| <= half, |r| <= r_half,
+    `|y|_2 <= rho`, W the Lyapunov metric) of `logistic`: returns the new set and, per initial point (corners and
+    random points of r0, corners of r, the ball's rim along its axes and at random), whether its exact image lies
+    in it."""
+    from certroa.certificates.flow import LohnerSet
+
+    system, flow = logistic()
+    W = lyapunov_metric(system)
+    step = SecondOrderStep(TaylorTapes(system, 2, second=True), metric=W)
+    S = LohnerSet.from_boxes(xhat[None] - half, xhat[None] + half)
+    S.r_hi = np.broadcast_to(np.asarray(r_half, float), (1, 2)).copy()
+    S.r_lo = -S.r_hi
+    S.rho, S.Wi = np.full(1, rho), np.linalg.inv(W)
+    X, hh = S.hull(), np.full(1, h)
+    Y, ok = step.apriori(X, hh)
+    assert ok.all()
+    new, _ = step.advance(S, X, Y, hh)
+    assert np.all(new.r_lo <= new.r_hi) and np.all(new.rho >= 0)
+    corners = np.array([[-1, -1], [-1, 1], [1, -1], [1, 1]], float)
+    r0 = np.vstack([corners, rng.uniform(-1, 1, (4, 2))]) * half
+    u = rng.normal(size=(4, 2))
+    y = np.vstack([corners[:, :1] * [1, 0], corners[:, 1:] * [0, 1], u / np.linalg.norm(u, axis=1, keepdims=True)])
+    y = np.unique(y, axis=0) * rho
+    i, j, k = (a.ravel() for a in np.meshgrid(np.arange(len(r0)), np.arange(4), np.arange(len(y)), indexing="ij"))
+    r0, r, y = r0[i], corners[j] * r_half, y[k]
+    x0 = xhat + r0 + r + y @ S.Wi.T
+    return new, _in_set(new, 0, flow(x0, h), r0)
+
+
+def test_the_balls_box_enters_the_cross_terms():
+    """A ball of radius 0.2 beside a box part of 0.3 and `C r0` of 0.2 on the quadratic field: the cross term
+    `h H_f[C r0, B r + W^-1 y]` (0.05 * 2 * 0.2 * 0.5) is attained at the corners with y on the ball's x1 axis and
+    nothing else covers it (no hull remainder at order 2; the Taylor remainder is O(h^2)), so dropping the ball's
+    box from `|q + B r + W^-1 y|` leaves exact images outside."""
+    new, inside = _step_and_check(np.zeros(2), 0.2, 0.3, 0.2, 0.05, np.random.default_rng(5))
+    assert inside.all() and inside.size == 256
+    assert new.rho[0] > 0.2 * 0.95                                 # contracting (g = 0.95): e went into the ball
+
+
+def test_a_carried_ball_wider_than_one():
+    """At the saddle (1, 0) the step expands (`g = 1 + h` in the Lyapunov norm) while the box part (along the
+    contracting x2 only) does not, so the ball of radius 1.5 is only carried, `rho' = g rho`: the exact images of
+    its rim lie in the new set (a radius > 1 tells `g rho` from, e.g., `g / rho`)."""
+    new, inside = _step_and_check(np.array([1.0, 0.0]), 0.1, np.array([0.0, 0.01]), 1.5, 0.05,
+                                  np.random.default_rng(6))
+    assert inside.all() and inside.size == 256
+    assert np.isclose(new.rho[0], 1.05 * 1.5, rtol=1e-12) and np.all(new.r_hi > 0.01)  # carried; e in the box
+
+
+def test_logistic_flow_is_the_reference():
+    from flow_reference import reference
+
+    system, flow = logistic()
+    x0 = np.array([[2.6, -1.0], [-1.4, 0.5], [0.3, 0.2]])
+    assert np.allclose(reference(system, x0, 0.05)(0.05), flow(x0, 0.05), rtol=1e-11, atol=1e-13)
