@@ -115,3 +115,68 @@ def test_square_encloses_the_exact_range():
         a, b = Fraction(float(lo[k, 0])), Fraction(float(hi[k, 0]))
         low = 0 if a <= 0 <= b else min(a * a, b * b)
         assert Fraction(float(clo[k, 0])) <= low and max(a * a, b * b) <= Fraction(float(chi[k, 0]))
+
+
+y = ca.SX.sym("y", 3)
+m = mpmath
+# sin / cos pairs the assembler may fuse into one SINCOS, each with its exact value; the slot layouts (checked on
+# Tape.code) are: cos before sin; a sin whose cos partner has another argument; sin writing over its own argument;
+# the argument's slot rewritten right after the sin; CasADi's duplicate sin (cos) nodes of one argument; a cos of
+# another argument writing into the sin's argument slot
+FUSION = [
+    (ca.vertcat(ca.cos(y[0]), ca.sin(y[0])), lambda a, b, c: [m.cos(a), m.sin(a)]),
+    (ca.vertcat(ca.sin(y[0]), ca.cos(y[1]), y[0]), lambda a, b, c: [m.sin(a), m.cos(b), a]),
+    (ca.cos(ca.sin(y[0])), lambda a, b, c: [m.cos(m.sin(a))]),
+    (ca.sin(y[0]) * ca.cos(y[0] * y[0]), lambda a, b, c: [m.sin(a) * m.cos(a * a)]),
+    (ca.sin(y[0]) + ca.cos(y[0] * y[1]), lambda a, b, c: [m.sin(a) + m.cos(a * b)]),
+    (ca.vertcat(ca.sin(y[0]), ca.sin(y[0]) * ca.cos(y[0]) + y[0]), lambda a, b, c: [m.sin(a), m.sin(a) * m.cos(a) + a]),
+    (ca.vertcat(ca.cos(y[0]), ca.cos(y[0]) * ca.sin(y[0]) + y[0]), lambda a, b, c: [m.cos(a), m.cos(a) * m.sin(a) + a]),
+    (ca.vertcat(ca.sin(y[0]), y[2] * y[0], ca.cos(y[1]) * y[1]), lambda a, b, c: [m.sin(a), c * a, m.cos(b) * b]),
+]
+
+
+@pytest.mark.parametrize("case", range(len(FUSION)))
+def test_fused_sin_cos_give_each_operation_its_own_value(case):
+    expr, exact = FUSION[case]
+    tapes = ctape.CompiledTapes({"f": Tape(y, expr)})
+    P = np.random.default_rng(case).uniform(-2.0, 2.0, (16, 3))
+    lo, hi = tapes.interval("f", P, P + 1e-6)
+    lo, hi = lo.reshape(len(P), -1), hi.reshape(len(P), -1)
+    with mpmath.workdps(50):
+        for p, l_, h_ in zip(P, lo, hi, strict=True):
+            for corner in itertools.product(*[(c, c + 1e-6) for c in p]):
+                v = exact(*(mpmath.mpf(float(c)) for c in corner))
+                assert all(l <= e <= h for l, e, h in zip(l_, v, h_, strict=True)), (case, corner, l_, h_)
+
+
+@pytest.mark.parametrize("k", [0, 1, 3, 4, -3, -4, 64, 65, 2.5])
+def test_constant_powers_the_assembler_specialises(k):
+    """CasADi expands integer powers when it builds x**k, so the assembler's integer branch (POWI, RECIP) is reached
+    here by setting the constant of a built `x**2.5` (OP_CONSTPOW) to k; enclosures against mpmath."""
+    tape = Tape(y[:1], y[0] ** 2.5)
+    assert [c[0] for c in tape.code] == [ca.OP_INPUT, ca.OP_CONST, ca.OP_CONSTPOW, ca.OP_OUTPUT]
+    tape.code = [(op, i, o, float(k) if op == ca.OP_CONST else c) for op, i, o, c in tape.code]
+    lo = np.array([[-1.5], [-0.75], [0.5], [1.25], [0.9]])
+    hi = lo + np.array([[0.5], [0.0], [0.25], [0.0], [0.2]])
+    if k != round(k) or abs(k) > 64:  # exp(k log x): x > 0 only (log's domain, as Interval.pow)
+        lo, hi = lo[2:], hi[2:]
+    tapes = ctape.CompiledTapes({"f": tape})
+    for bl, bh in ((lo, hi), (lo[::-1], hi[::-1])):  # twice: a program that skips its input reads stale slots
+        elo, ehi = tapes.interval("f", bl, bh)
+        assert np.isfinite(elo).all() and np.isfinite(ehi).all()  # no box holds 0: every x**k is bounded on it
+        with mpmath.workdps(50):
+            for a, b, l_, h_ in zip(bl[:, 0], bh[:, 0], elo.ravel(), ehi.ravel(), strict=True):
+                for t in np.linspace(a, b, 7):
+                    assert l_ <= mpmath.mpf(float(t)) ** k <= h_, (k, a, b, l_, h_)
+
+
+def test_boxes_of_other_dtypes_are_read_as_float64_and_bad_shapes_refused():
+    tapes = ctape.CompiledTapes({"f": Tape(y[:2], y[0] * y[1] + 1.0)})
+    lo, hi = np.array([[1, -2], [3, 4]]), np.array([[2, -1], [3, 5]])
+    ref = tapes.interval("f", lo.astype(float), hi.astype(float))
+    for dtype in (np.int64, np.float32):
+        got = tapes.interval("f", lo.astype(dtype), hi.astype(dtype))
+        np.testing.assert_array_equal(got, ref)
+    assert ref[0][0] <= -3.0 and 0.0 <= ref[1][0] and ref[0][1] <= 13.0 and 16.0 <= ref[1][1]
+    with pytest.raises(ValueError):
+        tapes.interval("f", np.zeros((2, 3)), np.zeros((2, 3)))
