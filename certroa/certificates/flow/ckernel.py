@@ -16,7 +16,9 @@ Slots hold `[lo, hi]` per lane.  The rules are those of `certroa.systems.interva
 * add / sub on endpoints; mul: the four endpoint products (`0 * inf := 0`), min / max; by a point constant k the
   two products that matter; division by a non-zero constant one correctly rounded quotient, by an interval the
   product with `[dn(1/d), up(1/c)]` (`[-inf, inf]` when it holds 0, as `Interval.reciprocal`);
-* sq, sqrt (argument clamped at 0), exp, log (`lo <= 0`: `-inf`), tanh, atan, fabs, sign, integer powers;
+* sq, sqrt, exp, log (a box that leaves the domain, sqrt's `lo < 0` or log's `lo <= 0`, gets no bound:
+  every output of its lane is `[-inf, inf]`, as `Interval.sqrt` / `Interval.log` give NaN), tanh, atan, fabs,
+  sign, integer powers;
   sin / cos from the endpoint values, raised to +-1 where the pad-widened interval holds a peak / trough (the
   test of `Interval._periodic`); `SINCOS` computes both for one argument (one `sincos` per endpoint).
 
@@ -91,6 +93,10 @@ void certroa_tape_run(int ni, const int *op, const int *ia, const int *ib, const
     double *WL = work, *WH = work + (long)nslot * BLOCK;
     for (long k0 = 0; k0 < m; k0 += BLOCK) {
         int nv = (m - k0) < BLOCK ? (int)(m - k0) : BLOCK;   /* valid lanes; the others repeat the last box */
+        int bad[BLOCK];   /* a lane whose box left the domain of sqrt (lo < 0) or log (lo <= 0): every output of it
+                             is [-inf, inf] (no bound), as Interval.sqrt / log give NaN; the values computed on the
+                             domain part stay finite so that no NaN enters the min / max of later operations */
+        for (int j = 0; j < BLOCK; ++j) bad[j] = 0;
         for (int j = 0; j < nv; ++j)
             for (int q = 0; q < nout; ++q) { olo[(k0 + j) * nout + q] = 0.0; ohi[(k0 + j) * nout + q] = 0.0; }
         for (int s = 0; s < ni; ++s) {
@@ -110,7 +116,7 @@ void certroa_tape_run(int ni, const int *op, const int *ia, const int *ib, const
             case I_OUT:
                 for (int j = 0; j < nv; ++j) {
                     double l = aL[j], h = aH[j];
-                    if (l != l || h != h) { l = -INFINITY; h = INFINITY; }
+                    if (l != l || h != h || bad[j]) { l = -INFINITY; h = INFINITY; }
                     olo[(k0 + j) * nout + ib[s]] = l; ohi[(k0 + j) * nout + ib[s]] = h;
                 }
                 break;
@@ -151,10 +157,11 @@ void certroa_tape_run(int ni, const int *op, const int *ia, const int *ib, const
                 double a = aL[j], b = aH[j], l2 = a * a, h2 = b * b;
                 SET(mx(dn1((a <= 0.0 && b >= 0.0) ? 0.0 : mn(l2, h2)), 0.0), up1(mx(l2, h2)));
             } break;
-            case I_SQRT: LANES SET(mx(dn1(sqrt(mx(aL[j], 0.0))), 0.0), up1(sqrt(mx(aH[j], 0.0)))); break;
+            case I_SQRT: LANES { bad[j] |= !(aL[j] >= 0.0);   /* outside the domain: no bound (I_OUT) */
+                SET(mx(dn1(sqrt(mx(aL[j], 0.0))), 0.0), up1(sqrt(mx(aH[j], 0.0)))); } break;
             case I_EXP: LANES SET(mx(dnk(exp(aL[j])), 0.0), upk(exp(aH[j]))); break;
-            case I_LOG: LANES SET(aL[j] > 0.0 ? dnk(log(aL[j])) : -INFINITY,
-                                  aH[j] > 0.0 ? upk(log(aH[j])) : -DBL_MAX); break;
+            case I_LOG: LANES { bad[j] |= !(aL[j] > 0.0);
+                SET(aL[j] > 0.0 ? dnk(log(aL[j])) : -INFINITY, aH[j] > 0.0 ? upk(log(aH[j])) : -DBL_MAX); } break;
             case I_TANH: LANES SET(mx(dnk(tanh(aL[j])), -1.0), mn(upk(tanh(aH[j])), 1.0)); break;
             case I_ATAN: LANES SET(dnk(atan(aL[j])), upk(atan(aH[j]))); break;
             case I_FABS: _Pragma("GCC ivdep") LANES {
