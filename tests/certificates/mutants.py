@@ -1,12 +1,23 @@
-"""Deliberately unsound cell tests (`SoundCellTest` with one step broken), for the mutation tests only.
+"""Deliberately unsound cell tests (`SoundCellTest` with one step broken), for the mutation tests only, and
+test-only candidates with a planted defect.
 
-Each is passed to `verify_level(..., cell_test=...)`; its verdicts record its name, so a region built from
-them is of kind `reference`, never `verified`.
+Each cell test is passed to `verify_level(..., cell_test=...)`; its verdicts record its name, so a region built
+from them is of kind `reference`, never `verified`.
 """
 
 import numpy as np
 
-from certroa.certificates import SoundCellTest
+from certroa.certificates import QuadraticCandidate, SoundCellTest
+from certroa.certificates.candidate import CellBounds
+
+
+class NaNValueBelow(QuadraticCandidate):
+    """Test-only candidate: no value bound (NaN) on the cells whose centre has |x2| < 0.3."""
+
+    def cell_bounds(self, lo, hi):
+        cb = super().cell_bounds(lo, hi)
+        v_lo = np.where(np.abs(0.5 * (lo[:, 1] + hi[:, 1])) < 0.3, np.nan, cb.v_lo)
+        return CellBounds(v_lo, cb.v_hi, cb.grad_sup, cb.hess_sup)
 
 
 class DropHessian(SoundCellTest):

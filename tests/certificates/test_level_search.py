@@ -12,9 +12,9 @@ from types import SimpleNamespace
 
 import numpy as np
 import pytest
+from mutants import NaNValueBelow
 
 from certroa.certificates import QuadraticCandidate
-from certroa.certificates.candidate import CellBounds
 from certroa.errors import ConfigError
 
 levels = importlib.import_module("certroa.certificates.levels")
@@ -142,17 +142,8 @@ def test_sphere_bound_is_safe_and_tight(P, R):
     assert ub - lb <= 1e-3 * ub and exact - lb <= 2e-3 * exact  # tight up to rel_tol
 
 
-class _NaNBelow(QuadraticCandidate):
-    """Test-only candidate: no value bound (NaN) on the cells whose centre has |x2| < 0.3."""
-
-    def cell_bounds(self, lo, hi):
-        cb = super().cell_bounds(lo, hi)
-        v_lo = np.where(np.abs(0.5 * (lo[:, 1] + hi[:, 1])) < 0.3, np.nan, cb.v_lo)
-        return CellBounds(v_lo, cb.v_hi, cb.grad_sup, cb.hess_sup)
-
-
 def test_sphere_bound_without_a_bound_somewhere_is_no_bound():
-    lb, ub = levels.level_on_sphere_lower_bound(_NaNBelow(np.diag([1.0, 4.0])), 1.0, max_cells=2_000)
+    lb, ub = levels.level_on_sphere_lower_bound(NaNValueBelow(np.diag([1.0, 4.0])), 1.0, max_cells=2_000)
     assert lb == -np.inf and 1.0 <= ub <= 4.0
 
 

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from mutants import NaNValueBelow
 
 from certroa.certificates import lqr_matrix, sep_neighbourhood
 from certroa.certificates.candidate import CellBounds
@@ -84,15 +85,8 @@ def test_field_undefined_on_part_of_the_set_is_never_verified(term):
         assert not verify_level(s, cand, c, exclude=E, settings=SMALL).verified
 
 
-class _NaNValue(QuadraticCandidate):
-    def cell_bounds(self, lo, hi):
-        cb = super().cell_bounds(lo, hi)
-        v_lo = np.where(np.abs(0.5 * (lo[:, 1] + hi[:, 1])) < 0.3, np.nan, cb.v_lo)
-        return CellBounds(v_lo, cb.v_hi, cb.grad_sup, cb.hess_sup)
-
-
 def test_sphere_bound_keeps_cells_with_nan_values():
-    lb, ub = level_on_sphere_lower_bound(_NaNValue(np.diag([1.0, 4.0])), 1.0)
+    lb, ub = level_on_sphere_lower_bound(NaNValueBelow(np.diag([1.0, 4.0])), 1.0)
     assert lb == -np.inf and ub >= 1.0
     lb_ok, _ = level_on_sphere_lower_bound(QuadraticCandidate(np.diag([1.0, 4.0])), 1.0)
     assert 0.99 <= lb_ok <= 1.0
