@@ -2,6 +2,7 @@
 
     nice -n 10 python benchmarks/mutation/run.py [--modules interval,cell_test] [--label after] [--max-children 1]
     python benchmarks/mutation/run.py --baseline main --label before   # the same, with tests/ as on main
+    python benchmarks/mutation/run.py --baseline a83534e --label before --killed-of after   # before, cheaply
     python benchmarks/mutation/run.py --report                         # rewrite survivors.md from results/
 
 `modules.toml` (beside this file) lists the modules whose errors would make a proof unsound, each with the test
@@ -13,6 +14,13 @@ that one module and its tests, runs `mutmut run` there and stores every mutant's
 counts per module before and after, and every remaining survivor with its one-line reason from `reasons.toml`
 (patterns for equivalent mutants, e.g. a changed `np.errstate` argument, and reasons for single mutants); a
 survivor without a reason is listed as "needs a test".
+
+`--killed-of after` (for a `before` run made after the `after` run): the tests only grew from the baseline to
+the work tree (check `git diff BASELINE -- tests` removes no test), so a mutant that survived the after tests
+survived the before tests too, and a function no after test reached was reached by no before test.  Such a run
+checks only the mutants killed under `results/after/`; the ones that survived there are stored as `survived`
+and the ones with no tests as `no tests`, both listed under `inferred` (not run), and every other status there
+(timeout, not checked, segfault, ...) as `not checked`, so `--report` never counts an unrun mutant as killed.
 
 Why mutmut 3 (and not cosmic-ray 8): mutmut 3 compiles every mutant of a module into one copy of the code behind
 per-function trampolines, records which tests reach each function, and runs only those tests, forked from a
@@ -109,11 +117,13 @@ def run_module(module: dict, label: str, baseline: str | None, max_children: int
         except subprocess.TimeoutExpired:
             finished = False
         status = _statuses(scratch, env)
+        n_mutants = len(status)
         if names:
             status = {k: v for k, v in status.items() if k in set(names)}
         survivors = {k: _diff(scratch, env, k) for k, v in status.items() if v == "survived"}
         doc = {"module": module["path"], "tests": present, "label": label, "baseline": baseline,
-               "finished": finished, "wall_s": round(time.time() - t0, 1), "status": status, "survivors": survivors}
+               "finished": finished, "wall_s": round(time.time() - t0, 1), "status": status, "survivors": survivors,
+               "n_mutants": n_mutants}
     finally:
         shutil.rmtree(scratch, ignore_errors=True)
     (RESULTS / label).mkdir(parents=True, exist_ok=True)
@@ -187,6 +197,14 @@ def report() -> str:
         lines.append(f"| {module['path']} | {total} | {_cell(b, 'killed')} | {_cell(b, 'survived')} | "
                      f"{_cell(a, 'killed')} | {_cell(a, 'survived')} | {_count(final).get('no tests', 0)} | {other} | "
                      f"{len(justified)} | {len(todo)} |")
+        if docs["before"] and docs["before"].get("inferred_from"):
+            before, src = docs["before"], docs["before"]["inferred_from"]
+            inferred = _count({"status": {k: before["status"][k] for k in before["inferred"]}})
+            details.append(f"\n`{module['path']}`: before = only the mutants killed under `{src}` were run "
+                           f"(`--killed-of {src}`); {inferred.get('survived', 0)} survived and "
+                           f"{inferred.get('no tests', 0)} had no tests under `{src}`, whose tests contain the "
+                           f"before tests, and count so before without a run; {b.get('not checked', 0)} not "
+                           "checked before (never counted as killed).")
         if not final.get("finished", True):
             details.append(f"\n`{module['path']}`: the last run stopped at its timeout; unchecked mutants count as "
                            "other.")
@@ -214,8 +232,13 @@ def main(argv=None) -> int:
                     "statuses (e.g. 'not checked' to finish a run stopped at its timeout)")
     ap.add_argument("--only-unchecked", action="store_true",
                     help="with --survivors-of: re-run only the mutants a run stopped before checking")
+    ap.add_argument("--killed-of", help="run only the mutants killed under results/<label>/ (e.g. after, for a "
+                    "before run); its survivors and no-tests mutants are stored as such without a run (the tests "
+                    "only grew since the baseline), its other statuses as 'not checked' (module docstring)")
     ap.add_argument("--report", action="store_true", help="only rewrite survivors.md")
     args = ap.parse_args(argv)
+    if args.killed_of and args.survivors_of:
+        ap.error("--killed-of and --survivors-of select mutants in two different ways; give one")
     if not args.report:
         by_name = {m["name"]: m for m in load_modules()}
         wanted = list(by_name) if not args.modules else args.modules.split(",")  # in the order given
@@ -235,12 +258,34 @@ def main(argv=None) -> int:
                          if prev_doc else None)
                 if names == []:
                     continue
+            src_doc = None
+            if args.killed_of:
+                src = RESULTS / args.killed_of / f"{module['name']}.json"
+                if not src.exists():
+                    ap.error(f"--killed-of {args.killed_of}: no {src}")
+                src_doc = json.loads(src.read_text())
+                names = sorted(k for k, v in src_doc["status"].items() if v == "killed")
             doc = run_module(module, args.label, args.baseline, args.max_children, args.timeout, names)
-            if names is not None:  # the mutants killed before stay killed: the tests only grew
+            if src_doc is not None:
+                if doc["n_mutants"] != len(src_doc["status"]):
+                    print(f"{module['name']}: WARNING {doc['n_mutants']} mutants now, {len(src_doc['status'])} under "
+                          f"{args.killed_of}: the module changed since, the inference does not hold", flush=True)
+                inferred = {k: v for k, v in src_doc["status"].items() if v in ("survived", "no tests")}
+                unrun = {k: "not checked" for k, v in src_doc["status"].items()  # timeout, segfault, not checked
+                         if v != "killed" and k not in inferred}
+                doc["status"] = {**inferred, **unrun, **doc["status"]}
+                doc["survivors"] = {**{k: src_doc["survivors"][k] for k, v in inferred.items() if v == "survived"},
+                                    **doc["survivors"]}
+                doc["inferred"], doc["inferred_from"] = sorted(inferred), args.killed_of
+                (RESULTS / args.label / f"{module['name']}.json").write_text(json.dumps(doc, indent=1, sort_keys=True))
+            if prev_doc is not None:  # the mutants killed before stay killed: the tests only grew
                 doc["status"] = {**prev_doc["status"], **doc["status"]}
                 doc["survivors"] = {**{k: v for k, v in prev_doc.get("survivors", {}).items()  # not re-run here
                                        if doc["status"].get(k) == "survived"}, **doc["survivors"]}
                 doc["rerun_of"] = args.survivors_of
+                for key in ("inferred", "inferred_from"):  # a resumed --killed-of run keeps what it inferred
+                    if key in prev_doc and key not in doc:
+                        doc[key] = [k for k in prev_doc[key] if k not in names] if key == "inferred" else prev_doc[key]
                 (RESULTS / args.label / f"{module['name']}.json").write_text(json.dumps(doc, indent=1, sort_keys=True))
             print(f"{module['name']}: {_count(doc)} in {doc['wall_s']} s", flush=True)
     (HERE / "survivors.md").write_text(report())
