@@ -197,19 +197,21 @@ def report() -> str:
         lines.append(f"| {module['path']} | {total} | {_cell(b, 'killed')} | {_cell(b, 'survived')} | "
                      f"{_cell(a, 'killed')} | {_cell(a, 'survived')} | {_count(final).get('no tests', 0)} | {other} | "
                      f"{len(justified)} | {len(todo)} |")
+        notes = []
         if docs["before"] and docs["before"].get("inferred_from"):
             before, src = docs["before"], docs["before"]["inferred_from"]
             inferred = _count({"status": {k: before["status"][k] for k in before["inferred"]}})
-            details.append(f"\n`{module['path']}`: before = only the mutants killed under `{src}` were run "
-                           f"(`--killed-of {src}`); {inferred.get('survived', 0)} survived and "
-                           f"{inferred.get('no tests', 0)} had no tests under `{src}`, whose tests contain the "
-                           f"before tests, and count so before without a run; {b.get('not checked', 0)} not "
-                           "checked before (never counted as killed).")
+            unrun = len(before["status"]) - sum(b.get(k, 0) for k in ("killed", "survived", "no tests"))
+            notes.append(f"`{module['path']}`: before = only the mutants killed under `{src}` were run "
+                         f"(`--killed-of {src}`); {inferred.get('survived', 0)} survived and "
+                         f"{inferred.get('no tests', 0)} had no tests under `{src}`, whose tests contain the "
+                         f"before tests, and count so before without a run; {unrun} timed out or were not "
+                         "checked before (never counted as killed).")
         if not final.get("finished", True):
-            details.append(f"\n`{module['path']}`: the last run stopped at its timeout; unchecked mutants count as "
-                           "other.")
-        if justified or todo:
+            notes.append(f"`{module['path']}`: the last run stopped at its timeout; unchecked mutants count as other.")
+        if justified or todo or notes:
             details.append(f"\n## {module['path']}\n")
+            details += [f"{x}\n" for x in notes]
             for name, diff, why in todo + justified:
                 short = name.split(".")[-1]
                 change = " / ".join(x.strip() for x in diff.splitlines())[:160]
