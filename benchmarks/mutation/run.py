@@ -3,6 +3,7 @@
     nice -n 10 python benchmarks/mutation/run.py [--modules interval,cell_test] [--label after] [--max-children 1]
     python benchmarks/mutation/run.py --baseline main --label before   # the same, with tests/ as on main
     python benchmarks/mutation/run.py --report                         # rewrite survivors.md from results/
+    ... --survivors-of after --only-unjustified [--names M1,M2]        # re-run the survivors without a reason
 
 `modules.toml` (beside this file) lists the modules whose errors would make a proof unsound, each with the test
 files that should kill its mutants (the whole suite takes minutes, far too long per mutant); a new proof module
@@ -214,6 +215,10 @@ def main(argv=None) -> int:
                     "statuses (e.g. 'not checked' to finish a run stopped at its timeout)")
     ap.add_argument("--only-unchecked", action="store_true",
                     help="with --survivors-of: re-run only the mutants a run stopped before checking")
+    ap.add_argument("--only-unjustified", action="store_true",
+                    help="with --survivors-of: re-run only the survivors without a reason in reasons.toml")
+    ap.add_argument("--names", help="with --survivors-of: also re-run these comma-separated mutants (e.g. the mutants "
+                    "of a function changed since that run, or new ones it lacks)")
     ap.add_argument("--report", action="store_true", help="only rewrite survivors.md")
     args = ap.parse_args(argv)
     if not args.report:
@@ -233,6 +238,12 @@ def main(argv=None) -> int:
                 names = (sorted(k for k, v in prev_doc["status"].items()
                                 if (v in keep if keep else v != "killed"))  # new tests may reach "no tests" ones
                          if prev_doc else None)
+                if names and args.only_unjustified:  # survivors with a written reason stay as they are
+                    reasons = tomllib.loads((HERE / "reasons.toml").read_text())
+                    names = [k for k in names if prev_doc["status"][k] == "survived"
+                             and _reason(k, prev_doc["survivors"].get(k, ""), reasons) is None]
+                if args.names:
+                    names = sorted(set(names or []) | set(args.names.split(",")))
                 if names == []:
                     continue
             doc = run_module(module, args.label, args.baseline, args.max_children, args.timeout, names)
