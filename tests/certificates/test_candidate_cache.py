@@ -30,6 +30,19 @@ def test_a_cached_system_stays_alive_while_its_tapes_are_cached():
     assert ref() is not None  # kept by the cache: its id cannot be reused by another system
 
 
+def test_every_cached_system_stays_alive():
+    """Two systems through one candidate: each entry keeps its own system (not only the last one cached)."""
+    cand = QuadraticCandidate(np.eye(2))
+    lo, hi = np.array([[0.1, 0.1]]), np.array([[0.2, 0.2]])
+    systems = [_linear(-1.0), _linear(-2.0)]
+    for s in systems:
+        cand.lie_upper(s, lo, hi)
+    refs = [weakref.ref(s) for s in systems]
+    del systems, s
+    gc.collect()
+    assert all(r() is not None for r in refs)
+
+
 def test_one_candidate_bounds_each_system_with_its_own_field():
     """`f = -a x`, `V = |x|^2`: `Vdot = -2 a |x|^2`, whose sup over [0.1, 0.2]^2 is exactly `-0.04 a`.  A bound made
     with the other system's tape would be below that sup for a = 1 (unsound), or at least -0.04 for a = 5 (where this

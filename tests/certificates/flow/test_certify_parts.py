@@ -98,6 +98,18 @@ def test_evidence_counts_every_box_and_round(region, spiral):
     assert region.proof.claim["n_boxes"] == region.n_boxes
 
 
+def test_no_cells_make_no_rounds_and_empty_boxes(spiral):
+    """No slices, points or window tree: no round runs; the region is K with empty box arrays of the usual shapes."""
+    K = sep_neighbourhood(spiral)
+    region = certify_flow(spiral, K, SETTINGS, slices=None, progress=False)
+    assert region.n_boxes == 0 and region.evidence["stats"]["rounds"] == 0 and region.evidence["history"] == []
+    assert region.boxes["lo"].shape == region.boxes["hi"].shape == (0, 2)
+    for key in ("t_entry", "width", "target", "family", "depth"):
+        assert region.boxes[key].shape == (0,), key
+    X = np.array([[0.0, 0.0], [0.9, 0.0]])
+    np.testing.assert_array_equal(region.contains(X), K.contains(X))
+
+
 def test_budget_stops_inside_a_round_and_the_executor_changes_nothing(spiral):
     from concurrent.futures import ThreadPoolExecutor
 
