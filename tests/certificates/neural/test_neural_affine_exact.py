@@ -209,20 +209,24 @@ def test_quadratic_and_exclusion_forms_hold_exactly():
     P = g.standard_normal((n, n))
     P = P @ P.T + np.eye(n)
     centre = np.array([0.3, -0.2, 0.1])
-    cases = [(af.quadratic_form(P, centre, z, w), P, centre, Fr(0)),
-             (af.exclusion_form(Ball(0.8, n, center=centre), z, w), np.eye(n), centre, _fr(0.8) ** 2),
-             (af.exclusion_form(QuadraticSublevel(P, 0.5), z, w), P, np.zeros(n), _fr(0.5))]
-    for form, Q, ctr, cE in cases:
-        for d in _offsets(g, m, w, 5):
+    # a large ball around a box near its centre: s = q - c_E is dominated by c_E, whose rounding e must cover
+    zb, wb = centre + g.uniform(-0.1, 0.1, (m, n)), np.full((m, n), 0.01)
+    cases = [(af.quadratic_form(P, centre, z, w), P, centre, Fr(0), z, w),
+             (af.exclusion_form(Ball(0.8, n, center=centre), z, w), np.eye(n), centre, _fr(0.8) ** 2, z, w),
+             (af.exclusion_form(Ball(5.0, n, center=centre), zb, wb), np.eye(n), centre, _fr(5.0) ** 2, zb, wb),
+             (af.exclusion_form(QuadraticSublevel(P, 0.5), z, w), P, np.zeros(n), _fr(0.5), z, w),
+             (af.exclusion_form(QuadraticSublevel(P, 40.0), zb, wb), P, np.zeros(n), _fr(40.0), zb, wb)]
+    for form, Q, ctr, cE, zz, ww in cases:
+        for d in _offsets(g, m, ww, 5):
             vals = np.empty(m, dtype=object)
             for j in range(m):
-                y = [_fr(z[j, i]) + d[j][i] - _fr(ctr[i]) for i in range(n)]
+                y = [_fr(zz[j, i]) + d[j][i] - _fr(ctr[i]) for i in range(n)]
                 vals[j] = sum(y[i] * _fr(Q[i, k]) * y[k] for i in range(n) for k in range(n)) - cE
             _contains(form, vals, d)
-        y = z - ctr
+        y = zz - ctr
         np.testing.assert_allclose(form.g, 2 * y @ Q, rtol=1e-14)  # the exact gradient at the centre
         np.testing.assert_allclose(form.c, np.einsum("mi,ij,mj->m", y, Q, y) - float(cE), rtol=1e-13)
-        doc = np.einsum("mi,ij,mj->m", w, np.abs(Q), w)  # d^T Q d over the box, nothing more but round-off
+        doc = np.einsum("mi,ij,mj->m", ww, np.abs(Q), ww)  # d^T Q d over the box, nothing more but round-off
         assert np.all(form.e >= doc) and np.all(form.e <= doc + 1e-12 * (np.abs(form.c) + 1))
 
 
