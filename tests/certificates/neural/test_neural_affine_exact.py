@@ -10,6 +10,7 @@ from fractions import Fraction as Fr
 from itertools import product
 
 import casadi as ca
+import mpmath as mp
 import numpy as np
 import pytest
 
@@ -69,18 +70,38 @@ def test_upper_and_lower_enclose_the_exact_extremes_tightly():
         assert top <= _fr(up[k]) <= top + slack and bot - slack <= _fr(lo[k]) <= bot
 
 
-@pytest.mark.parametrize("op", ["mul", "square", "add", "total", "linear"])
-def test_each_operation_contains_every_exact_result(op):
-    g = np.random.default_rng({"mul": 1, "square": 2, "add": 3, "total": 4, "linear": 5}[op])
+def _scenario(g, kind, m, n, p):
+    """Input forms (u, v), half-widths w and a map W for one of three adversarial scenarios:
+    "random"; "aligned" (c >= 0, v.g and W positive multiples of u.g's signs: every documented remainder is attained
+    at a corner with the remainders at +e, so any shrunk remainder misses an exact value); "big" (centres ~1e3,
+    tiny boxes, exact inputs: the round-off margins dominate the remainder, so a shrunk margin misses)."""
+    w = g.uniform(0.05, 0.6, (m, n)) if kind != "big" else np.full((m, n), 1e-7)
+    scale = {"random": 2.0, "aligned": 1.0, "big": 1e3}[kind]
+    u, v = _rand_aff(g, m, n, (p,), scale), _rand_aff(g, m, n, (p,), scale)
+    W = g.standard_normal((4, p)) * 2
+    if kind == "aligned":
+        u.c, v.c = np.abs(u.c), np.abs(v.c)
+        v.g = np.abs(v.g) * np.sign(u.g)
+        W = np.abs(W)
+    if kind == "big":
+        u.e[:], v.e[:] = 0.0, 0.0
+        u.g, v.g = u.g * 1e-3, v.g * 1e-3
+    for x in (u, v):  # a zero row: the exact zero must stay enclosed (the absolute margins must be > 0)
+        x.c[0], x.g[0], x.e[0] = 0.0, 0.0, 0.0
+    return u, v, w, W
+
+
+@pytest.mark.parametrize("kind", ["random", "aligned", "big"])
+@pytest.mark.parametrize("op", ["mul", "square", "add", "total", "linear", "linear_b"])
+def test_each_operation_contains_every_exact_result(op, kind):
+    g = np.random.default_rng([ord(ch) for ch in op + kind])
     m, n, p = 3, 2, 3
-    w = g.uniform(0.05, 0.6, (m, n))
-    u, v = _rand_aff(g, m, n, (p,), 2.0), _rand_aff(g, m, n, (p,), 1.5)
-    u.c[0, 0] = 0.0  # a centre at zero (|c| < spread)
-    W, b = g.standard_normal((4, p)) * 2, g.standard_normal(4)
+    u, v, w, W = _scenario(g, kind, m, n, p)
+    b = g.standard_normal(4)
     a_, b_ = 1.5, -0.75
     out = {"mul": lambda: af.mul(u, v, w), "square": lambda: af.square(u, w),
            "add": lambda: af.add(u, v, w, a_, b_), "total": lambda: af.total(u, 1, w),
-           "linear": lambda: af.linear(W, u, w, b)}[op]()
+           "linear": lambda: af.linear(W, u, w), "linear_b": lambda: af.linear(W, u, w, b)}[op]()
     for d in _offsets(g, m, w, 4):
         for su, sv in ((1, 1), (1, -1), (-1, 1), (-1, -1), (0, 0)):
             U = _members(u, w, d, np.full(u.c.shape, su))
@@ -94,9 +115,44 @@ def test_each_operation_contains_every_exact_result(op):
             elif op == "total":
                 ref = np.array([sum(U[j]) for j in range(m)], dtype=object)
             else:
-                ref = np.array([[sum(_fr(W[o, i]) * U[j, i] for i in range(p)) + _fr(b[o]) for o in range(4)]
+                bias = [_fr(t) for t in b] if op == "linear_b" else [Fr(0)] * 4
+                ref = np.array([[sum(_fr(W[o, i]) * U[j, i] for i in range(p)) + bias[o] for o in range(4)]
                                 for j in range(m)], dtype=object)
             _contains(out, ref, d)
+    assert out.g.shape == out.c.shape + (n,)
+
+
+@pytest.mark.parametrize("fn", ["tanh", "sech2"])
+def test_smooth_maps_contain_every_member_at_40_digits(fn):
+    # inputs with large remainders and centres near the inflection points, where the second derivatives peak
+    g = np.random.default_rng(14 if fn == "tanh" else 15)
+    m, n, p = 3, 2, 4
+    u = _rand_aff(g, m, n, (p,), 1.0)
+    u.c[:, 0], u.c[:, 1] = 0.66, -0.66
+    u.e[:] = np.abs(g.standard_normal((m, p))) * 0.5
+    w = g.uniform(0.1, 0.5, (m, n))
+    out = af.tanh(u, w) if fn == "tanh" else af.sech2(u, w)
+
+    def phi(t):
+        return mp.tanh(t) if fn == "tanh" else 1 - mp.tanh(t) ** 2
+
+    with mp.workdps(40):
+        for d in _offsets(g, m, w, 2):
+            for sgn in (1, -1, Fr(1, 2)):
+                x = _members(u, w, d, np.full(u.c.shape, sgn, dtype=object))
+                for idx in np.ndindex(*u.c.shape):
+                    val = phi(mp.mpf(x[idx].numerator) / x[idx].denominator)
+                    lin = mp.mpf(float(out.c[idx])) + mp.fsum(mp.mpf(float(gi)) * mp.mpf(di.numerator) / di.denominator
+                                                            for gi, di in zip(out.g[idx], d[idx[0]], strict=True))
+                    assert abs(val - lin) <= mp.mpf(float(out.e[idx])), (idx, sgn)
+
+
+def test_add_defaults_to_the_plain_sum():
+    g = np.random.default_rng(13)
+    u, v = _rand_aff(g, 2, 2, (), 1.0), _rand_aff(g, 2, 2, (), 1.0)
+    w = np.full((2, 2), 0.1)
+    s, ref = af.add(u, v, w), af.add(u, v, w, 1.0, 1.0)
+    assert np.array_equal(s.c, ref.c) and np.array_equal(s.g, ref.g) and np.array_equal(s.e, ref.e)
 
 
 def test_remainders_are_the_documented_ones_plus_round_off():
