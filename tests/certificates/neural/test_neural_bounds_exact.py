@@ -290,13 +290,15 @@ def test_value_interval_on_linear_layers_is_the_tighter_of_natural_and_mean_valu
 
 # ---------------------------------------------------------------- forward / enclose on tanh nets: samples and mpmath
 def test_enclose_contains_every_derivative_on_wide_saturated_boxes():
+    # wide boxes with a large eps (the eps |x|^2 terms must use the whole box), and small ones, where the J^T J and
+    # s1 D2z terms are not swamped by the r D2phi term's width (a one-ended J or s1 misses there)
     rng = np.random.default_rng(3)
-    for seed, scale in ((0, 1.5), (1, 4.0)):
-        net = _tanh_net(seed, scale=scale, eps=0.8)  # a large eps: the eps |x|^2 terms must use the whole box
-        lo, hi = _wide_boxes(rng, 4, 2)
+    for seed, scale, eps, half in ((0, 1.5, 0.8, (0.2, 1.5)), (1, 4.0, 0.8, (0.2, 1.5)), (2, 1.0, 0.1, (0.01, 0.05))):
+        net = _tanh_net(seed, scale=scale, eps=eps)
+        lo, hi = _wide_boxes(rng, 6, 2, half)
         phi, J, H = nb.forward(net, lo, hi)
         enc = nb.enclose(net, lo, hi)
-        for k in range(4):
+        for k in range(6):
             X = _samples(rng, lo[k], hi[k], 3000)
             rp, rJ, rH = _ref_forward(net, X)
             v, gr, h = _ref_vgh(net, X)
@@ -397,15 +399,20 @@ def test_spectral_sup_bounds_every_member_and_is_the_promised_minimum():
         u = g.standard_normal(n)
         mats.append((np.outer(u, u), np.outer(u, u)))              # rank one: the Frobenius cap is exact
         mats.append((np.outer(u, -u) - 0.5, np.outer(u, -u) + 0.25))
+    by_n = {}
     for lo, hi in mats:
-        n = lo.shape[0]
-        got = nb.spectral_sup(Interval(lo[None], hi[None]))[0]
-        members = [lo, hi, 0.5 * (lo + hi)] + [g.uniform(lo, hi) for _ in range(6)]
-        members += [np.where(g.random((n, n)) < 0.5, lo, hi) for _ in range(6)]
-        assert all(mp.mpf(got) >= _mp_norm2(A) for A in members)
-        mid, rad = 0.5 * (lo + hi), 0.5 * (hi - lo)
-        promised = min(_mp_norm2(np.maximum(np.abs(lo), np.abs(hi))), _mp_norm2(mid) + _mp_norm2(rad))
-        assert mp.mpf(got) <= promised * (1 + 1e-11)
+        by_n.setdefault(lo.shape[0], []).append((lo, hi))
+    for group in by_n.values():  # one batch per size: each matrix's bound from its own entries only
+        group.append((np.full_like(group[0][0], 1e6), np.full_like(group[0][0], 2e6)))
+        sups = nb.spectral_sup(Interval(np.stack([p[0] for p in group]), np.stack([p[1] for p in group])))
+        for (lo, hi), got in zip(group, sups, strict=True):
+            n = lo.shape[0]
+            members = [lo, hi, 0.5 * (lo + hi)] + [g.uniform(lo, hi) for _ in range(6)]
+            members += [np.where(g.random((n, n)) < 0.5, lo, hi) for _ in range(6)]
+            assert all(mp.mpf(got) >= _mp_norm2(A) for A in members)
+            mid, rad = 0.5 * (lo + hi), 0.5 * (hi - lo)
+            promised = min(_mp_norm2(np.maximum(np.abs(lo), np.abs(hi))), _mp_norm2(mid) + _mp_norm2(rad))
+            assert mp.mpf(got) <= promised * (1 + 1e-11)
 
 
 def test_vec_norm_sup_is_the_norm_of_the_magnitudes():
