@@ -579,3 +579,37 @@ def test_multiplier_lie_bound_covers_the_part_to_prove_and_helps(exclude, scale,
         if keep.any():
             vd, _ = _vdot_and_grad(net, system, X[keep])
             assert vd.max() <= mult[k]
+
+
+def test_centred_lie_form_is_the_exact_formula_on_a_quadratic_v():
+    # a zero last layer makes V = eps |x|^2 exactly, and f = A x is linear: the natural bound sum_i [2 eps x_i] [f_i]
+    # and the centred one Vdot(c) + sum_i |[2 eps f + A^T 2 eps x]_i| w_i have exact rational values; lie_upper
+    # must be at least their minimum (soundness of both forms) and no more than round-off above it (tightness)
+    A = np.array([[-1.0, 3.0], [-2.0, -0.5]])
+    system = generic(lambda x: ca.vertcat(A[0, 0] * x[0] + A[0, 1] * x[1], A[1, 0] * x[0] + A[1, 1] * x[1]), 2,
+                     name="bx_lin")
+    base = _tanh_net(0, eps=0.5)
+    net = NetworkArrays(base.Ws[:-1] + (np.zeros_like(base.Ws[-1]),), base.bs[:-1] + (np.zeros_like(base.bs[-1]),),
+                        0.5)
+    rng = np.random.default_rng(13)
+    c = rng.uniform(-1, 1, (12, 2))
+    w = rng.uniform(0.01, 0.2, (12, 2))
+    lo, hi = c - w, c + w
+    got = nb.lie_upper(net, system, lo, hi)
+    e2 = 2 * _fr(net.eps)
+    Af = [[_fr(a) for a in row] for row in A]
+    active = 0
+    for k in range(12):
+        x = [FI(_fr(lo[k, i]), _fr(hi[k, i])) for i in range(2)]
+        f = [x[0] * FI(Af[i][0]) + x[1] * FI(Af[i][1]) for i in range(2)]
+        nat = sum(((x[i] * FI(e2)) * f[i]).hi for i in range(2))
+        cc = [(_fr(lo[k, i]) + _fr(hi[k, i])) / 2 for i in range(2)]
+        vdc = sum(e2 * cc[i] * sum(Af[i][j] * cc[j] for j in range(2)) for i in range(2))
+        cen = vdc
+        for i in range(2):
+            gi = f[i] * FI(e2) + x[0] * FI(Af[0][i] * e2) + x[1] * FI(Af[1][i] * e2)
+            cen += max(abs(gi.lo), abs(gi.hi)) * (_fr(hi[k, i]) - _fr(lo[k, i])) / 2
+        ref = min(nat, cen)
+        active += int(cen < nat)
+        assert ref <= _fr(got[k]) <= ref + Fr(1e-12) * (abs(ref) + 1), (k, float(ref), got[k])
+    assert active >= 4  # the centred form decides on several of these boxes
