@@ -272,6 +272,13 @@ def test_quadratic_and_exclusion_forms_hold_exactly():
              (af.exclusion_form(Ball(5.0, n, center=centre), zb, wb), np.eye(n), centre, _fr(5.0) ** 2, zb, wb),
              (af.exclusion_form(QuadraticSublevel(P, 0.5), z, w), P, np.zeros(n), _fr(0.5), z, w),
              (af.exclusion_form(QuadraticSublevel(P, 40.0), zb, wb), P, np.zeros(n), _fr(40.0), zb, wb)]
+    # far from the centre on tiny boxes the rounding of y^T P y dominates the remainder: its margin must cover it;
+    # a degenerate box at the centre itself: the form of the exact 0 must keep a remainder >= 0
+    zf, wf = g.standard_normal((m, n)) * 1e3, np.full((m, n), 1e-7)
+    z0, w0 = np.tile(centre, (m, 1)), np.zeros((m, n))
+    cases += [(af.quadratic_form(P, centre, zf, wf), P, centre, Fr(0), zf, wf),
+              (af.quadratic_form(P, None, zf, wf), P, np.zeros(n), Fr(0), zf, wf),
+              (af.quadratic_form(P, centre, z0, w0), P, centre, Fr(0), z0, w0)]
     for form, Q, ctr, cE, zz, ww in cases:
         for d in _offsets(g, m, ww, 5):
             vals = np.empty(m, dtype=object)
