@@ -18,6 +18,7 @@ from certroa.certificates.neural import affine as af
 from certroa.certificates.neural.network import NetworkArrays
 from certroa.regions import Ball, QuadraticSublevel
 from certroa.systems import generic
+from certroa.systems.interval import Interval
 
 
 def _fr(v):
@@ -59,6 +60,9 @@ def _offsets(g, m, w, k):
 
 def test_upper_and_lower_enclose_the_exact_extremes_tightly():
     g = np.random.default_rng(0)
+    lo_, hi_ = np.array([0.0, -1.0, 1e300]), np.array([0.0, 3.0, 1e300])  # a constant holds its whole interval
+    k = af.constant(Interval(lo_, hi_), 2)
+    assert np.all(k.c - k.e <= lo_) and np.all(k.c + k.e >= hi_) and np.all(k.e >= 0.0) and not k.g.any()
     u = _rand_aff(g, 5, 3, scale=3.0)
     u.c[0], u.g[0], u.e[0] = 0.0, 0.0, 0.0  # the zero form: 0 must stay enclosed
     w = g.uniform(0.01, 1.0, (5, 3))
@@ -303,6 +307,10 @@ def _kinked():
 
 def test_field_form_holds_and_its_remainder_is_second_order():
     rng = np.random.default_rng(10)
+    zero = np.zeros((1, 2))  # a point box at the equilibrium: f(0) = 0 exactly, the remainder must stay >= 0
+    for system in (_pendulum(), _kinked()):
+        f0 = af.field(system, zero, zero, zero, zero)
+        assert np.all(f0.e >= 0.0) and np.all(np.abs(f0.c) <= f0.e)
     for system, order in ((_pendulum(), 2), (_kinked(), 1)):
         z = rng.uniform(-1, 1, (5, 2))
         z[0] = [0.5 + 1e-3, 0.2]  # a box across the kink of |x_0 - 0.5|
