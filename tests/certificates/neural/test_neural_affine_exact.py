@@ -65,6 +65,7 @@ def test_upper_and_lower_enclose_the_exact_extremes_tightly():
     assert np.all(k.c - k.e <= lo_) and np.all(k.c + k.e >= hi_) and np.all(k.e >= 0.0) and not k.g.any()
     u = _rand_aff(g, 5, 3, scale=3.0)
     u.c[0], u.g[0], u.e[0] = 0.0, 0.0, 0.0  # the zero form: 0 must stay enclosed
+    u.c[1] = 0.0  # a zero centre with a slope and a remainder: the extremes are exactly -+ (spread + e)
     w = g.uniform(0.01, 1.0, (5, 3))
     up, lo = u.upper(w), u.lower(w)
     for k in range(5):
