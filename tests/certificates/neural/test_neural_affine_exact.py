@@ -379,3 +379,20 @@ def test_multiplier_lie_bound_covers_the_part_to_prove_and_helps(exclude):
         keep = net.value(X) <= level
         if keep.any():
             assert vd[keep].max() <= only_level[k]
+
+
+def test_point_box_forms_contain_the_40_digit_values():
+    # w = 0: every remainder is round-off only; the forms of V and grad V must still contain the exact values
+    from test_neural_bounds_exact import _mp_vgh, _tanh_net
+
+    g = np.random.default_rng(3)
+    for seed in range(3):
+        net = _tanh_net(seed, widths=(6, 5), scale=1.5)
+        z = g.uniform(-1, 1, (6, 2))
+        V, G = af.value_and_grad(net, z, np.zeros((6, 2)))
+        assert np.all(V.e >= 0.0) and np.all(G.e >= 0.0)
+        with mp.workdps(40):
+            for k in range(6):
+                v, gr, _ = _mp_vgh(net, z[k])
+                assert abs(v - mp.mpf(V.c[k])) <= mp.mpf(V.e[k])
+                assert all(abs(gr[i] - mp.mpf(G.c[k, i])) <= mp.mpf(G.e[k, i]) for i in range(2))
