@@ -131,25 +131,37 @@ def test_each_operation_contains_every_exact_result(op, kind):
 def test_smooth_maps_contain_every_member_at_40_digits(fn):
     # inputs with large remainders and centres near the inflection points, where the second derivatives peak
     g = np.random.default_rng(14 if fn == "tanh" else 15)
-    m, n, p = 3, 2, 4
-    u = _rand_aff(g, m, n, (p,), 1.0)
+    u = _rand_aff(g, 3, 2, (4,), 1.0)
     u.c[:, 0], u.c[:, 1] = 0.66, -0.66
-    u.e[:] = np.abs(g.standard_normal((m, p))) * 0.5
-    w = g.uniform(0.1, 0.5, (m, n))
+    u.e[:] = np.abs(g.standard_normal((3, 4))) * 0.5
+    w = g.uniform(0.1, 0.5, (3, 2))
     out = af.tanh(u, w) if fn == "tanh" else af.sech2(u, w)
 
     def phi(t):
         return mp.tanh(t) if fn == "tanh" else 1 - mp.tanh(t) ** 2
 
+    # and exact inputs on small boxes, centred where |tanh'''| takes each of its shapes: the Taylor remainder
+    # 0.5 |phi''| rho^2 is then nearly attained at the corners, so a curvature bound too small by a factor misses
+    small = af.Aff(np.array([[1.5, -1.5, 0.3, 1.0]]), np.tile([1.0, 0.5], (1, 4, 1)), np.zeros((1, 4)))
+    ws = np.full((1, 2), 1e-3)
+    cases = [(u, w, out, 2, (1, -1, Fr(1, 2))),
+             (small, ws, af.tanh(small, ws) if fn == "tanh" else af.sech2(small, ws), 0, (0,))]
     with mp.workdps(40):
-        for d in _offsets(g, m, w, 2):
-            for sgn in (1, -1, Fr(1, 2)):
-                x = _members(u, w, d, np.full(u.c.shape, sgn, dtype=object))
-                for idx in np.ndindex(*u.c.shape):
-                    val = phi(mp.mpf(x[idx].numerator) / x[idx].denominator)
-                    lin = mp.mpf(float(out.c[idx])) + mp.fsum(mp.mpf(float(gi)) * mp.mpf(di.numerator) / di.denominator
-                                                            for gi, di in zip(out.g[idx], d[idx[0]], strict=True))
-                    assert abs(val - lin) <= mp.mpf(float(out.e[idx])), (idx, sgn)
+        for u, w, out, k_extra, signs in cases:
+            _smooth_check(g, u, w, out, phi, k_extra, signs)
+
+
+def _smooth_check(g, u, w, out, phi, k_extra, signs):
+    """Every member of u (offsets d, remainder signs) maps into the form out (40-digit values)."""
+    m = u.c.shape[0]
+    for d in _offsets(g, m, w, k_extra):
+        for sgn in signs:
+            x = _members(u, w, d, np.full(u.c.shape, sgn, dtype=object))
+            for idx in np.ndindex(*u.c.shape):
+                val = phi(mp.mpf(x[idx].numerator) / x[idx].denominator)
+                lin = mp.mpf(float(out.c[idx])) + mp.fsum(mp.mpf(float(gi)) * mp.mpf(di.numerator) / di.denominator
+                                                        for gi, di in zip(out.g[idx], d[idx[0]], strict=True))
+                assert abs(val - lin) <= mp.mpf(float(out.e[idx])), (idx, sgn)
 
 
 def test_add_defaults_to_the_plain_sum():
