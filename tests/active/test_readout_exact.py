@@ -16,7 +16,7 @@ from certroa.active import GPPosterior, LCBReadout, certify_points_radial
 from certroa.regions import Ball
 
 BETA, GAMMA = 1.0, 0.5
-LS = np.array([0.2, 0.35])  # anisotropic: the scaled length per unit of a ray depends on its direction
+LS = np.array([0.08, 0.12])  # anisotropic: the scaled length per unit of a ray depends on its direction
 
 
 @pytest.fixture(scope="module")
@@ -47,9 +47,11 @@ class Recorder:
 
 
 def states(m=60, seed=1):
+    """Random states at radii 0.15 .. 0.62, and states behind the hole at (0.35, 0)."""
     rng = np.random.default_rng(seed)
-    a = rng.uniform(0, 2 * np.pi, m)
-    return rng.uniform(0.15, 0.62, (m, 1)) * np.stack([np.cos(a), np.sin(a)], 1)
+    a = np.r_[rng.uniform(0, 2 * np.pi, m), np.linspace(-0.15, 0.15, 11)]
+    r = np.r_[rng.uniform(0.15, 0.62, m), np.full(11, 0.52)]
+    return r[:, None] * np.stack([np.cos(a), np.sin(a)], 1)
 
 
 CORE = Ball(0.1, 2, name="core")  # the rule reads only its membership
@@ -77,12 +79,27 @@ def test_pieces_tile_each_segment_at_every_depth(post, depth):
     undecided = (last["lo"] < GAMMA) & (last["hi"] >= GAMMA)
     refused = np.argmin(np.linalg.norm(last["d"][undecided][:, None] - rays[None], axis=2), axis=1)
     assert refused.size and not ok[refused].any()  # a piece still undecided at max_depth refuses its state
+    # an accepted state: its certified pieces (lo >= gamma) tile the whole segment, none of its pieces is below gamma
+    length = np.zeros(len(X))
+    below = np.zeros(len(X), bool)
+    for call in rec.calls:
+        i = np.argmin(np.linalg.norm(call["d"][:, None] - rays[None], axis=2), axis=1)
+        np.add.at(length, i[call["lo"] >= GAMMA], 2 * call["r"][call["lo"] >= GAMMA])
+        below[i[call["hi"] < GAMMA]] = True
+    np.testing.assert_allclose(length[ok], (1 - t_c[ok]) * norms[ok], rtol=1e-12)
+    assert not below[ok].any()
+    assert below.sum() >= (3 if depth == 5 else 0)  # at depth 5 pieces behind the hole are proven below gamma
     assert ok.sum() >= 5
 
 
-def test_hints_hold_the_posterior_std_at_every_centre(post):
+@pytest.mark.parametrize("scale", [1.0, 4.0])
+def test_hints_hold_the_posterior_std_at_every_centre(post, scale):
+    """Also on the posterior scaled by 4 (states and lengthscales), where segments are longer than 1."""
+    if scale != 1.0:
+        post = GPPosterior.from_data(scale * post.X, post.y, 0.5, scale * LS, 1e-4)
     rec = Recorder(post)
-    certify_points_radial(rec, CORE, states(), 1.0, BETA, GAMMA, max_depth=8)
+    core = Ball(0.1 * scale, 2)
+    certify_points_radial(rec, core, scale * states(), scale, BETA, GAMMA, max_depth=8)
     checked = 0
     for call in rec.calls:
         h = call["hints"]
@@ -115,10 +132,12 @@ def test_the_search_box_is_closed(post):
 
 
 def test_bounding_box_is_the_hull_of_box_and_core(post):
-    core = Ball(0.5, 2, center=[1.25, 0.0])
-    lo, hi = LCBReadout(post, core, 1.0, BETA, GAMMA).bounding_box()
-    np.testing.assert_allclose(lo, [-1.0, -1.0], rtol=0, atol=1e-12)
-    np.testing.assert_allclose(hi, [1.75, 1.0], rtol=0, atol=1e-12)
+    for centre, want_lo, want_hi in (([1.25, 0.0], [-1.0, -1.0], [1.75, 1.0]),
+                                     ([-1.25, 0.0], [-1.75, -1.0], [1.0, 1.0])):
+        lo, hi = LCBReadout(post, Ball(0.5, 2, center=centre), 1.0, BETA, GAMMA, name="hull").bounding_box()
+        np.testing.assert_allclose(lo, want_lo, rtol=0, atol=1e-12)
+        np.testing.assert_allclose(hi, want_hi, rtol=0, atol=1e-12)
+    assert LCBReadout(post, CORE, 1.0, BETA, GAMMA, name="hull").name == "hull"
 
     class Unbounded(Ball):
         def bounding_box(self):
