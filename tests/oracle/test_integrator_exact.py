@@ -95,6 +95,13 @@ def test_logistic_threshold_at_the_unstable_equilibrium():
     t_cross = np.log((1 - 1 / 5.0) / (1 - 1 / x0[up]))  # x(t) = rho_max on the blow-up branch
     assert np.all(res.t_decide[up] >= t_cross - 1e-9) and np.all(res.t_decide[up] < t_cross + 0.05)
     assert np.all(res.t_decide[~up] == 10.0)
+    # nothing handed back unless asked; the result's types and settings
+    assert res.labels.dtype == np.int8 and res.inherited.shape == (0, 1) and res.inherited_from.dtype == np.int64
+    assert res.inherited_from.shape == (0,) and res.inherited_t.shape == (0,) and res.settings == s.to_dict()
+    one = integrate(Field(lambda X: X * X - X), x0[:, None], s, n_traj=1)
+    assert np.bincount(one.inherited_from, minlength=10).tolist() == (expected == "converged").astype(int).tolist()
+    one = integrate(Field(lambda X: X * X - X), x0[:, None], s, n_traj_unstable=1)
+    assert np.bincount(one.inherited_from, minlength=10).tolist() == (expected != "converged").astype(int).tolist()
 
 
 def spiral(a=0.5, w=3.0):
@@ -114,6 +121,10 @@ def test_spiral_enters_the_safe_region_at_its_exact_entry_time():
     assert np.all(res.inherited_from > 0)  # the one decided at t = 0 has no path
     np.testing.assert_allclose(np.linalg.norm(res.inherited, axis=1),
                                r0[res.inherited_from] * np.exp(-0.5 * res.inherited_t), atol=1e-6)
+    # an eps_s ball larger than the safe region changes nothing before T; a start outside rho_max is decided first
+    res = integrate(spiral(), np.vstack([X0, [[6.0, 0.0]]]), settings(t_max=20.0, eps_s=0.5), safe_region=safe)
+    assert res.reasons.tolist() == ["entered_certified"] * 4 + ["diverged"] and res.t_decide[4] == 0.0
+    assert np.all(res.t_decide[1:4] >= t_entry[1:] - 1e-9) and np.all(res.t_decide[1:4] < t_entry[1:] + 0.3)
     # without the safe region: ||x(T)|| = r0 e^-aT against eps_s (T = 7: r0 = 1 ends at 0.030, r0 = 2 at 0.060)
     res = integrate(spiral(), X0, settings(t_max=7.0))
     assert res.reasons.tolist() == ["converged"] * 2 + ["horizon"] * 2 and np.all(res.t_decide == 7.0)
@@ -141,18 +152,38 @@ def test_undefined_start_and_undefined_wall():
     assert res.t_decide[0] == 0.0
     assert np.log(5.0) - 1e-3 < res.t_decide[1] <= np.log(5.0) + 1e-6
     assert abs(res.t_decide[2] - np.log(5.0 / np.hypot(0.2, 0.1))) < 0.2
+    field = Field(f)
+    res = integrate(field, np.array([[0.6, 0.0]]), settings(t_max=4.0))
+    assert res.reasons.tolist() == ["undefined"] and field.step_columns == 0  # no step from an undefined start
+    assert res.stats["steps"] + res.stats["rejected"] == 0
 
 
-def test_max_steps_counts_every_attempted_step():
-    """A trajectory needing N attempted steps passes with max_steps = N and raises with N - 1."""
-    field = Field(lambda X: -X)
+def test_an_infinite_field_at_the_first_trial_point_still_starts():
+    """f = -x for x1 >= 0.45, +inf below: from x1 = 0.452 the first-step heuristic's Euler point lies in the inf
+    region (its h is 0); the integrator starts with a small step, ends `undefined` at the wall t = ln(0.452/0.45)."""
+    def f(X):
+        return np.where(X[:1] >= 0.45, -X, np.inf)
+
+    res = integrate(Field(f), np.array([[0.452, 0.0]]), settings(t_max=4.0))
+    assert res.reasons.tolist() == ["undefined"]
+    assert abs(res.t_decide[0] - np.log(0.452 / 0.45)) < 1e-4
+
+
+@pytest.mark.parametrize("kind", ["converged", "diverged", "entered_certified"])
+def test_max_steps_counts_every_attempted_step(kind):
+    """A trajectory that ends (converges at T, leaves the ball, enters the safe region) on its N-th attempted step
+    passes with max_steps = N and raises with N - 1: the step that ends a trajectory is never "stuck"."""
+    f = {"converged": lambda X: -X, "diverged": lambda X: X, "entered_certified": lambda X: -X}[kind]
+    safe = Ball(0.2, 2) if kind == "entered_certified" else None
     X0 = np.array([[1.0, 0.5]])
-    integrate(field, X0, settings(t_max=20.0))
+    field = Field(f)
+    integrate(field, X0, settings(t_max=20.0), safe_region=safe)
     n = field.step_columns
     assert n > 5
-    assert integrate(Field(lambda X: -X), X0, settings(t_max=20.0, max_steps=n)).reasons[0] == "converged"
+    res = integrate(Field(f), X0, settings(t_max=20.0, max_steps=n), safe_region=safe)
+    assert res.reasons[0] == kind
     with pytest.raises(OracleError, match="max_steps"):
-        integrate(Field(lambda X: -X), X0, settings(t_max=20.0, max_steps=n - 1))
+        integrate(Field(f), X0, settings(t_max=20.0, max_steps=n - 1), safe_region=safe)
 
 
 def test_stiff_step_collapse_is_an_error_not_a_label():
@@ -173,6 +204,11 @@ def test_initial_step_is_scipys_rule():
     want = [select_initial_step(lambda t, y: f(y[:, None])[:, 0], 0.0, X[:, k], T, np.inf, f(X[:, k:k + 1])[:, 0],
                                 1.0, 4, rtol, atol) for k in range(X.shape[1])]
     np.testing.assert_allclose(got, want, rtol=1e-12)
+    # x' = -x at tiny states: d0 = d1 ~ 0.1 (between the rule's 1e-5 switch and 1)
+    Y = np.array([[1e-10, 3e-10, 2e-9, 1e-12], [2e-10, -1e-10, 5e-10, 0.0]])
+    want = [select_initial_step(lambda t, y: -y, 0.0, Y[:, k], T, np.inf, -Y[:, k], 1.0, 4, rtol, atol)
+            for k in range(Y.shape[1])]
+    np.testing.assert_allclose(_initial_step(lambda X: -X, Y, -Y, rtol, atol, T), want, rtol=1e-12)
     # the zero field: d1 = d2 = 0, h = min(100 h0, max(1e-6, 1e-3 h0)) with h0 = 1e-6
     z = np.zeros((2, 2))
     np.testing.assert_array_equal(_initial_step(np.zeros_like, z + [[1.0], [2.0]], z, rtol, atol, T), [1e-6, 1e-6])
