@@ -219,3 +219,15 @@ def test_another_systems_symbol_is_refused_and_identity_keeps_the_formula():
         cand.lie_upper(b, *cells())
     assert cand.identity()["formula"] == "x1**2 + x2**2"
     assert ExpressionCandidate(a, lambda x: x[0] ** 2 + x[1] ** 2).identity()["formula"] is None
+
+
+def test_point_enclosures_hold_the_exact_values():
+    """value_enclosure / lie_enclosure at dyadic states, where V = x1^2 + x2^2 and g = x1^2 - 2 x2^2 are exact."""
+    system = linear()
+    cand = ExpressionCandidate(system, "x1**2 + x2**2")
+    X = np.array([[0.5, 0.125], [-0.75, 0.25], [1.5, -2.0]])
+    v, g = X[:, 0] ** 2 + X[:, 1] ** 2, X[:, 0] ** 2 - 2 * X[:, 1] ** 2
+    for (lo, hi), exact in ((cand.value_enclosure(X), v), (cand.lie_enclosure(system, X), g)):
+        assert lo.shape == hi.shape == (3,)
+        assert np.all(lo <= exact) and np.all(exact <= hi)
+        assert np.all(hi - lo <= 1e-14 * (1 + np.abs(exact)))  # a few ulps wide
