@@ -92,9 +92,10 @@ def test_pieces_tile_each_segment_at_every_depth(post, depth):
     assert ok.sum() >= 5
 
 
-@pytest.mark.parametrize("scale", [1.0, 4.0])
+@pytest.mark.parametrize("scale", [1.0, 4.0, 25.0])
 def test_hints_hold_the_posterior_std_at_every_centre(post, scale):
-    """Also on the posterior scaled by 4 (states and lengthscales), where segments are longer than 1."""
+    """Also on the posterior scaled by 4 and 25 (states and lengthscales): segments longer than 1, where a hint
+    widened by `(b - a) / ||x||` instead of `(b - a) ||x||` misses sigma."""
     if scale != 1.0:
         post = GPPosterior.from_data(scale * post.X, post.y, 0.5, scale * LS, 1e-4)
     rec = Recorder(post)
