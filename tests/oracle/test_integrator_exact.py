@@ -186,6 +186,34 @@ def test_max_steps_counts_every_attempted_step(kind):
         integrate(Field(f), X0, settings(t_max=20.0, max_steps=n - 1), safe_region=safe)
 
 
+class Steps(Field):
+    """A field that also records every attempted step of a single trajectory: `(x, y, err_norm)`."""
+
+    def __init__(self, f):
+        super().__init__(f)
+        self.log = []
+
+    def step(self, x, k1, h, rtol, atol):
+        y, k7, en = super().step(x, k1, h, rtol, atol)
+        self.log.append((x.copy(), y.copy(), float(en[0])))
+        return y, k7, en
+
+
+def test_a_step_is_accepted_exactly_when_its_error_norm_is_at_most_one():
+    """x' = diag(-1, -50) x to T = 20: the step size hovers at the fast mode's stability limit, so the control
+    rejects many steps.  A step was accepted iff the next one starts from its end: that must be exactly the steps
+    with err_norm <= 1, and `stats` must count them."""
+    field = Steps(lambda X: X * np.array([[-1.0], [-50.0]]))
+    res = integrate(field, np.array([[1.0, 1.0]]), settings(t_max=20.0))
+    assert res.reasons.tolist() == ["converged"]
+    acc = [np.array_equal(nxt[0], cur[1]) and not np.array_equal(cur[0], cur[1])
+           for cur, nxt in zip(field.log[:-1], field.log[1:], strict=True)] + [True]  # the last step ends at T
+    en = np.array([e for _, _, e in field.log])
+    assert np.array_equal(np.array(acc), en <= 1.0)
+    assert res.stats["steps"] == sum(acc) and res.stats["rejected"] == len(acc) - sum(acc)
+    assert np.sum((en > 1.0) & (en <= 2.0)) >= 3  # rejected steps only just over the tolerance happened
+
+
 def test_stiff_step_collapse_is_an_error_not_a_label():
     """x' = -1e100 x: every step is finite but h ~ 1e-100 < 1e-13 max(t, 1): an OracleError, never a label."""
     with pytest.raises(OracleError, match="stiff"):
