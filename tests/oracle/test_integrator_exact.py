@@ -121,6 +121,9 @@ def test_spiral_enters_the_safe_region_at_its_exact_entry_time():
     assert np.all(res.inherited_from > 0)  # the one decided at t = 0 has no path
     np.testing.assert_allclose(np.linalg.norm(res.inherited, axis=1),
                                r0[res.inherited_from] * np.exp(-0.5 * res.inherited_t), atol=1e-6)
+    # a trajectory that enters on its first step has one recorded state: it is handed back
+    res = integrate(spiral(), np.array([[0.2501, 0.0]]), settings(t_max=20.0), safe_region=safe, n_traj=4)
+    assert res.reasons.tolist() == ["entered_certified"] and len(res.inherited) == 1
     # an eps_s ball larger than the safe region changes nothing before T; a start outside rho_max is decided first
     res = integrate(spiral(), np.vstack([X0, [[6.0, 0.0]]]), settings(t_max=20.0, eps_s=0.5), safe_region=safe)
     assert res.reasons.tolist() == ["entered_certified"] * 4 + ["diverged"] and res.t_decide[4] == 0.0
@@ -274,4 +277,5 @@ def test_recorder_keeps_states_evenly_spread_in_step_count():
     assert held == [1, 9, 17, 25]
     assert frm.tolist() == [0, 0] and pts[:, 0].tolist() == [9.0, 25.0] and tim.tolist() == [4.5, 12.5]
     empty = rec.pick(X0, np.array([0, 0, 0]), 2, 0)
-    assert empty[0].shape == (0, 2) and empty[1].dtype == np.int64 and empty[2].shape == (0,)
+    assert empty[0].shape == (0, 2) and empty[1].shape == (0,) and empty[1].dtype == np.int64
+    assert empty[2].shape == (0,)
