@@ -408,3 +408,45 @@ def test_point_box_forms_contain_the_40_digit_values():
                 v, gr, _ = _mp_vgh(net, z[k])
                 assert abs(v - mp.mpf(V.c[k])) <= mp.mpf(V.e[k])
                 assert all(abs(gr[i] - mp.mpf(G.c[k, i])) <= mp.mpf(G.e[k, i]) for i in range(2))
+
+
+def test_residual_holds_phi0_as_its_whole_enclosure_when_the_last_layers_cancel():
+    # phi(x) = tanh(K (tanh(1 + x) - tanh(1 - x))): phi(0) = 0 exactly, but its interval pass sums +-K tanh(1)
+    # and comes back K * ulps wide (~4e-9); at x = +-1, +-0.5 the second layer saturates, so the forms of phi carry
+    # round-off only (~3e-14).  Taking phi(0) as one end of its enclosure (or its slack as 8 eps |phi0|) shifts r
+    # by ~4e-9 and loses the exact r and V = r^2 + eps x^2 (closed forms at 40 digits)
+    K, eps = 1e6, 1e-3
+    net = NetworkArrays((np.array([[1.0], [-1.0]]), np.array([[K, -K]]), np.array([[1.0]])),
+                        (np.array([1.0, 1.0]), np.zeros(1), np.zeros(1)), eps)
+    z = np.array([[1.0], [0.5], [-0.5], [-1.0]])
+    w = np.zeros_like(z)
+    r = af._residual(net, z, w, jacobian=False)[0]
+    lo, hi = af.value_bounds(net, z, z)
+    with mp.workdps(40):
+        for k in range(4):
+            x = mp.mpf(float(z[k, 0]))
+            rx = mp.tanh(mp.mpf(K) * (mp.tanh(1 + x) - mp.tanh(1 - x)))
+            assert abs(rx - mp.mpf(r.c[k, 0])) <= mp.mpf(r.e[k, 0])
+            v = rx * rx + mp.mpf(eps) * x * x
+            assert mp.mpf(lo[k]) <= v <= mp.mpf(hi[k])
+
+
+@pytest.mark.parametrize("terms", ["level", "exclude", "both"])
+def test_multiplier_lie_bound_is_sound_for_any_fixed_multiplier(monkeypatch, terms):
+    # any l >= 0 gives a sound bound sup(Vdot + l s) (s >= 0 on the part to prove); here the box is centred at the
+    # origin, where V = grad V = f = 0: Vdot(0) = 0 exactly and 0 lies in the part to prove (V(0) = 0 <= level,
+    # the ball E leaves out the origin).  The remainders e of the terms (O(w^2), V's ~ V.c here) must be added:
+    # subtracting l e takes the bound below 0 for l >= 10
+    system = _pendulum()
+    net = _net(6, widths=(6, 6), scale=0.3)
+    z = np.zeros((1, 2))
+    for half in (0.1, 0.01):
+        w = np.full((1, 2), half)
+        level = float(af.value_and_grad(net, z, w, grad=False)[0].c[0]) if terms != "exclude" else None
+        E = Ball(half / 2, 2, center=np.array([half / 1.5, 0.0])) if terms != "level" else None
+        assert level is None or level >= 0.0
+        assert E is None or not E.contains(z)[0]
+        for lam in (1.0, 10.0, 100.0):
+            monkeypatch.setattr(af, "multiplier_candidates",
+                                lambda a, bs, w, lam=lam: [[np.full(a.shape[0], lam) for _ in bs]])
+            assert af.lie_upper(net, system, z - w, z + w, level=level, exclude=E)[0] >= 0.0
