@@ -53,3 +53,21 @@ def test_one_candidate_bounds_each_system_with_its_own_field():
         for a in (1.0, 5.0):
             bound = cand.lie_upper(_linear(-a), lo, hi)[0]
             assert -0.04 * a <= bound and (a == 1.0 or bound < -0.1), (a, bound)
+
+
+def test_a_pickled_candidate_rebuilds_its_tapes_and_bounds_alike():
+    """`__getstate__` drops the SX tapes (unpicklable) and their systems; the copy rebuilds them on first use and
+    gives the same bounds."""
+    import pickle
+
+    cand = QuadraticCandidate(np.array([[2.0, 0.3], [0.3, 1.0]]))
+    system = _linear(-1.5)
+    lo, hi = np.array([[0.1, -0.2], [-0.4, 0.3]]), np.array([[0.2, 0.1], [-0.1, 0.5]])
+    ref = cand.lie_upper(system, lo, hi)
+    state = cand.__getstate__()
+    assert state["_tapes"] == {} and state["_systems"] == {}
+    assert cand._tapes  # the original keeps its cache
+    copy = pickle.loads(pickle.dumps(cand))
+    assert copy._tapes == {} and copy._systems == {}
+    np.testing.assert_array_equal(copy.lie_upper(system, lo, hi), ref)
+    np.testing.assert_array_equal(copy.P, cand.P)

@@ -122,3 +122,30 @@ def test_the_zeroth_power_is_one_of_the_operand_shape():
     y = x.powi(0)
     assert y.lo.shape == y.hi.shape == (2, 3) and y.lo.dtype == y.hi.dtype == np.float64
     assert np.all(y.lo == 1.0) and np.all(y.hi == 1.0)
+
+
+def test_reflected_subtraction_and_division_enclose_the_exact_results_tightly():
+    """`a - X` and `a / X` with a plain number on the left (`__rsub__`, `__rtruediv__`), against Fractions."""
+    from fractions import Fraction as Fr
+
+    lo, hi = np.array([0.1, -3.7, 2.0, 1e-3]), np.array([0.3, -1.1, 2.0, 7.9])
+    X = Interval(lo, hi)
+    a = 2.5
+    for got, exact in ((a - X, [(Fr(a) - Fr(h), Fr(a) - Fr(l)) for l, h in zip(lo, hi, strict=True)]),
+                       (a / X, [(Fr(a) / Fr(h), Fr(a) / Fr(l)) for l, h in zip(lo, hi, strict=True)])):
+        for i, (e_lo, e_hi) in enumerate(exact):
+            assert Fr(float(got.lo[i])) <= e_lo and Fr(float(got.hi[i])) >= e_hi, i  # encloses
+            ulp = Fr(float(np.spacing(max(abs(float(e_lo)), abs(float(e_hi))))))
+            assert e_lo - Fr(float(got.lo[i])) <= 8 * ulp and Fr(float(got.hi[i])) - e_hi <= 8 * ulp, i  # tight
+
+
+def test_hull_is_the_smallest_interval_holding_both():
+    """`hull` takes the lower of the two lower ends and the higher of the two upper ends, exactly (no rounding)."""
+    A = Interval(np.array([1.0, -5.0, 0.0]), np.array([2.0, -4.0, 3.0]))
+    B = Interval(np.array([3.0, -6.0, 1.0]), np.array([4.0, -5.5, 2.0]))
+    H = A.hull(B)
+    np.testing.assert_array_equal(H.lo, [1.0, -6.0, 0.0])
+    np.testing.assert_array_equal(H.hi, [4.0, -4.0, 3.0])
+    P = A.hull(2.5)  # a plain number is a point interval
+    np.testing.assert_array_equal(P.lo, [1.0, -5.0, 0.0])
+    np.testing.assert_array_equal(P.hi, [2.5, 2.5, 3.0])
