@@ -107,18 +107,9 @@ def test_quad_lower_for_indefinite_Q_is_the_documented_bound():
     assert lam < 0
     lo, hi = _boxes(3, m=100, seed=6)
     got = QuadraticCandidate._quad_lower(Q, lam, lo, hi)
-    z, h = 0.5 * (lo + hi), 0.5 * (hi - lo)
-    aQ = np.abs(Q)
-    Qz = z @ Q
-    lin = 2 * np.sum(np.abs(Qz) * h, 1)
-    off = aQ - np.diag(np.diag(aQ))
-    dd = np.maximum(np.sum(np.minimum(np.diag(Q), 0) * h * h, 1) - np.einsum("mi,ij,mj->m", h, off, h),
-                    lam * np.sum(h * h, 1))
-    dd_abs = np.einsum("mi,ij,mj->m", h, aQ, h) + abs(lam) * np.sum(h * h, 1)
-    qabs = np.einsum("mi,ij,mj->m", np.abs(z), aQ, np.abs(z))
-    centred = np.sum(z * Qz, 1) - lin + dd - SUM * (qabs + lin + dd_abs)
-    eig = lam * np.sum(np.maximum(np.abs(lo), np.abs(hi)) ** 2, 1) * (1 + SUM)
-    np.testing.assert_allclose(got, np.maximum(centred, eig), rtol=1e-13, atol=1e-300)
+    from test_quadratic_lie_exact import _quad_lower_reference  # the docstring's formula, both signs of lam
+
+    np.testing.assert_allclose(got, _quad_lower_reference(Q, lam, lo, hi), rtol=1e-13, atol=1e-300)
     # sampled: the bound holds
     for k in range(len(lo)):
         X = rng.uniform(lo[k], hi[k], (300, 3))
