@@ -25,9 +25,14 @@ def split(lo: np.ndarray, hi: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 
 def grid(lo: np.ndarray, hi: np.ndarray, k: int) -> tuple[np.ndarray, np.ndarray]:
     """The `k^n` cells of a `k x ... x k` grid on the box `[lo, hi]` (`(n,)` each); `(k^n, n)` corners out."""
+    return _grid(lo, hi, [k] * lo.size)
+
+
+def _grid(lo: np.ndarray, hi: np.ndarray, counts: list[int]) -> tuple[np.ndarray, np.ndarray]:
+    """The `prod(counts)` cells of a grid with `counts[i]` cells on axis i, row-major in the axes ("ij")."""
     n = lo.size
-    edges = [np.linspace(lo[i], hi[i], k + 1) for i in range(n)]
-    idx = np.stack(np.meshgrid(*[np.arange(k)] * n, indexing="ij"), -1).reshape(-1, n)
+    edges = [np.linspace(lo[i], hi[i], counts[i] + 1) for i in range(n)]
+    idx = np.stack(np.meshgrid(*[np.arange(c) for c in counts], indexing="ij"), -1).reshape(-1, n)
     glo = np.stack([edges[i][idx[:, i]] for i in range(n)], 1)
     ghi = np.stack([edges[i][idx[:, i] + 1] for i in range(n)], 1)
     return glo, ghi
@@ -35,14 +40,15 @@ def grid(lo: np.ndarray, hi: np.ndarray, k: int) -> tuple[np.ndarray, np.ndarray
 
 def faces(lo: np.ndarray, hi: np.ndarray, k: int) -> tuple[np.ndarray, np.ndarray]:
     """Cells covering the 2n faces of the box `[lo, hi]` (each a degenerate box, zero width on one axis), a
-    `k^(n-1)` grid per face."""
+    `k^(n-1)` grid per face, each cell once: `(2n k^(n-1), n)` corners, faces in the order x0 = lo, x0 = hi,
+    x1 = lo, ..., each face's grid row-major in the other axes."""
     n = lo.size
     out_lo, out_hi = [], []
     for i in range(n):
         for side in (lo[i], hi[i]):
             a, b = lo.copy(), hi.copy()
             a[i] = b[i] = side
-            glo, ghi = grid(a, b, k)
+            glo, ghi = _grid(a, b, [1 if j == i else k for j in range(n)])  # one cell across the zero-width axis
             out_lo.append(glo)
             out_hi.append(ghi)
     return np.concatenate(out_lo), np.concatenate(out_hi)

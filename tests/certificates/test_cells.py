@@ -49,21 +49,47 @@ def test_grid_lists_every_cell_of_the_box_once():
 def test_faces_cover_the_boundary_of_the_box():
     lo, hi = np.array([-1.0, 0.0]), np.array([1.0, 4.0])
     flo, fhi = faces(lo, hi, 2)
-    # a k^(n-1) grid per face, in the order x0 = lo, x0 = hi, x1 = lo, x1 = hi (each face's grid is built as a
-    # k^n grid of a box with one zero-width axis, so every face cell appears k times: the set is what counts)
+    # a k^(n-1) grid per face, each cell once, in the order x0 = lo, x0 = hi, x1 = lo, x1 = hi
     expect = [[(-1.0, 0.0), (-1.0, 2.0)], [(-1.0, 2.0), (-1.0, 4.0)],   # x0 = -1
               [(1.0, 0.0), (1.0, 2.0)], [(1.0, 2.0), (1.0, 4.0)],       # x0 = +1
               [(-1.0, 0.0), (0.0, 0.0)], [(0.0, 0.0), (1.0, 0.0)],      # x1 = 0
               [(-1.0, 4.0), (0.0, 4.0)], [(0.0, 4.0), (1.0, 4.0)]]      # x1 = 4
     got = [[tuple(a), tuple(b)] for a, b in zip(flo.tolist(), fhi.tolist(), strict=True)]
-    assert {tuple(x) for x in got} == {tuple(x) for x in expect} and len(got) == 2 * 2 * 2 ** 2
-    firsts = list(dict.fromkeys(tuple(x) for x in got))  # order of first appearance
-    assert firsts == [tuple(x) for x in expect]
+    assert got == [[tuple(a), tuple(b)] for a, b in expect]
     np.testing.assert_array_equal(lo, [-1.0, 0.0])  # the inputs are not changed
     np.testing.assert_array_equal(hi, [1.0, 4.0])
     flo, fhi = faces(np.zeros(3), np.ones(3), 3)
+    assert flo.shape == (6 * 9, 3)
     assert np.all(np.sum(flo == fhi, 1) == 1)  # each a degenerate box of one face
     assert len({(tuple(a), tuple(b)) for a, b in zip(flo.tolist(), fhi.tolist(), strict=True)}) == 6 * 9
+
+
+def _faces_k_times(lo, hi, k):
+    """The face cover as it was built before session 8: a k^n grid of each face's zero-width box, so every face
+    cell appears k times (the reference the cover without repeats must equal as a set, in first-seen order)."""
+    out_lo, out_hi = [], []
+    for i in range(lo.size):
+        for side in (lo[i], hi[i]):
+            a, b = lo.copy(), hi.copy()
+            a[i] = b[i] = side
+            glo, ghi = grid(a, b, k)
+            out_lo.append(glo)
+            out_hi.append(ghi)
+    return np.concatenate(out_lo), np.concatenate(out_hi)
+
+
+@pytest.mark.parametrize("n,k", [(1, 3), (2, 1), (2, 5), (3, 4), (4, 3), (5, 2)])
+def test_faces_are_the_earlier_cover_without_its_repeats(n, k):
+    rng = np.random.default_rng(10 * n + k)
+    lo = rng.uniform(-2.0, 0.0, n)        # not dyadic: linspace's own rounding must agree too
+    hi = lo + rng.uniform(0.1, 3.0, n)
+    flo, fhi = faces(lo, hi, k)
+    olo, ohi = _faces_k_times(lo, hi, k)
+    new = [tuple(a) + tuple(b) for a, b in zip(flo.tolist(), fhi.tolist(), strict=True)]
+    old = [tuple(a) + tuple(b) for a, b in zip(olo.tolist(), ohi.tolist(), strict=True)]
+    assert len(new) == 2 * n * k ** (n - 1) == len(set(new))   # each cell once
+    assert len(old) == k * len(new)
+    assert new == list(dict.fromkeys(old))                      # the same cells, bitwise, in first-seen order
 
 
 def test_domain_box_prefers_the_candidate_box_when_it_fits():

@@ -469,7 +469,7 @@ def test_the_domain_faces_are_checked_first(stable):
     cand, E = _NoBox(np.eye(2)), _ball(stable)
     v = verify_level(stable, cand, 1.0, exclude=E, domain=Box([-2.0, -1.5], [1.5, 2.0]))
     assert v.status == "verified" and v.domain == {"lo": [-2.0, -1.5], "hi": [1.5, 2.0], "contains_sublevel": False}
-    assert v.n_cells > 2 * 2 * 4 ** 2  # the face cells count too
+    assert v.n_cells >= 2 * 2 * 4 + 4 ** 2  # the face cells count too: 2n faces of 4^(n-1) cells, then the grid
     # the level set reaches the boundary: a face cell's centre has V <= c
     v = verify_level(stable, cand, 1.0, exclude=E, domain=(-0.9 * np.ones(2), np.ones(2)))
     assert v.status == "inconclusive" and v.domain_boundary
