@@ -56,3 +56,22 @@ def test_a_run_with_flow_states_the_share_of_the_readout(flow_pendulum, tmp_path
     assert doc["methods"]["flow"]["proof"]["kind"] == "flow"
     back = certroa.load_region(tmp_path / "regions" / "flow.npz")
     assert back.kind == "verified" and check(back, flow_pendulum).ok
+    # the share asks the flow region about the evaluation's own sample arrays: every row served by the run's
+    # mask cache (asking about the readout's subset of them would evaluate those rows again)
+    rows = doc["timings"]["contains"]["flow"]
+    assert rows["rows_served"] > 0 and rows["rows_evaluated"] == doc["timings"]["contains"]["proposed"][
+        "rows_evaluated"]
+
+
+def test_proven_share_asks_the_flow_region_only_about_the_sample_arrays(flow_pendulum):
+    asked = []
+
+    class Spy(Ball):
+        def contains(self, X):
+            asked.append(np.asarray(X).shape[0])
+            return super().contains(X)
+
+    slices = slices_of(flow_pendulum)
+    share = proven_share(Ball(0.6, 2), Spy(0.3, 2), slices, 3000, seed=0, box=1000)
+    assert asked == [3000, 1000]   # the slice samples and the box samples, whole
+    assert abs(share["slices"]["x1,x2"] - 25.0) < 4.0

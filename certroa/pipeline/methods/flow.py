@@ -66,7 +66,9 @@ def proven_share(readout, flow, slices, samples: int, seed: int, box: int = 0) -
 
     def share(X):
         inside = contains_batched(readout, X)
-        return None if not inside.any() else 100.0 * float(np.mean(contains_batched(flow, X[inside])))
+        # the flow region is asked about all of X, not X[inside]: membership is per state, and the run's cached
+        # view (`evaluation.masks`) answers the evaluation's very arrays from its stored masks
+        return None if not inside.any() else 100.0 * float(np.mean(contains_batched(flow, X)[inside]))
 
     out = {"slices": {sl.name: share(sl.uniform(int(samples), slice_seed(seed, k))) for k, sl in enumerate(slices)}}
     out["mean_pct"] = mean_pct({k: v for k, v in out["slices"].items() if v is not None})
