@@ -114,9 +114,15 @@ class LohnerSet:
         return Interval(self.xhat) + rg.to_interval(*self.image())
 
     def take(self, idx) -> "LohnerSet":
-        return LohnerSet(self.xhat[idx], self.C[idx], self.r0_lo[idx], self.r0_hi[idx], self.B[idx],
-                         self.r_lo[idx], self.r_hi[idx], None if self.Q is None else self.Q[idx],
-                         None if self.rho is None else self.rho[idx], self.Wi)
+        out = LohnerSet(self.xhat[idx], self.C[idx], self.r0_lo[idx], self.r0_hi[idx], self.B[idx],
+                        self.r_lo[idx], self.r_hi[idx], None if self.Q is None else self.Q[idx],
+                        None if self.rho is None else self.rho[idx], self.Wi)
+        q = getattr(self, "_q", None)
+        if q is not None and q[0] is self.Q and out.Q is not None:
+            # the enclosure of Q[r0, r0] / 2 is computed per set (row by row), so the rows of the cached one are
+            # the enclosure of the rows taken: the entry tests after `hull` need not compute it again
+            out._q = (out.Q, (q[1][0][idx], q[1][1][idx]))
+        return out
 
     def put(self, idx, o: "LohnerSet") -> None:
         self._q = None

@@ -24,9 +24,9 @@ from certroa.certificates.flow.lohner import LohnerSet
 from certroa.errors import ConfigError
 from certroa.regions import Ball, Box, QuadraticSublevel, Region, Union
 from certroa.regions.trust import require_verified as trusted
-from certroa.systems.interval import Interval, round_up
+from certroa.systems.interval import Interval, round_down, round_up
 
-_up = round_up  # short name for the formulas below
+_down, _up = round_down, round_up  # short names for the formulas below
 
 
 def require_verified(region: Region, system) -> Region:
@@ -40,7 +40,7 @@ class EllipsoidTarget:
 
     def __init__(self, P: np.ndarray, c: float, centre: np.ndarray | None = None, name: str = "ellipsoid"):
         P = 0.5 * (np.asarray(P, float) + np.asarray(P, float).T)
-        self.n, self.c, self.name = P.shape[0], float(c), name
+        self.P, self.n, self.c, self.name = P, P.shape[0], float(c), name
         self.z = np.zeros(self.n) if centre is None else np.asarray(centre, float)
         self.R = np.linalg.cholesky(P).T                      # P ~ R^T R
         G, Gr = rg.matmul(self.R.T, None, self.R, None)
@@ -48,6 +48,29 @@ class EllipsoidTarget:
         self.eps = float(_up(np.sqrt(np.sum(diff * diff)) * (1 + 4 * rg.U), 4))
 
     def inside(self, S: LohnerSet, hull: Interval) -> np.ndarray:
+        out = np.zeros(S.m, bool)
+        idx = np.flatnonzero(~self.centre_outside(S))
+        if idx.size == S.m:
+            return self.bound(S, hull) <= self.c
+        if idx.size:
+            out[idx] = self.bound(S.take(idx), Interval(hull.lo[idx], hull.hi[idx])) <= self.c
+        return out
+
+    def centre_outside(self, S: LohnerSet) -> np.ndarray:
+        """`(m,)` True where the set's point `xhat` (r0 = 0, r = 0, no ball part: a point of the set when 0 lies
+        in the boxes of r0 and r) has `(xhat - z)^T P (xhat - z) > c`, proven by a rigorous lower bound.  Then
+        `bound` (an upper bound of the form over the whole set) exceeds c too: a cheap refusal that refuses no
+        set `bound` would accept (most sets far from K end here; it only saves work)."""
+        zero = np.all((S.r0_lo <= 0) & (S.r0_hi >= 0) & (S.r_lo <= 0) & (S.r_hi >= 0), axis=1)
+        d = Interval(S.xhat) - Interval(self.z)
+        pc, pr = rg.matvec(np.broadcast_to(self.P, S.C.shape), None, *rg.midrad(d))   # P d
+        t = d * rg.to_interval(pc, pr)                                  # d_i (P d)_i, outward rounded
+        s, a = np.sum(t.lo, axis=1), np.sum(np.abs(t.lo), axis=1)
+        low = _down(s - 2.0 * rg.gamma(self.n + 2) * a - rg.TINY, 2)     # <= the exact sum of the lower ends
+        return zero & (low > self.c)
+
+    def bound(self, S: LohnerSet, hull: Interval) -> np.ndarray:
+        """`(m,)` rigorous upper bound of `(x - z)^T P (x - z)` over each set (module docstring)."""
         d = Interval(S.xhat) - Interval(self.z)
         w1c, w1r = rg.matvec(np.broadcast_to(self.R, S.C.shape), None, *rg.midrad(d))
         wc, wr = rg.add(w1c, w1r, *S.image(self.R))
@@ -55,8 +78,7 @@ class EllipsoidTarget:
         q = np.sum(mag * mag, axis=1)
         dx = hull - Interval(self.z)
         x2 = np.sum(dx.mag ** 2, axis=1)
-        bound = _up((q + self.eps * x2) * (1 + (self.n + 4) * rg.U), 2)
-        return bound <= self.c
+        return _up((q + self.eps * x2) * (1 + (self.n + 4) * rg.U), 2)
 
 
 #: relative growth of the half-widths so the box of the affine forms holds the hull after rounding (the neural
@@ -166,6 +188,7 @@ class TargetSet:
             todo = np.flatnonzero(out < 0)
             if todo.size == 0:
                 break
-            hit = t.inside(S.take(todo), Interval(hull.lo[todo], hull.hi[todo]))
+            sub = (S, hull) if todo.size == S.m else (S.take(todo), Interval(hull.lo[todo], hull.hi[todo]))
+            hit = t.inside(*sub)
             out[todo[hit]] = k
         return out

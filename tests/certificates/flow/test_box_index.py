@@ -129,3 +129,34 @@ def test_box_arrays_are_stored_as_float_rows():
     for k in ("lo", "hi"):
         assert R.boxes[k].shape == (1, 2) and R.boxes[k].dtype == np.float64
     assert list(R.contains(np.array([[0.5, 1.5], [1.5, 0.5], [5.0, 5.05]]))) == [True, False, True]
+
+
+def _quadtree(rng, n, levels):
+    """Dyadic cells of many sizes on [-1, 1]^n (a proven quadtree's boxes), some repeated, in random order."""
+    lo, hi = [], []
+    for lv in range(levels):
+        k = 2 ** lv
+        idx = rng.integers(0, k, (40, n))
+        lo.append(-1.0 + 2.0 * idx / k)
+        hi.append(-1.0 + 2.0 * (idx + 1) / k)
+    lo, hi = np.vstack(lo), np.vstack(hi)
+    perm = rng.permutation(lo.shape[0])
+    return lo[perm], hi[perm]
+
+
+def test_boxes_of_many_sizes_and_chunked_lookups_give_the_brute_force_answer(monkeypatch):
+    # size classes from edge 2 down to 2^-6, overlapping (nested) cells, lookups cut into pieces of a few pairs
+    from certroa.certificates.flow import box_index
+
+    rng = np.random.default_rng(3)
+    for n, levels in ((2, 8), (4, 5), (6, 4)):
+        lo, hi = _quadtree(rng, n, levels)
+        idx = BoxIndex(lo, hi)
+        assert len(idx.grids) == levels                      # one grid per size class
+        qlo, qhi = queries(rng, lo, hi, 300)
+        ref = brute(lo, hi, qlo, qhi)
+        assert np.array_equal(idx.find(qlo, qhi), ref)
+        monkeypatch.setattr(box_index, "PAIRS", 7)
+        assert np.array_equal(idx.find(qlo, qhi), ref)
+        monkeypatch.undo()
+        assert 0.2 < np.mean(ref >= 0) < 0.95

@@ -202,3 +202,41 @@ def test_target_set_gives_each_set_its_first_target_and_box_targets_need_the_who
     # the last set left is still tried against the later targets; all found early: the rest are skipped
     assert ts.first(S.take([0, 4]), Interval(hull.lo[[0, 4]], hull.hi[[0, 4]])).tolist() == [0, 1]
     assert ts.first(S.take([0, 1, 3]), Interval(hull.lo[[0, 1, 3]], hull.hi[[0, 1, 3]])).tolist() == [0, 0, 0]
+
+
+@pytest.mark.parametrize("centred", [False, True])
+def test_ellipsoid_centre_refusal_refuses_only_sets_the_bound_refuses(centred):
+    """`EllipsoidTarget.inside` first refuses the sets whose point xhat is proven outside K (`centre_outside`),
+    then applies `bound`: the verdicts are those of `bound <= c` alone, on sets around the boundary of
+    ill-conditioned ellipsoids, with a quadratic term, and with error boxes r that leave out 0 (xhat is then no
+    point of the set: here xhat lies outside K while the whole set lies inside, and only `bound` may judge)."""
+    rng = np.random.default_rng(11)
+    n, m = 3, 400
+    refused_early = accepted = 0
+    for _ in range(6):
+        Qm = np.linalg.qr(rng.normal(size=(n, n)))[0]
+        P = Qm @ np.diag(10.0 ** rng.uniform(-3, 1, n)) @ Qm.T
+        z = rng.normal(size=n) if centred else None
+        t = tg.EllipsoidTarget(P, 1.0, centre=z)
+        u = rng.normal(size=(m, n))
+        u /= np.sqrt(np.einsum("mi,ij,mj->m", u, t.P, u))[:, None]         # on the boundary x'Px = 1
+        x = u * rng.uniform(0.2, 1.6, (m, 1)) + (0.0 if z is None else z)
+        S = LohnerSet.from_boxes(x - 1e-4, x + 1e-4)
+        S.C = S.C * rng.uniform(0.5, 20.0, (m, 1, 1))
+        S.Q = rng.normal(size=(m, n, n, n)) * 10.0
+        S.r_lo, S.r_hi = -rng.uniform(0, 1e-5, (m, n)), rng.uniform(0, 1e-5, (m, n))
+        # a third of the sets: xhat pushed outward, the error box r pulling the set back inside
+        off = np.arange(m) % 3 == 0
+        push = u[off] * 0.05
+        S.xhat[off] += push
+        S.r_lo[off], S.r_hi[off] = -push * 1.0001, -push * 0.9999
+        hull = S.hull()
+        got = t.inside(S, hull)
+        want = t.bound(S, hull) <= t.c
+        early = t.centre_outside(S)
+        assert np.array_equal(got, want)
+        assert not np.any(early & want) and not np.any(early[off])       # refuses only what bound refuses
+        refused_early += int(early.sum())
+        accepted += int(want.sum())
+        assert np.any(want[off])                                       # xhat outside K, the set inside: accepted
+    assert refused_early > 0.2 * 6 * m and accepted > 0.1 * 6 * m      # both branches are exercised
