@@ -60,13 +60,17 @@ class EllipsoidTarget:
         """`(m,)` True where the set's point `xhat` (r0 = 0, r = 0, no ball part: a point of the set when 0 lies
         in the boxes of r0 and r) has `(xhat - z)^T P (xhat - z) > c`, proven by a rigorous lower bound.  Then
         `bound` (an upper bound of the form over the whole set) exceeds c too: a cheap refusal that refuses no
-        set `bound` would accept (most sets far from K end here; it only saves work)."""
+        set `bound` would accept (most sets far from K end here; it only saves work).
+
+        The lower bound: with d = fl(xhat - z) (relative error <= u per entry) the float form `fl(d^T P d)` is
+        within `(gamma_2n + 2.01 u) |d|^T |P| |d|` of the exact form at xhat (Higham 3.1), so
+        `fl(d^T P d) - 4 gamma_{2n+4} fl(|d|^T |P| |d|)`, rounded down, is below it."""
         zero = np.all((S.r0_lo <= 0) & (S.r0_hi >= 0) & (S.r_lo <= 0) & (S.r_hi >= 0), axis=1)
-        d = Interval(S.xhat) - Interval(self.z)
-        pc, pr = rg.matvec(np.broadcast_to(self.P, S.C.shape), None, *rg.midrad(d))   # P d
-        t = d * rg.to_interval(pc, pr)                                  # d_i (P d)_i, outward rounded
-        s, a = np.sum(t.lo, axis=1), np.sum(np.abs(t.lo), axis=1)
-        low = _down(s - 2.0 * rg.gamma(self.n + 2) * a - rg.TINY, 2)     # <= the exact sum of the lower ends
+        d = S.xhat - self.z
+        val = np.sum(d * (d @ self.P), axis=1)
+        a = np.abs(d)
+        mag = np.sum(a * (a @ np.abs(self.P)), axis=1)
+        low = _down(val - 4.0 * rg.gamma(2 * self.n + 4) * mag - rg.TINY, 2)
         return zero & (low > self.c)
 
     def bound(self, S: LohnerSet, hull: Interval) -> np.ndarray:

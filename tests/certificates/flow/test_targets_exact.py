@@ -240,3 +240,34 @@ def test_ellipsoid_centre_refusal_refuses_only_sets_the_bound_refuses(centred):
         accepted += int(want.sum())
         assert np.any(want[off])                                       # xhat outside K, the set inside: accepted
     assert refused_early > 0.2 * 6 * m and accepted > 0.1 * 6 * m      # both branches are exercised
+
+
+def above(x: F) -> float:
+    """The smallest float >= x."""
+    c = float(x)
+    while F(c) < x:
+        c = float(np.nextafter(c, np.inf))
+    return c
+
+
+def test_ellipsoid_centre_refusal_is_below_the_exact_form():
+    """`centre_outside` refuses a point set only when the exact form at it exceeds c: at c = the smallest float
+    >= the exact form it refuses nothing, though the float form there often rounds above c (long points along the
+    flattest axis of an ill-conditioned P: the form cancels); at c 1e-6 below the exact form it refuses all."""
+    rng = np.random.default_rng(17)
+    n, above_c = 3, 0
+    for _ in range(40):
+        Qm = np.linalg.qr(rng.normal(size=(n, n)))[0]
+        P = Qm @ np.diag([1e-6, 1.0, 1e2]) @ Qm.T
+        t0 = tg.EllipsoidTarget(P, 1.0)
+        x = Qm[:, 0] * rng.uniform(1e2, 1e3) + rng.normal(size=n) * 1e-3
+        z = rng.normal(size=n) if rng.random() < 0.5 else None
+        pts = (x + (0 if z is None else z))[None]
+        S = LohnerSet.from_boxes(pts, pts)
+        exact = exact_form(t0.P, pts[0], z)
+        c = above(exact)
+        d = pts[0] - (0 if z is None else z)
+        above_c += float(d @ t0.P @ d) > c
+        assert not tg.EllipsoidTarget(P, c, centre=z).centre_outside(S)[0]
+        assert tg.EllipsoidTarget(P, float(exact) * (1 - 1e-6), centre=z).centre_outside(S)[0]
+    assert above_c >= 5          # the float form alone would have refused these (the margin is needed)
