@@ -51,11 +51,17 @@ def _classify_piece(key: str, payload, c: float, lo: np.ndarray, hi: np.ndarray)
 
 def classify_on(executor, job: tuple[str, bytes], c: float, lo: np.ndarray, hi: np.ndarray,
                 piece: int = PIECE_CELLS) -> tuple[np.ndarray, np.ndarray]:
-    """`classify_cells` of the `(m, n)` cells `[lo, hi]` on `executor`, in pieces of `piece` cells:
-    `(codes (m,), centres (m, n))`, equal to one call on the whole batch."""
+    """`classify_cells` of the `(m, n)` cells `[lo, hi]` on `executor`, in pieces of at most `piece` cells:
+    `(codes (m,), centres (m, n))`, equal to one call on the whole batch.
+
+    The pieces are as few as `piece` allows and as even as possible (`executors.pieces`: sizes differ by at most
+    one, and at least one piece per worker): a call of `classify_cells` has a fixed cost besides its cost per
+    cell (at n = 18 the interval Hessian tape, ~90k instructions, is interpreted once per call: ~6 CPU s for 2
+    cells or 40), so 400 cells in four pieces of 100 cost four times one call of 400."""
     with sharing(executor) as share:
         ref = share.pickled(*job)
-        items = [(*ref, float(c), lo[i:i + piece], hi[i:i + piece]) for i in range(0, lo.shape[0], piece)]
+        cuts = pieces(lo.shape[0], executor_workers(executor), piece)
+        items = [(*ref, float(c), lo[a:b], hi[a:b]) for a, b in cuts]
         parts = map_ordered(_classify_piece, items, executor, desc="verifier cells", unit="cell",
                             weights=[len(it[3]) for it in items])
     return np.concatenate([p[0] for p in parts]), np.concatenate([p[1] for p in parts])
