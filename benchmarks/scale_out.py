@@ -204,9 +204,15 @@ def workers(case: str, n_oracle: int, cells: int, piece: int, width: float, seed
             SimulationOracle(s, executor=ex_, n_jobs=k).label(X[: 2 * k])
             classify_on(ex_, job, c, lo[: 2 * k], hi[: 2 * k], piece=2)
             integrate_on(ex_, step, targets, flo[: 2 * k], fhi[: 2 * k], st, min_piece=1)
-            res, w, _ = _timed(SimulationOracle(s, executor=ex_, n_jobs=k).label, X)
-            (codes, _), vw, _ = _timed(classify_on, ex_, job, c, lo, hi, piece)
-            parts, fw, _ = _timed(integrate_on, ex_, step, targets, flo, fhi, st)
+            # each stage twice: the first call may still find a worker cold (the scheduler need not have sent a
+            # warm-up piece to every worker); the second is the steady state of a run, whose workers stay warm
+            first = {}
+            for rep in range(2):
+                res, w, _ = _timed(SimulationOracle(s, executor=ex_, n_jobs=k).label, X)
+                (codes, _), vw, _ = _timed(classify_on, ex_, job, c, lo, hi, piece)
+                parts, fw, _ = _timed(integrate_on, ex_, step, targets, flo, fhi, st)
+                if rep == 0:
+                    first = {"oracle_wall_first_s": w, "verifier_wall_first_s": vw, "flow_wall_first_s": fw}
             freason = np.concatenate([p.reason for p in parts])
             fhull = np.concatenate([p.hull_hi for p in parts])
             out["clusters"][k] = {
@@ -215,7 +221,8 @@ def workers(case: str, n_oracle: int, cells: int, piece: int, width: float, seed
                 "verifier_wall_s": vw, "verifier_speedup": v_w / vw,
                 "codes_equal": bool(np.array_equal(codes, code_ref)),
                 "flow_wall_s": fw, "flow_speedup": f_w / fw, "flow_tasks": len(parts),
-                "flow_equal": bool(np.array_equal(freason, fref.reason) and np.array_equal(fhull, fref.hull_hi))}
+                "flow_equal": bool(np.array_equal(freason, fref.reason) and np.array_equal(fhull, fref.hull_hi)),
+                **first}
         print(json.dumps({k: out["clusters"][k]}), flush=True)
     return out
 

@@ -53,6 +53,15 @@ SHARED_CACHE = 4
 #: key of a reference whose payload is the value itself (no pickling: this process, or a thread pool)
 LOCAL = "local"
 
+#: glibc malloc settings of a LocalCluster's worker processes.  Dask sets `MALLOC_TRIM_THRESHOLD_=65536` before it
+#: spawns a worker (`distributed.nanny.pre-spawn-environ`, to hand freed memory back to the OS), and setting any
+#: of these variables switches glibc's dynamic mmap threshold off: every array above 128 KiB is then mapped and
+#: page-faulted afresh, so the memory-bound numpy parts of the flow step and the oracle run about 2x slower in a
+#: worker than in the caller (ieee39, 1024 flow boxes: 15.3 s and 1.69M minor page faults in a worker against
+#: 8.6 s and 29k here; with these values 10.1 s and 44k; benchmarks/results/scale_out.md, session 8).  Arrays up to
+#: glibc's largest mmap threshold (32 MiB) come from the heap again, and the heap is trimmed above 128 MiB free.
+WORKER_MALLOC = {"MALLOC_MMAP_THRESHOLD_": str(32 * 1024 * 1024), "MALLOC_TRIM_THRESHOLD_": str(128 * 1024 * 1024)}
+
 
 def parse_executor(spec: str | None) -> tuple[str, str | None]:
     """`("serial", None)`, `("dask", None)` or `("dask", address)` from `serial`, `dask`, `dask=ADDRESS`."""
@@ -88,7 +97,11 @@ def dask_executor(address: str | None = None, **client_kwargs):
                               "(`dask scheduler`, then `dask worker ADDRESS`) or use --executor dask for a local "
                               "cluster") from None
     else:
-        client = Client(**client_kwargs)
+        import dask
+
+        # read by each Nanny when it is created, and used for every (re)start of its worker (WORKER_MALLOC)
+        with dask.config.set({f"distributed.nanny.pre-spawn-environ.{k}": v for k, v in WORKER_MALLOC.items()}):
+            client = Client(**client_kwargs)
     return client, client.get_executor()
 
 
@@ -181,10 +194,16 @@ def executor_workers(executor: Executor | None) -> int:
 def pieces(m: int, workers: int, largest: int, smallest: int = 1) -> list[tuple[int, int]]:
     """`[(a, b), ...]` cutting `range(m)` into contiguous pieces for `workers`: at most `largest` items each, and
     at least one piece per worker while pieces keep `smallest` items (below that the per-task overhead would
-    dominate: `benchmarks/scale_out.py --parts overhead`); sizes differ by at most one."""
+    dominate: `benchmarks/scale_out.py --parts overhead`); sizes differ by at most one.  More pieces than workers
+    come in a multiple of `workers` (while pieces keep `smallest` items), so that no worker is left with one
+    piece more than the others: 40 000 oracle states in pieces of at most 8 192 for two workers are six pieces
+    of 6 667, not five of 8 000 (three on one worker, two on the other: at most 1.67x instead of 2x)."""
     if m <= 0:
         return []
-    count = max(math.ceil(m / max(1, largest)), min(max(1, workers), m // max(1, smallest)), 1)
+    w, small = max(1, workers), max(1, smallest)
+    count = max(math.ceil(m / max(1, largest)), min(w, m // small), 1)
+    if count > w > 1 and m // (math.ceil(count / w) * w) >= small:
+        count = math.ceil(count / w) * w
     edges = [round(k * m / count) for k in range(count + 1)]
     return [(a, b) for a, b in zip(edges[:-1], edges[1:], strict=True) if b > a]
 

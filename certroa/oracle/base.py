@@ -15,7 +15,7 @@ from abc import ABC, abstractmethod
 import numpy as np
 
 from certroa.errors import ConfigError, VerificationError
-from certroa.executors import shared_value, sharing
+from certroa.executors import pieces, shared_value, sharing
 from certroa.oracle.executors import map_ordered, process_pool, resolve_n_jobs
 from certroa.oracle.result import OracleResult
 from certroa.regions.trust import require_verified
@@ -105,11 +105,12 @@ class Oracle(ABC):
                 require_verified(safe_region, self.proof_system(), role="safe_region")
             except VerificationError as exc:
                 raise ConfigError(f"{exc}. Pass None to run to T_max") from None
-        rows = self.chunk_size
         if self.n_jobs > 1:
-            # Enough chunks to keep every worker busy; chunking never changes a result.
-            rows = max(1, min(rows, -(-X.shape[0] // self.n_jobs)))
-        cuts = [(i, min(i + rows, X.shape[0])) for i in range(0, X.shape[0], rows)]
+            # Enough chunks to keep every worker busy, in a multiple of the workers and of even sizes (a chunk has
+            # a fixed cost, so an odd last chunk would leave the other workers idle); chunking never changes a result.
+            cuts = pieces(X.shape[0], self.n_jobs, self.chunk_size)
+        else:
+            cuts = [(i, min(i + self.chunk_size, X.shape[0])) for i in range(0, X.shape[0], self.chunk_size)]
         executor = self._executor(len(cuts))
         # the oracle and the safe region travel once per worker process, not once per chunk (executors.sharing)
         with sharing(executor) as share:

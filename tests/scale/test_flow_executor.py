@@ -51,6 +51,10 @@ def test_pieces_cover_in_order_and_respect_both_bounds():
     assert len(pieces(10, 4, 2048, 32)) == 1
     assert len(pieces(1000, 2, 300, 32)) == 4          # the largest size rules over the worker count
     assert pieces(0, 2, 10) == []
+    # more pieces than workers: a multiple of the workers, while pieces keep `smallest` items
+    assert [b - a for a, b in pieces(40000, 2, 8192)] == [6667, 6666, 6667, 6667, 6666, 6667]
+    assert len(pieces(5000, 3, 1000)) == 6 and len(pieces(5000, 1, 1000)) == 5
+    assert len(pieces(100, 2, 30, 30)) == 4 and len(pieces(90, 2, 30, 30)) == 3  # 4 pieces of 22 are too small
 
 
 def test_sharing_passes_values_in_process_and_pickles_them_once_elsewhere(cluster):
