@@ -176,6 +176,7 @@ def workers(case: str, n_oracle: int, cells: int, piece: int, width: float, seed
     warm-up on each cluster (every worker unpickles its shared inputs and loads its tapes once).  Speedup =
     serial wall / cluster wall; answers compared with the serial ones."""
     from certroa.certificates.cell_pool import classify_on, integrate_on
+    from certroa.certificates.flow import FlowSettings
     from certroa.certificates.flow.integrate import integrate
 
     s = _case(case)
@@ -187,11 +188,16 @@ def workers(case: str, n_oracle: int, cells: int, piece: int, width: float, seed
     ref, o_w, o_c = _timed(oracle.label, X)
     classify_cells(s, cand, c, ex, lo[:2], hi[:2], vs)
     (code_ref, _), v_w, v_c = _timed(classify_cells, s, cand, c, ex, lo, hi, vs)
-    step, targets, st, flo, fhi = _flow_boxes(s, n_flow, seed)
+    # the shallowest halving of the first grid whose slice cells number at least n_flow (depth 2 has only
+    # (4 * 4)^2 = 256 cells at n >= 10, so a larger --flow asked for more boxes than it got)
+    depth = 2
+    while (FlowSettings.from_system(s).resolve(s).grid * 2 ** depth) ** 2 < n_flow:
+        depth += 1
+    step, targets, st, flo, fhi = _flow_boxes(s, n_flow, seed, depth)
     fref, f_w, f_c = _timed(integrate, step, targets, flo, fhi, st)
     job = cell_job(s, cand, ex, vs, None)
     out = {"case": case, "n": s.n, "oracle_states": n_oracle, "cells": cells, "piece_cells": piece,
-           "flow_boxes": n_flow,
+           "flow_boxes": int(flo.shape[0]), "flow_depth": depth,
            "serial": {"oracle_wall_s": o_w, "oracle_cpu_s": o_c, "verifier_wall_s": v_w, "verifier_cpu_s": v_c,
                       "flow_wall_s": f_w, "flow_cpu_s": f_c},
            "job_bytes": len(job[1]), "clusters": {}}
