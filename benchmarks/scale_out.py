@@ -170,7 +170,7 @@ def overhead(case: str, oracle_sizes, flow_sizes, seed: int, repeats: int = 3) -
 
 
 def workers(case: str, n_oracle: int, cells: int, piece: int, width: float, seed: int, sizes=(1, 2),
-            n_flow: int = 64) -> dict:
+            n_flow: int = 64, flow_depth: int | None = None) -> dict:
     """Oracle, flow and verifier batches serially and on LocalClusters of `sizes` process workers, through the
     production paths (`SimulationOracle(executor=)`, `cell_pool.integrate_on`, `cell_pool.classify_on`), after a
     warm-up on each cluster (every worker unpickles its shared inputs and loads its tapes once).  Speedup =
@@ -190,7 +190,7 @@ def workers(case: str, n_oracle: int, cells: int, piece: int, width: float, seed
     (code_ref, _), v_w, v_c = _timed(classify_cells, s, cand, c, ex, lo, hi, vs)
     # the shallowest halving of the first grid whose slice cells number at least n_flow (depth 2 has only
     # (4 * 4)^2 = 256 cells at n >= 10, so a larger --flow asked for more boxes than it got)
-    depth = 2
+    depth = 2 if flow_depth is None else flow_depth
     while (FlowSettings.from_system(s).resolve(s).grid * 2 ** depth) ** 2 < n_flow:
         depth += 1
     step, targets, st, flo, fhi = _flow_boxes(s, n_flow, seed, depth)
@@ -292,6 +292,8 @@ def main() -> int:
     ap.add_argument("--memory-stages", default="oracle,verifier,sdp,expansion")
     ap.add_argument("--workers", default="1,2", help="workers: cluster sizes")
     ap.add_argument("--flow", type=int, default=64, help="workers: flow boxes per measurement")
+    ap.add_argument("--flow-depth", type=int, default=None,
+                    help="workers: halvings of the flow first grid (default 2, or the first holding --flow boxes)")
     ap.add_argument("--oracle-sizes", default="50,200,800", help="overhead: states per oracle task")
     ap.add_argument("--flow-sizes", default="1,4,16", help="overhead: boxes per flow task")
     ap.add_argument("--seed", type=int, default=0)
@@ -307,7 +309,7 @@ def main() -> int:
         doc["growth"] = growth(a.cases.split(","), a.cells, a.cell_width, a.oracle, a.seed)
     if "workers" in parts:
         doc["workers"] = workers(a.case, a.oracle, a.cells, a.piece, a.cell_width, a.seed,
-                                 [int(k) for k in a.workers.split(",")], a.flow)
+                                 [int(k) for k in a.workers.split(",")], a.flow, a.flow_depth)
     if "overhead" in parts:
         doc["overhead"] = overhead(a.case, [int(k) for k in a.oracle_sizes.split(",")],
                                    [int(k) for k in a.flow_sizes.split(",")], a.seed)
