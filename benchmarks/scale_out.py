@@ -170,12 +170,13 @@ def overhead(case: str, oracle_sizes, flow_sizes, seed: int, repeats: int = 3) -
 
 
 def workers(case: str, n_oracle: int, cells: int, piece: int, width: float, seed: int, sizes=(1, 2),
-            n_flow: int = 64) -> dict:
+            n_flow: int = 64, flow_depth: int | None = None) -> dict:
     """Oracle, flow and verifier batches serially and on LocalClusters of `sizes` process workers, through the
     production paths (`SimulationOracle(executor=)`, `cell_pool.integrate_on`, `cell_pool.classify_on`), after a
     warm-up on each cluster (every worker unpickles its shared inputs and loads its tapes once).  Speedup =
     serial wall / cluster wall; answers compared with the serial ones."""
     from certroa.certificates.cell_pool import classify_on, integrate_on
+    from certroa.certificates.flow import FlowSettings
     from certroa.certificates.flow.integrate import integrate
 
     s = _case(case)
@@ -187,11 +188,16 @@ def workers(case: str, n_oracle: int, cells: int, piece: int, width: float, seed
     ref, o_w, o_c = _timed(oracle.label, X)
     classify_cells(s, cand, c, ex, lo[:2], hi[:2], vs)
     (code_ref, _), v_w, v_c = _timed(classify_cells, s, cand, c, ex, lo, hi, vs)
-    step, targets, st, flo, fhi = _flow_boxes(s, n_flow, seed)
+    # the shallowest halving of the first grid whose slice cells number at least n_flow (depth 2 has only
+    # (4 * 4)^2 = 256 cells at n >= 10, so a larger --flow asked for more boxes than it got)
+    depth = 2 if flow_depth is None else flow_depth
+    while (FlowSettings.from_system(s).resolve(s).grid * 2 ** depth) ** 2 < n_flow:
+        depth += 1
+    step, targets, st, flo, fhi = _flow_boxes(s, n_flow, seed, depth)
     fref, f_w, f_c = _timed(integrate, step, targets, flo, fhi, st)
     job = cell_job(s, cand, ex, vs, None)
     out = {"case": case, "n": s.n, "oracle_states": n_oracle, "cells": cells, "piece_cells": piece,
-           "flow_boxes": n_flow,
+           "flow_boxes": int(flo.shape[0]), "flow_depth": depth,
            "serial": {"oracle_wall_s": o_w, "oracle_cpu_s": o_c, "verifier_wall_s": v_w, "verifier_cpu_s": v_c,
                       "flow_wall_s": f_w, "flow_cpu_s": f_c},
            "job_bytes": len(job[1]), "clusters": {}}
@@ -204,9 +210,15 @@ def workers(case: str, n_oracle: int, cells: int, piece: int, width: float, seed
             SimulationOracle(s, executor=ex_, n_jobs=k).label(X[: 2 * k])
             classify_on(ex_, job, c, lo[: 2 * k], hi[: 2 * k], piece=2)
             integrate_on(ex_, step, targets, flo[: 2 * k], fhi[: 2 * k], st, min_piece=1)
-            res, w, _ = _timed(SimulationOracle(s, executor=ex_, n_jobs=k).label, X)
-            (codes, _), vw, _ = _timed(classify_on, ex_, job, c, lo, hi, piece)
-            parts, fw, _ = _timed(integrate_on, ex_, step, targets, flo, fhi, st)
+            # each stage twice: the first call may still find a worker cold (the scheduler need not have sent a
+            # warm-up piece to every worker); the second is the steady state of a run, whose workers stay warm
+            first = {}
+            for rep in range(2):
+                res, w, _ = _timed(SimulationOracle(s, executor=ex_, n_jobs=k).label, X)
+                (codes, _), vw, _ = _timed(classify_on, ex_, job, c, lo, hi, piece)
+                parts, fw, _ = _timed(integrate_on, ex_, step, targets, flo, fhi, st)
+                if rep == 0:
+                    first = {"oracle_wall_first_s": w, "verifier_wall_first_s": vw, "flow_wall_first_s": fw}
             freason = np.concatenate([p.reason for p in parts])
             fhull = np.concatenate([p.hull_hi for p in parts])
             out["clusters"][k] = {
@@ -215,7 +227,8 @@ def workers(case: str, n_oracle: int, cells: int, piece: int, width: float, seed
                 "verifier_wall_s": vw, "verifier_speedup": v_w / vw,
                 "codes_equal": bool(np.array_equal(codes, code_ref)),
                 "flow_wall_s": fw, "flow_speedup": f_w / fw, "flow_tasks": len(parts),
-                "flow_equal": bool(np.array_equal(freason, fref.reason) and np.array_equal(fhull, fref.hull_hi))}
+                "flow_equal": bool(np.array_equal(freason, fref.reason) and np.array_equal(fhull, fref.hull_hi)),
+                **first}
         print(json.dumps({k: out["clusters"][k]}), flush=True)
     return out
 
@@ -279,6 +292,8 @@ def main() -> int:
     ap.add_argument("--memory-stages", default="oracle,verifier,sdp,expansion")
     ap.add_argument("--workers", default="1,2", help="workers: cluster sizes")
     ap.add_argument("--flow", type=int, default=64, help="workers: flow boxes per measurement")
+    ap.add_argument("--flow-depth", type=int, default=None,
+                    help="workers: halvings of the flow first grid (default 2, or the first holding --flow boxes)")
     ap.add_argument("--oracle-sizes", default="50,200,800", help="overhead: states per oracle task")
     ap.add_argument("--flow-sizes", default="1,4,16", help="overhead: boxes per flow task")
     ap.add_argument("--seed", type=int, default=0)
@@ -294,7 +309,7 @@ def main() -> int:
         doc["growth"] = growth(a.cases.split(","), a.cells, a.cell_width, a.oracle, a.seed)
     if "workers" in parts:
         doc["workers"] = workers(a.case, a.oracle, a.cells, a.piece, a.cell_width, a.seed,
-                                 [int(k) for k in a.workers.split(",")], a.flow)
+                                 [int(k) for k in a.workers.split(",")], a.flow, a.flow_depth)
     if "overhead" in parts:
         doc["overhead"] = overhead(a.case, [int(k) for k in a.oracle_sizes.split(",")],
                                    [int(k) for k in a.flow_sizes.split(",")], a.seed)
