@@ -27,7 +27,7 @@ from certroa.active.dataset import CORE, FAR, INHERITED, QUERY, LabelledData
 from certroa.active.initial_data import core_boundary_samples, core_samples, far_field
 from certroa.active.readout import LCBReadout
 from certroa.active.surrogate import GPSurrogate
-from certroa.active.targets import entry_tau, regression_targets
+from certroa.active.targets import entry_tau, far_exit_times, regression_targets
 from certroa.active.ugfs import frontier_search
 from certroa.errors import ConfigError, VerificationError
 from certroa.regions.trust import require_verified
@@ -126,11 +126,13 @@ def _add_labels(data: LabelledData, st: ExpansionSettings, res, queries: np.ndar
     the time it still needed) inside the far box; returns how many inherited points were kept."""
     labels = np.asarray(res.labels, float)
     t_dec = np.asarray(getattr(res, "t_decide", np.full(len(labels), np.nan)), float)
-    data.add(queries, labels, QUERY, t_dec)
     X = np.asarray(res.inherited, float).reshape(-1, data.X.shape[1])
     frm = np.asarray(res.inherited_from, int)
     y = labels[frm] if len(X) else np.zeros(0)
     t_on = getattr(res, "inherited_t", None)
+    if st.unstable_time == "far_exit" and t_on is not None:  # unstable paths timed by their far-box exit
+        t_dec = far_exit_times(labels, t_dec, X, t_on, frm, far_box)
+    data.add(queries, labels, QUERY, t_dec)
     t = t_dec[frm] - np.asarray(t_on, float) if (t_on is not None and len(X)) else np.full(len(X), np.nan)
     inside = np.all(np.abs(X) <= far_box, axis=1)
     X, y, t = X[inside], y[inside], t[inside]

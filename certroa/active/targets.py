@@ -16,6 +16,16 @@ adapts to the case's time scale; the readout level gamma is on this scale (`mu -
 only states the GP bounds away from the zero crossing).  States without a known time (bare external labels) get
 `T = 0` (`y = +-1`).  A stable trajectory that settled without entering the core (`converged` at T_max) gets its
 remaining time to T_max, an underestimate of y.
+
+Unstable side (`unstable_time`): the oracle decides `diverged` when a path leaves the `rho_max` ball, but a
+`horizon` verdict (a pole slip that settles at a 2*pi-shifted SEP copy, or a path still moving at T_max) is only
+reached at `T_max`, so its `y = -exp(-T_max / tau)` is ~0: the boundary's value, no negative evidence at all (Case
+II, session 8: 976 of 7083 points of the final data, and the states next to them are 90 % of the readout's false
+inclusion).  `far_exit` (default) times an unstable path instead by when it left the far box `[-r, r]^n` for the
+last time (`far_exit_times`: the box on whose surface D_0's pseudo-negatives carry `y = -1`, `T = 0`, so the two
+agree there); a path whose last recorded state is inside that box keeps its decision time.  The transform stays
+continuous at the boundary (a path started next to it lingers there before it leaves).  `decision` keeps the
+oracle's decision time (sessions 4-5).
 """
 
 from __future__ import annotations
@@ -23,6 +33,7 @@ from __future__ import annotations
 import numpy as np
 
 TARGETS = ("label", "entry_time")
+UNSTABLE_TIMES = ("far_exit", "decision")
 
 
 def entry_tau(t_stable_queries: np.ndarray, fallback: float = 1.0) -> float:
@@ -42,3 +53,35 @@ def regression_targets(labels: np.ndarray, t_remaining: np.ndarray, kind: str, t
     t = np.nan_to_num(np.asarray(t_remaining, float), nan=0.0)
     mag = np.exp(-np.clip(t, 0.0, None) / tau)
     return np.where(labels > 0.5, mag, -mag)
+
+
+def far_exit_times(labels: np.ndarray, t_decide: np.ndarray, points: np.ndarray, point_t: np.ndarray,
+                   point_from: np.ndarray, half_width: float) -> np.ndarray:
+    """`(m,)` times of `m` trajectories for the `entry_time` target's unstable side (module docstring).
+
+    Args:
+        labels, t_decide: `(m,)` verdicts and decision times.  points, point_t, point_from: `(k, n)` recorded
+            states of the paths (the oracle's inherited points), `(k,)` their times, `(k,)` their trajectory.
+        half_width: `r` of the far box `[-r, r]^n`.
+
+    For an unstable trajectory whose latest recorded state lies outside the box: the time of the first state of
+    its final run of states outside it (sampled, so at most one sample spacing late); every other trajectory
+    keeps `t_decide`.
+    """
+    out = np.asarray(t_decide, float).copy()
+    points, point_t, point_from = np.asarray(points, float), np.asarray(point_t, float), np.asarray(point_from, int)
+    if points.size == 0:
+        return out
+    outside = np.any(np.abs(points) > half_width, axis=1)
+    for i in np.flatnonzero(np.asarray(labels) == 0):
+        rows = np.flatnonzero((point_from == i) & np.isfinite(point_t))
+        if rows.size == 0:
+            continue
+        rows = rows[np.argsort(point_t[rows], kind="stable")]
+        out_i = outside[rows]
+        if not out_i[-1]:
+            continue
+        inside = np.flatnonzero(~out_i)
+        first = inside[-1] + 1 if inside.size else 0
+        out[i] = min(out[i], float(point_t[rows[first]]))
+    return out

@@ -43,6 +43,9 @@ class ExpansionSettings(Settings):
             the target's scale (`entry_time`: y in [-1, 1], the ROA boundary at y = 0).
         target: what the GP regresses: `label` (0/1, paper) or `entry_time` (the signed Zubov-type transform of
             the oracle's decision time, `certroa.active.targets`).
+        unstable_time: how the `entry_time` target times an unstable trajectory: `far_exit` (when it last left
+            the far box `[-r, r]^n`; a `horizon` verdict's decision time T_max made its target ~0, no negative
+            evidence) or `decision` (the oracle's decision time, sessions 4-5); `certroa.active.targets`.
         acquisition: `frontier` (n-D frontier batch, `certroa.active.acquisition`) or `ugfs` (the paper's search).
         n_archive (N_a), n_probes (N_m), q, xi, eps_sigma, d_div, iterations, n_init_probes: UGFS (Section III-D;
             `iterations` rounds of N_m probes per round from `n_init_probes` uniform seeds plus the positives).
@@ -92,6 +95,7 @@ class ExpansionSettings(Settings):
     beta: float = ranged(3.0, gt=0)
     gamma: float = ranged(0.1, gt=0, lt=1)
     target: Literal["label", "entry_time"] = "entry_time"
+    unstable_time: Literal["far_exit", "decision"] = "far_exit"
     acquisition: Literal["frontier", "ugfs"] = "frontier"
     n_archive: int = ranged(50, ge=2)
     n_probes: int = ranged(40, gt=0)

@@ -1,0 +1,64 @@
+"""The entry-time target's unstable side: a path is timed by its last exit from the far box (`far_exit_times`)."""
+
+from types import SimpleNamespace
+
+import numpy as np
+import pytest
+
+from certroa.active.dataset import CORE, QUERY, LabelledData
+from certroa.active.loop import _add_labels
+from certroa.active.targets import far_exit_times, regression_targets
+from certroa.settings import ExpansionSettings
+
+R = 1.0  # far box [-1, 1]^2
+
+
+def _path(xs, ts, traj):
+    """Recorded states on the x1 axis at times `ts`, all of trajectory `traj`."""
+    P = np.zeros((len(xs), 2))
+    P[:, 0] = xs
+    return P, np.asarray(ts, float), np.full(len(xs), traj)
+
+
+def test_unstable_path_that_stays_outside_is_timed_by_its_last_exit():
+    # out at t=2, back in at t=3, out for good from t=5 on (the final run of outside states starts at t=5)
+    P, t, frm = _path([0.5, 1.2, 0.9, 0.8, 1.1, 1.5], [1, 2, 3, 4, 5, 6], 0)
+    out = far_exit_times(np.array([0]), np.array([100.0]), P, t, frm, R)
+    assert out[0] == 5.0
+
+
+def test_path_ending_inside_and_stable_paths_keep_their_decision_time():
+    P0, t0, f0 = _path([0.5, 1.5, 0.7], [1, 2, 3], 0)  # unstable, last state back inside: keeps 100
+    P1, t1, f1 = _path([1.5, 2.0], [1, 2], 1)  # stable (a wide swing outside): keeps 7
+    P2, t2, f2 = _path([0.2, 0.3], [1, 2], 2)  # unstable and never outside: keeps 50
+    out = far_exit_times(np.array([0, 1, 0, 0]), np.array([100.0, 7.0, 50.0, 9.0]), np.vstack([P0, P1, P2]),
+                         np.concatenate([t0, t1, t2]), np.concatenate([f0, f1, f2]), R)
+    np.testing.assert_array_equal(out, [100.0, 7.0, 50.0, 9.0])  # trajectory 3 has no recorded state
+
+
+def test_exit_time_never_exceeds_the_decision_time_and_empty_input_is_identity():
+    P, t, frm = _path([0.5, 3.0], [1, 20], 0)
+    assert far_exit_times(np.array([0]), np.array([10.0]), P, t, frm, R)[0] == 10.0
+    np.testing.assert_array_equal(far_exit_times(np.array([0]), np.array([4.0]), np.zeros((0, 2)), np.zeros(0),
+                                                 np.zeros(0, int), R), [4.0])
+
+
+@pytest.mark.parametrize("rule", ["far_exit", "decision"])
+def test_loop_gives_a_horizon_verdict_a_negative_target_only_with_far_exit(rule):
+    # a pole slip: decided at T_max = 160 (horizon), but it left the far box for good at t = 4
+    st = ExpansionSettings(unstable_time=rule, surrogate="sparse")
+    data = LabelledData(np.zeros((1, 2)), np.ones(1), np.full(1, CORE))
+    P, t, frm = _path([0.3, 0.6, 0.9, 1.3, 1.6], [1, 2, 3, 4, 160], 0)
+    res = SimpleNamespace(labels=np.array([0]), t_decide=np.array([160.0]), inherited=P, inherited_from=frm,
+                          inherited_t=t, queries=1)
+    kept = _add_labels(data, st, res, np.array([[0.1, 0.0]]), far_box=R)
+    assert kept == 3  # the states beyond the far box are dropped
+    q = data.source == QUERY
+    y = regression_targets(data.y, data.t, "entry_time", tau=2.0)
+    if rule == "far_exit":
+        assert data.t[q][0] == 4.0
+        np.testing.assert_allclose(data.t[~q][1:], [3.0, 2.0, 1.0])  # time still needed to leave the box
+        assert y[q][0] == pytest.approx(-np.exp(-2.0))
+    else:
+        assert data.t[q][0] == 160.0
+        assert abs(y[q][0]) < 1e-30  # the boundary's value: no negative evidence
