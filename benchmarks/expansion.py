@@ -110,12 +110,13 @@ def main(argv=None):
     t0 = time.perf_counter()
     truth = load_truth(system, oracle, args.truth_grid, args.truth_box, Path(args.cache))
     truth_s = time.perf_counter() - t0
-    curve, measure_s = [], [0.0]
+    curve, measure_s, measure_cpu = [], [0.0], [0.0]
 
     def observe(row, readout):
-        m0 = time.perf_counter()
+        m0, c0 = time.perf_counter(), time.process_time()
         c = compare(system, readout, truth, args.truth_grid)
         measure_s[0] += time.perf_counter() - m0
+        measure_cpu[0] += time.process_time() - c0
         curve.append({"queries": row["queries_used"], "slice_coverage": c["slice_coverage"],
                       "box_coverage": c["box_coverage"], "slice_false_max_pct": c["slice_false_max_pct"],
                       "box_false_pct": c["box_false_pct"], "points": row["points"]})
@@ -131,6 +132,7 @@ def main(argv=None):
     out = {"case": system.name, "core": {"spec": args.core, "type": core.type_name}, "preset": st.preset,
            "settings": st.to_dict(), "queries": res.queries, "stop_reason": res.stop_reason,
            "expand_wall_s": wall, "expand_cpu_s_incl_measure": cpu, "measure_wall_s": measure_s[0],
+           "expand_cpu_s": cpu - measure_cpu[0],
            "truth_wall_s": truth_s, "truth": {"grid": args.truth_grid, "box": args.truth_box,
                                               "box_stable_pct": 100 * float(np.mean(truth["box_y"] == 1))},
            "final": final, "curve": curve, "machine": platform.machine(), "date": time.strftime("%Y-%m-%d"),
@@ -143,7 +145,8 @@ def main(argv=None):
         print(f"audit: {aud.summary()}")
     print(f"{system.name} [{st.preset}] queries {res.queries}: slice coverage {final['slice_coverage']:.3f}, "
           f"box coverage {final['box_coverage']:.3f}, worst slice false {final['slice_false_max_pct']:.3f}%, "
-          f"box false {final['box_false_pct']:.3f}%; expand {wall:.0f} s wall (CPU {cpu:.0f} s incl. measuring)")
+          f"box false {final['box_false_pct']:.3f}%; expand {wall:.0f} s wall (CPU {cpu - measure_cpu[0]:.0f} s, "
+          f"{cpu:.0f} s incl. measuring)")
     tag = args.tag or f"{system.name}_{st.preset}_s{args.seed}"
     if args.save:
         res.readout.save(args.save)

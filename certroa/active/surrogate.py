@@ -71,19 +71,24 @@ class GPSurrogate:
     Args:
         alpha: fixed observation noise (soft-label margin).
         lengthscale_bounds, outputscale_bounds: `(lo, hi)` box constraints of the MLL fit (absolute units).
-        fit_iters, fit_lr: Adam iterations and step size per fit.
+        fit_iters, fit_lr: Adam iterations and step size of the first fit.
+        refit_iters: Adam iterations of a warm-started refit (None: `fit_iters`).  The fit is most of a round's
+            cost (one MLL step on 1000 states ~0.25 CPU s; Van der Pol, 40 queries: 89 % of the loop's time at
+            60 iterations per refit, benchmarks/results/expansion.md session 8), and a warm start from the last
+            round's optimum needs few steps.
         ard: one length scale per coordinate.
         sparse, inducing: projected posterior of all the data through at most `inducing` inducing states.
     """
 
     def __init__(self, alpha: float, lengthscale_bounds=(0.02, 1.0), outputscale_bounds=(0.05, 4.0),
                  fit_iters: int = 60, fit_lr: float = 0.05, ard: bool = False, sparse: bool = False,
-                 inducing: int = 1000):
+                 inducing: int = 1000, refit_iters: int | None = None):
         if alpha <= 0:
             raise ConfigError(f"GP noise alpha must be > 0, got {alpha}")
         self.alpha = float(alpha)
         self.l_bounds, self.s_bounds = tuple(map(float, lengthscale_bounds)), tuple(map(float, outputscale_bounds))
         self.fit_iters, self.fit_lr = int(fit_iters), float(fit_lr)
+        self.refit_iters = self.fit_iters if refit_iters is None else int(refit_iters)
         self.ard, self.sparse, self.inducing = bool(ard), bool(sparse), int(inducing)
         self._raw = None  # raw hyperparameters of the last fit (warm start)
         self._ls: np.ndarray | None = None
@@ -130,6 +135,7 @@ class GPSurrogate:
             noise=torch.full((X.shape[0],), self.alpha, dtype=torch.float64), learn_additional_noise=False)
         model = _ExactGP(Xt, yt, lik, self.l_bounds, self.s_bounds, n if self.ard else None).double()
         kern = model.covar_module
+        iters = self.fit_iters if self._raw is None else self.refit_iters
         if self._raw is not None:
             kern.raw_outputscale.data.fill_(self._raw[0])
             kern.base_kernel.raw_lengthscale.data.copy_(torch.as_tensor(self._raw[1]).reshape(
@@ -145,7 +151,7 @@ class GPSurrogate:
         opt = torch.optim.Adam(kern.parameters(), lr=self.fit_lr)
         with gpytorch.settings.max_cholesky_size(EXACT_LIMIT), gpytorch.settings.cholesky_max_tries(0):
             exact_in_force = gpytorch.settings.max_cholesky_size.value() >= X.shape[0]
-            for _ in range(self.fit_iters):
+            for _ in range(iters):
                 opt.zero_grad()
                 loss = -mll(model(Xt), yt)
                 loss.backward()
