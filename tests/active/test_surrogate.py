@@ -69,3 +69,23 @@ def test_ard_and_sparse_fit_use_every_point(rng):
     assert gp.info["lengthscales"][1] > 2 * gp.info["lengthscales"][0]
     m, _ = post.mean_std(np.array([[0.0, 0.5], [0.9, 0.0]]))
     assert m[0] > 0.7 and m[1] < 0.3
+
+
+def test_first_fit_runs_fit_iters_and_warm_refits_run_refit_iters(rng, monkeypatch):
+    import torch
+
+    steps = []
+    step = torch.optim.Adam.step
+
+    def counting(self, *a, **k):
+        steps.append(1)
+        return step(self, *a, **k)
+
+    monkeypatch.setattr(torch.optim.Adam, "step", counting)
+    X, y = _data(rng, 40)
+    gp = GPSurrogate(alpha=1e-2, fit_iters=7, refit_iters=3)
+    gp.fit(X, y)
+    assert len(steps) == 7
+    gp.fit(X[:30], y[:30])  # warm-started from the first fit
+    assert len(steps) == 10
+    assert len(GPSurrogate(alpha=1e-2, fit_iters=4).fit(X, y).a) and len(steps) == 14  # None: fit_iters
