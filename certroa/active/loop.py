@@ -180,7 +180,7 @@ def expand(system, core, oracle, settings: ExpansionSettings | None = None, prog
     data = _initial_data(system, core, st, rng)
     gp = GPSurrogate(st.alpha, tuple(b * w for b in st.lengthscale_bounds), st.outputscale_bounds, st.fit_iters,
                      st.fit_lr, ard=st.ard, sparse=st.surrogate == "sparse", inducing=st.inducing,
-                     refit_iters=st.refit_iters)
+                     refit_iters=st.refit_iters or None)
     post = gp.fit(data.X, _targets(data, st)[0])
     level = 0.5 if st.target == "label" else 0.0
     history: list[dict] = []

@@ -74,8 +74,8 @@ class GPSurrogate:
         fit_iters, fit_lr: Adam iterations and step size of the first fit.
         refit_iters: Adam iterations of a warm-started refit (None: `fit_iters`).  The fit is most of a round's
             cost (one MLL step on 1000 states ~0.25 CPU s; Van der Pol, 40 queries: 89 % of the loop's time at
-            60 iterations per refit, benchmarks/results/expansion.md session 8), and a warm start from the last
-            round's optimum needs few steps.
+            60 iterations per refit, benchmarks/results/expansion.md session 8); fewer steps from the last round's
+            optimum are cheaper but may lag (Case I with 15: the stop rule fired at 18 queries).
         ard: one length scale per coordinate.
         sparse, inducing: projected posterior of all the data through at most `inducing` inducing states.
     """

@@ -30,7 +30,7 @@ Preset = Literal["default", "paper"]
 #: what `preset = "paper"` sets (every other field keeps its default)
 PAPER = {"preset": "paper", "target": "label", "gamma": 0.9, "acquisition": "ugfs", "surrogate": "exact",
          "lengthscale_bounds": (0.02, 1.0),
-         "ard": False, "n_traj_unstable": 0, "n_core_boundary": 0, "max_points": 1500, "refit_iters": 60}
+         "ard": False, "n_traj_unstable": 0, "n_core_boundary": 0, "max_points": 1500}
 
 
 @dataclass(frozen=True)
@@ -82,8 +82,12 @@ class ExpansionSettings(Settings):
             readout shrinks (Case I, 50 queries, seed 0: 0.92 coverage with 0.02 w, 0.98 with 0.1 w;
             benchmarks/results/expansion.md).
         fit_iters, fit_lr: Adam iterations and step of the first MLL fit.
-        refit_iters: Adam iterations of each later refit (warm-started from the last fit; the paper preset keeps
-            60).  The fit is most of a round's cost (Van der Pol: 89 % at 60 per refit).
+        refit_iters: Adam iterations of each later refit (warm-started from the last fit); 0: `fit_iters` (as
+            before session 8, the default).  The fit is most of a
+            round's cost (Van der Pol: 89 % at 60 per refit); 15 cuts a 2-D round 3x (Van der Pol: 118 queries in
+            57 CPU s, coverage 0.94) and Case II's expansion 2x, but Case I then stops at 18 queries with 0.54 %
+            false inclusion (60: 50 queries, 0.05 %; benchmarks/results/expansion.md session 8), so it is not the
+            default.
         history_every, history_samples: every this many rounds (and at the last) the history measures the readout
             on `history_samples` uniform points per slice and of the box (the coverage-against-queries curve);
             other rounds record None.
@@ -129,7 +133,7 @@ class ExpansionSettings(Settings):
     outputscale_bounds: tuple[float, float] = ranged((0.05, 4.0), gt=0)
     fit_iters: int = ranged(60, gt=0)
     fit_lr: float = ranged(0.05, gt=0)
-    refit_iters: int = ranged(15, gt=0)
+    refit_iters: int = ranged(0, ge=0)
     history_every: int = ranged(1, gt=0)
     history_samples: int = ranged(2000, ge=0)
     readout_max_depth: int = ranged(14, ge=0)
