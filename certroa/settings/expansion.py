@@ -43,6 +43,9 @@ class ExpansionSettings(Settings):
             the target's scale (`entry_time`: y in [-1, 1], the ROA boundary at y = 0).
         target: what the GP regresses: `label` (0/1, paper) or `entry_time` (the signed Zubov-type transform of
             the oracle's decision time, `certroa.active.targets`).
+        unstable_time: how the `entry_time` target times an unstable trajectory: `far_exit` (when it last left
+            the far box `[-r, r]^n`; a `horizon` verdict's decision time T_max made its target ~0, no negative
+            evidence) or `decision` (the oracle's decision time, sessions 4-5); `certroa.active.targets`.
         acquisition: `frontier` (n-D frontier batch, `certroa.active.acquisition`) or `ugfs` (the paper's search).
         n_archive (N_a), n_probes (N_m), q, xi, eps_sigma, d_div, iterations, n_init_probes: UGFS (Section III-D;
             `iterations` rounds of N_m probes per round from `n_init_probes` uniform seeds plus the positives).
@@ -78,7 +81,13 @@ class ExpansionSettings(Settings):
             the steep target there (to 0.05 w in Case I), sigma then rises everywhere between the data and the
             readout shrinks (Case I, 50 queries, seed 0: 0.92 coverage with 0.02 w, 0.98 with 0.1 w;
             benchmarks/results/expansion.md).
-        fit_iters, fit_lr: Adam iterations and step of each MLL refit (warm-started from the last fit).
+        fit_iters, fit_lr: Adam iterations and step of the first MLL fit.
+        refit_iters: Adam iterations of each later refit (warm-started from the last fit); 0: `fit_iters` (as
+            before session 8, the default).  The fit is most of a
+            round's cost (Van der Pol: 89 % at 60 per refit); 15 cuts a 2-D round 3x (Van der Pol: 118 queries in
+            57 CPU s, coverage 0.94) and Case II's expansion 2x, but Case I then stops at 18 queries with 0.54 %
+            false inclusion (60: 50 queries, 0.05 %; benchmarks/results/expansion.md session 8), so it is not the
+            default.
         history_every, history_samples: every this many rounds (and at the last) the history measures the readout
             on `history_samples` uniform points per slice and of the box (the coverage-against-queries curve);
             other rounds record None.
@@ -92,6 +101,7 @@ class ExpansionSettings(Settings):
     beta: float = ranged(3.0, gt=0)
     gamma: float = ranged(0.1, gt=0, lt=1)
     target: Literal["label", "entry_time"] = "entry_time"
+    unstable_time: Literal["far_exit", "decision"] = "far_exit"
     acquisition: Literal["frontier", "ugfs"] = "frontier"
     n_archive: int = ranged(50, ge=2)
     n_probes: int = ranged(40, gt=0)
@@ -123,6 +133,7 @@ class ExpansionSettings(Settings):
     outputscale_bounds: tuple[float, float] = ranged((0.05, 4.0), gt=0)
     fit_iters: int = ranged(60, gt=0)
     fit_lr: float = ranged(0.05, gt=0)
+    refit_iters: int = ranged(0, ge=0)
     history_every: int = ranged(1, gt=0)
     history_samples: int = ranged(2000, ge=0)
     readout_max_depth: int = ranged(14, ge=0)
