@@ -13,6 +13,9 @@ with `--warm optimised` it is the pipeline's path:
 
     OPENBLAS_NUM_THREADS=1 python benchmarks/neural.py --configs case2:default case3:default --warm optimised
 
+`--warm-run RUN` takes the verified optimised quadratic of a `certroa run` directory of the same case instead (the
+pipeline's path, without proving the quadratic again: in 6-D that proof alone is minutes).
+
 Besides the slice means, `box` is the share of the whole window box `[-w, w]^n` inside the region (Monte Carlo,
 `system.evaluation.samples` seeded draws).
 """
@@ -65,7 +68,8 @@ def slice_percent(region, system, pair, samples: int, seed: int) -> float:
     return 100.0 * float(region.contains(X).mean())
 
 
-def run(config: str, out: Path, seed: int, overrides: dict, warm: str = "lyapunov") -> dict:
+def run(config: str, out: Path, seed: int, overrides: dict, warm: str = "lyapunov",
+        warm_run: Path | None = None) -> dict:
     name, label = config.rsplit(":", 1)
     system = certroa.load_case(name)
     # any case (a name or a user's case file) with a generic label: `path/to/case.toml:default`
@@ -76,8 +80,16 @@ def run(config: str, out: Path, seed: int, overrides: dict, warm: str = "lyapuno
         from certroa.certificates import lqr_matrix, optimise_quadratic
 
         P, _ = optimise_quadratic(system, lqr_matrix(system, "lyap"), seed=seed)
+    exclude = None
+    if warm_run is not None:  # the pipeline's path exactly: the run's verified optimised quadratic, reused as E
+        from certroa.regions.trust import check
+
+        exclude = certroa.load_region(warm_run / "regions" / "quadratic.npz")
+        if not check(exclude, system).ok:
+            raise SystemExit(f"{warm_run}/regions/quadratic.npz is not a verified region of {name}")
+        P, warm = exclude.P, f"run:{warm_run}"
     stem = f"{Path(name).stem}_{label}"
-    region = certify_neural(system, P=P, seed=seed, curve_path=out / f"{stem}_curve.npz", **kw)
+    region = certify_neural(system, P=P, exclude=exclude, seed=seed, curve_path=out / f"{stem}_curve.npz", **kw)
     wall = time.perf_counter() - t0
     path = region.save(out / f"{stem}.npz")
     back = certroa.load_region(path)
@@ -123,13 +135,16 @@ def main() -> None:
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--warm", choices=["lyapunov", "optimised"], default="lyapunov",
                     help="warm-start P: Lyapunov function of A, or the optimised quadratic (optimise_quadratic)")
+    ap.add_argument("--warm-run", type=Path, default=None,
+                    help="a `certroa run` directory of the same case: its verified quadratic region is the warm "
+                         "start and the exclusion (the pipeline's path without re-proving the quadratic)")
     ap.add_argument("--set", nargs="*", default=[], help="NeuralSettings overrides, key=json-value")
     args = ap.parse_args()
     torch.set_num_threads(1)
     args.out.mkdir(parents=True, exist_ok=True)
     overrides = {k: json.loads(v) for k, v in (s.split("=", 1) for s in args.set)}
     for config in args.configs:
-        row = run(config, args.out, args.seed, overrides, args.warm)
+        row = run(config, args.out, args.seed, overrides, args.warm, args.warm_run)
         print(json.dumps({k: v for k, v in row.items() if k != "history"}, default=float))
         with open(args.out / "results.jsonl", "a") as fh:
             fh.write(json.dumps(row, default=float) + "\n")

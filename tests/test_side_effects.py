@@ -48,7 +48,8 @@ def test_certify_neural_restores_the_thread_count(cases, two_threads, monkeypatc
         return real(*args, **kwargs)
 
     monkeypatch.setattr(certify, "_certify", spy)
-    region = certify.certify_neural(cases["case1"], R=0.3, widths=(4,), steps=10, warm_steps=10, samples=128,
+    region = certify.certify_neural(cases["case1"], R=0.3, training="lyapunov", widths=(4,), steps=10, warm_steps=10,
+                                    samples=128,
                                     sphere_samples=32, cegis_rounds=0, levels=1, verify_max_cells=2_000,
                                     exclusion="sep", falsify_samples=500, sphere_cells=2_000, progress=False)
     assert region.n == 2 and inside == [1]

@@ -1,16 +1,33 @@
 """Settings of the neural certificate (training, verification ball, CEGIS), with the paper presets.
 
 A case file may set any field in its `[neural]` table (`System.settings.neural`); explicit keyword arguments
-to `certify_neural` or `NeuralSettings.from_system` win over the case file.
+to `certify_neural` or `NeuralSettings.from_system` win over the case file.  Fields left None (and `training =
+"auto"`) are resolved per system by `NeuralSettings.resolve` from the state dimension n (`DEFAULTS_BY_DIMENSION`),
+never from the case's name; `certify_neural` resolves before it trains.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import ClassVar, Literal
 
 from certroa.settings.base import Settings, ranged
 from certroa.settings.certificate import MAX_CELLS
+
+#: per state dimension n (the largest key <= n applies): how V is trained and its budget, for the fields left
+#: None / "auto".  n <= 2: Zubov training (trajectory values, `zubov.py`) of a 32-32 network in a box 1.5 times
+#: the window (`R_window`), no radius growth: on Case I it verifies 0.91 of the true ROA against 0.73 for the
+#: lyapunov training, in about 110 CPU s (a level set of the Zubov function can follow a ROA that meets the
+#: window's faces only in a box beyond them; the exact Zubov cost allows 0.71 of the true ROA in the window's own
+#: box and 0.93 at 1.5 times it, `benchmarks/neural_zubov_ceiling.py`); a 16-16 network or 1500 steps fit W too
+#: coarsely there (0.67).  n >= 3: the lyapunov training with radius growth (a 4-D / 6-D Zubov fit needs more
+#: trajectories and a bigger network than the cell budget can verify; benchmarks/results/neural_issue17.md).
+DEFAULTS_BY_DIMENSION = {
+    1: {"training": "zubov", "widths": (32, 32), "steps": 3000, "cegis_rounds": 2, "R_rounds": 0},
+    3: {"training": "lyapunov", "widths": (16, 16), "steps": 1500, "cegis_rounds": 6, "R_rounds": 3},
+}
+#: the fields `resolve` fills in from `DEFAULTS_BY_DIMENSION`
+BY_DIMENSION = ("training", "widths", "steps", "cegis_rounds", "R_rounds")
 
 
 @dataclass(frozen=True)
@@ -18,23 +35,26 @@ class NeuralSettings(Settings):
     """Every number that changes the neural certificate.
 
     Attributes:
-        widths: neurons per hidden layer of phi (paper Case I: 16 per layer, two hidden layers).
+        widths: neurons per hidden layer of phi (paper Case I: 16 per layer, two hidden layers; None: by
+            dimension, `DEFAULTS_BY_DIMENSION`).
         out: output dimension of phi (None: `max(n, widths[-1])`).
         eps: weight of `eps ||x||^2` in V (positive definiteness, bounded sublevel sets).
         R: radius of the verification ball B_R (training states, the sphere level c*, the domain box
             `[-R, R]^n`); None (default): chosen from the warm-start set E, `R = R_scale * e`, e the largest
-            half-width of E's bounding box (zubov training: at least the evaluation window), so the box always
-            holds the set the certificate starts from (a fixed radius can cap a certificate below its quadratic:
-            the paper's Case I preset 0.5 did).  A number:
-            that first radius.  Either way R then grows (`R_growth`) while the proven level is limited by it.
+            half-width of E's bounding box (zubov training: at least `R_window` times the evaluation window), so
+            the box always holds the set the certificate starts from (a fixed radius can cap a certificate below
+            its quadratic: the paper's Case I preset 0.5 did).  A number: that first radius.  Either way R then
+            grows (`R_growth`, up to `R_rounds` times) while the proven level is limited by it.
         R_scale: first radius over the warm-start set's largest half-width (R = None).
+        R_window: zubov training, R = None: the first radius is at least this many evaluation windows (the true
+            ROA can meet the window's faces, and a level set of V can only reach them inside a bigger box).
         R_growth: factor by which R grows while the proven level is limited by the box: when the level that
             verified is the sphere level `min_{||x|| = R} V` itself (the lyapunov training's set fills B_R), or
             reaches 0.9 of the sampled `min V` on the faces of `[-R, R]^n` (zubov training).
-        R_rounds: growth rounds at most (each trains on, from the previous network, `steps // 2` steps, and
-            verifies again).  A round is only started where the box is the limiting constraint: the level is
-            box-limited and the oracle finds the true ROA going on beyond the states where the set meets the box
-            (`radius.box_limits`).
+        R_rounds: growth rounds at most (None: by dimension; each trains on, from the previous network,
+            `steps // 2` steps, and verifies again).  A round is only started where the box is the limiting
+            constraint: the level is box-limited and the oracle finds the true ROA going on beyond the states where
+            the set meets the box (`radius.box_limits`).
         R_cegis_rounds: CEGIS rounds of a growth round (at most `cegis_rounds`): the round only has to show
             whether the bigger box pays (Case I, before: 4 falsified rounds of 750 steps at R = 1.5 for a set
             7 % smaller than at R = 1).
@@ -47,7 +67,8 @@ class NeuralSettings(Settings):
             the union lies in the ROA; a `Union` of kind verified with both members' evidence), so the
             certificate is never smaller than its warm start; with no neural level proven, E alone.  False: the
             neural set S alone (a `NeuralSublevel`).
-        training: how V is trained: "lyapunov" (the loss of `train.py`: decrease margin on B_R and a fill term
+        training: how V is trained: "auto" (default: by dimension, `DEFAULTS_BY_DIMENSION`: "zubov" for n <= 2,
+            else "lyapunov"), "lyapunov" (the loss of `train.py`: decrease margin on B_R and a fill term
             towards the sphere level) or "zubov" (`zubov.py`: values `W = 1 - exp(-V)` fitted to the Zubov
             function of simulated trajectories, `W(x0) = 1 - exp(-mu int ||x||^2 dt)` for stable states and 1 for
             unstable ones, plus the Zubov PDE residual `grad W . f + mu ||x||^2 (1 - W)` on collocation points;
@@ -76,14 +97,15 @@ class NeuralSettings(Settings):
         sphere_samples: states drawn on the sphere ||x|| = R for the soft minimum of V there.
         resample: steps between redraws of the training states.
         warm_steps: Adam steps fitting V to the quadratic warm start `x^T P x` before the Lyapunov loss.
-        steps: Adam steps of the Lyapunov loss per CEGIS round (round 0 and after each refutation).
+        steps: Adam steps of the training loss in round 0 (a CEGIS round trains `steps // 2`; None: by
+            dimension).
         lr: Adam learning rate.
         rate: decay margin of the training loss, `Vdot <= -rate * V` (the linearisation of every paper case
             decays at 0.05 1/s, so V of any quadratic decays no faster than 0.1 V; keep `rate` below that).
         fill: weight of the term that pushes the sublevel set `{V <= min_{||x||=R} V}` to fill the ball.
         temperature: softness of the inside indicator and of the fill log-excess (relative to the level).
         collar: the decrease is trained on `{V <= (1 + collar) c_R}`, a collar beyond the claimed level.
-        cegis_rounds: verifier calls with counterexamples fed back before giving up.
+        cegis_rounds: verifier calls with counterexamples fed back before giving up (None: by dimension).
         falsify_samples: uniform states of B_R searched for sampled counterexamples before each verifier call.
         cex_weight: loss weight of counterexample states relative to the uniform samples.
         levels: bisection steps of the largest verified level (used when c* itself does not verify).
@@ -106,19 +128,20 @@ class NeuralSettings(Settings):
 
     table: ClassVar[str] = "neural"
 
-    widths: tuple[int, ...] = ranged((16, 16), ge=1)
+    widths: tuple[int, ...] | None = ranged(None, ge=1)
     out: int | None = ranged(None, ge=1)
     eps: float = ranged(1e-3, gt=0)
     R: float | None = ranged(None, gt=0)
     R_scale: float = ranged(1.5, gt=0)
+    R_window: float = ranged(1.5, gt=0)
     R_growth: float = ranged(1.5, gt=1)
-    R_rounds: int = ranged(3, ge=0)
+    R_rounds: int | None = ranged(None, ge=0)
     R_cegis_rounds: int = ranged(1, ge=0)
     R_levels: int = ranged(3, ge=0)
     R_min_gain: float = ranged(0.02, ge=0)
     R_max: float | None = ranged(None, gt=0)
     union: bool = True
-    training: Literal["lyapunov", "zubov"] = "lyapunov"
+    training: Literal["auto", "lyapunov", "zubov"] = "auto"
     zubov_mu: float = ranged(0.1, gt=0)
     zubov_trajectories: int = ranged(6000, ge=10)
     zubov_collocation: int = ranged(4096, ge=1)
@@ -132,13 +155,13 @@ class NeuralSettings(Settings):
     sphere_samples: int = ranged(1024, ge=1)
     resample: int = ranged(100, ge=1)
     warm_steps: int = ranged(300, ge=0)
-    steps: int = ranged(1500, ge=0)
+    steps: int | None = ranged(None, ge=0)
     lr: float = ranged(3e-3, gt=0)
     rate: float = ranged(0.02, ge=0)
     fill: float = ranged(0.02, ge=0)
     temperature: float = ranged(0.05, gt=0)
     collar: float = ranged(0.1, ge=0)
-    cegis_rounds: int = ranged(6, ge=0)
+    cegis_rounds: int | None = ranged(None, ge=0)
     cex_weight: float = ranged(4.0, ge=0)
     falsify_samples: int = ranged(200_000, ge=0)
     levels: int = ranged(12, ge=0)
@@ -151,4 +174,20 @@ class NeuralSettings(Settings):
     warm_start: Literal["quadratic", "lqr"] = "quadratic"
 
     def _relations(self) -> list[str]:
-        return [] if self.widths else ["widths must name at least one hidden layer, e.g. [16, 16]"]
+        ok = self.widths is None or len(self.widths) > 0
+        return [] if ok else ["widths must name at least one hidden layer, e.g. [16, 16]"]
+
+    @property
+    def resolved(self) -> bool:
+        """Every by-dimension field is set (`resolve` has run, or the caller gave them all)."""
+        return self.training != "auto" and all(getattr(self, k) is not None for k in BY_DIMENSION[1:])
+
+    def resolve(self, system) -> "NeuralSettings":
+        """A copy with `training = "auto"` and every None of `BY_DIMENSION` filled in from the state dimension
+        (`DEFAULTS_BY_DIMENSION`, the largest key <= n); a value given by the case file or the caller is kept.
+        The radius R itself is chosen by `certify_neural` (`radius.initial`: warm-start set and window)."""
+        dims = sorted(DEFAULTS_BY_DIMENSION)
+        by_n = DEFAULTS_BY_DIMENSION[max([d for d in dims if d <= int(system.n)], default=dims[0])]
+        given = {k: getattr(self, k) for k in BY_DIMENSION}
+        given["training"] = None if self.training == "auto" else self.training
+        return replace(self, **{k: by_n[k] if v is None else v for k, v in given.items()})

@@ -228,12 +228,13 @@ def _certify(system, *, settings: NeuralSettings | None = None, P=None, exclude=
         executor: where the verifier's cells are classified (`certroa.executors`; None: this process); the
             verdicts are the serial ones.
         oracle: the oracle of the zubov training's targets (None: `SimulationOracle(system)`).
-        **overrides: any `NeuralSettings` field.
+        **overrides: any `NeuralSettings` field (then the fields left None / "auto" are resolved by the state
+            dimension, `NeuralSettings.resolve`).
 
     Returns:
         `S ∪ E` (`radius.compose`, setting `union`), or the `NeuralSublevel` S alone.
     """
-    s = (settings or NeuralSettings.from_system(system)).override(**overrides)
+    s = (settings or NeuralSettings.from_system(system)).override(**overrides).resolve(system)
     if P is None:
         P = lyapunov_matrix(system.A, np.eye(system.n))
     t_ex = time.perf_counter()
@@ -243,7 +244,9 @@ def _certify(system, *, settings: NeuralSettings | None = None, P=None, exclude=
     vs = verifier or VerifierSettings(max_cells=s.verify_max_cells, roundoff=1e-9)
     rng = np.random.default_rng(s.seed + 1)
     R_max = radius.largest(system, s)
-    R = min(s.R if s.R is not None else radius.initial(system, exclude, s), R_max)
+    if s.R is None and s.training == "zubov":  # its first radius reads the oracle (radius.initial)
+        oracle = oracle or _oracle(system)
+    R = min(s.R if s.R is not None else radius.initial(system, exclude, s, oracle), R_max)
     clock, trainer, tried, best = _Clock(), None, [], None
     for k in range(s.R_rounds + 1):
         # a growth round tests whether a bigger box pays: trained on from the previous network, with at most

@@ -1,7 +1,9 @@
 """The verification radius R of the neural certificate, and the certificate that is never worse than its warm start.
 
 * `initial`: R from the warm-start set E (the verified quadratic the training starts from and the verifier
-  excludes), `R = R_scale * e` with e the largest half-width of E's bounding box, so `[-R, R]^n` always holds E.
+  excludes), `R = R_scale * e` with e the largest half-width of E's bounding box, so `[-R, R]^n` always holds E;
+  zubov training: at least the evaluation window w, and `R_window * w` where the oracle finds the true ROA
+  meeting the window's faces (`meets_faces`).
   (A fixed radius caps a certificate: Case I's paper preset R = 0.5 proved 16 % of the window where R = 1.0
   proves 55 %, and on a user's SMIB loading R = 0.5 gave 24 % against the quadratic's 65 %.)
 * `limited`: the proven level is limited by the box, not by the decrease condition: it reaches 0.9 of
@@ -38,6 +40,8 @@ TOUCH = 0.05
 TOUCH_STATES = 64
 #: how far beyond the box (a factor along each ray) the touching states are labelled
 PUSH = 1.1
+#: states of the window's faces labelled by the oracle to choose the first radius of the zubov training
+FACE_STATES = 512
 
 
 def largest(system, s) -> float:
@@ -54,12 +58,26 @@ def half_widths(E) -> np.ndarray:
     return 0.5 * (np.asarray(hi) - np.asarray(lo))
 
 
-def initial(system, E, s) -> float:
+def initial(system, E, s, oracle=None, rng: np.random.Generator | None = None) -> float:
     """First radius: `R_scale` times the largest half-width of the warm-start set E; for zubov training at least
-    the evaluation window (its targets come from the oracle anywhere, so the box it is fitted on starts at the
-    window the user asked about)."""
+    the evaluation window w, and `R_window * w` where the true ROA meets the window's faces (`meets_faces`, with
+    `oracle`; without one it is assumed to): its targets come from the oracle anywhere, and where the true ROA
+    meets the faces a level set of V can only follow it inside a box beyond them (Case I: the exact Zubov cost
+    allows 0.71 of the true ROA in `[-w, w]^2` and 0.93 in `[-1.5 w, 1.5 w]^2`); where it does not (a ROA inside
+    the window, e.g. a limit cycle's), the window's own box holds it and a bigger one only thins the data."""
     R = float(s.R_scale * np.max(half_widths(E)))
-    return max(R, float(system.evaluation.window)) if s.training == "zubov" else R
+    if s.training != "zubov":
+        return R
+    w = float(system.evaluation.window)
+    beyond = True if oracle is None else meets_faces(system, oracle, rng or np.random.default_rng(s.seed))
+    return max(R, s.R_window * w if beyond else w)
+
+
+def meets_faces(system, oracle, rng: np.random.Generator, m: int = FACE_STATES) -> bool:
+    """Does the true ROA meet the faces of the window box `[-w, w]^n`?  `m` states uniform on the faces, labelled
+    by the oracle; True when any is stable.  A search choice only (how big a box to train and verify in)."""
+    X = boundary_states(system.n, float(system.evaluation.window), rng, m, faces=True)
+    return bool(np.any(np.asarray(oracle.label(X).labels) == 1))
 
 
 def limited(region) -> bool:

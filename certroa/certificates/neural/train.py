@@ -67,6 +67,7 @@ class Trainer:
         if settings.R is None:
             raise ConfigError("Trainer needs a radius: NeuralSettings(R=...) (certify_neural chooses one from the "
                               "warm-start set when R is None)")
+        settings = settings if settings.resolved else settings.resolve(system)  # widths, steps: by dimension
         self.system, self.s, self.progress = system, settings, progress
         n = system.n
         torch.manual_seed(settings.seed)

@@ -30,4 +30,4 @@ def run_neural(system, config, context) -> MethodOutput:
     ev = region.evidence
     summary = {k: ev[k] for k in ("level", "c_star", "R", "cells") if k in ev}
     summary["warm_start"] = st.warm_start if P is not None else "lyapunov(A)"
-    return MethodOutput(region=region, summary=summary, settings=st.to_dict())
+    return MethodOutput(region=region, summary=summary, settings=st.resolve(system).to_dict())

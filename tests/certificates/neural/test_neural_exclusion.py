@@ -60,7 +60,7 @@ def test_certify_neural_default_path_excludes_the_quadratic_certificate_and_reve
     from certroa.certificates.neural import NeuralCandidate, certify_neural
 
     system = cases["case1"]
-    out = certify_neural(system, R=0.5, widths=(8, 8), steps=200, warm_steps=150, samples=1024,
+    out = certify_neural(system, R=0.5, training="lyapunov", widths=(8, 8), steps=200, warm_steps=150, samples=1024,
                          sphere_samples=256, cegis_rounds=1, levels=3, verify_max_cells=200_000,
                          quadratic_max_cells=500_000, falsify_samples=20_000, R_rounds=0, progress=False)
     assert out.kind == "verified" and out.evidence["members"] == ["neural", "warm start"], out.evidence

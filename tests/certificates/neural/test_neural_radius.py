@@ -34,7 +34,8 @@ def test_initial_radius_holds_the_warm_start_set(cases, rng):
     X = rng.standard_normal((20_000, 4))
     X = X / np.sqrt(np.einsum("mi,ij,mj->m", X, E.P, X))[:, None] * np.sqrt(E.c)  # on the boundary of E
     assert np.max(np.abs(X)) <= R / s.R_scale * (1 + 1e-9) and np.max(np.abs(X)) > 0.95 * R / s.R_scale
-    assert radius.initial(system, E, NeuralSettings(training="zubov")) >= system.evaluation.window
+    zubov = NeuralSettings(training="zubov")
+    assert radius.initial(system, E, zubov) == pytest.approx(max(zubov.R_window * system.evaluation.window, R))
     assert radius.largest(system, s) == pytest.approx(2 * np.sqrt(4) * system.evaluation.window)
 
 
@@ -111,8 +112,8 @@ def test_user_certificate_is_at_least_its_quadratic(case, rng):
     X = rng.uniform(-w, w, (20_000, 2))
     assert np.all(region.contains(X[q.contains(X)]))  # never smaller than the warm start, state by state
     rounds = region.evidence["radius_rounds"]
-    assert rounds[0]["R"] == pytest.approx(min(radius.initial(system, q, NeuralSettings()),
-                                               radius.largest(system, NeuralSettings())))
+    s = NeuralSettings().resolve(system)  # n = 2: zubov training, R from the window
+    assert rounds[0]["R"] == pytest.approx(min(radius.initial(system, q, s), radius.largest(system, s)))
     if region.evidence["neural_status"] == "verified":  # the neural member re-verifies on its own
         S = region.members[0]
         v = verify_level(system, NeuralCandidate(S.net), S.c, exclude=q, domain=(S.lo, S.hi),
@@ -184,7 +185,8 @@ def test_growth_loop_stops_after_one_round_without_gain(cases, monkeypatch):
     monkeypatch.setattr(radius, "box_limits", lambda *a, **k: {"limited": True})
     monkeypatch.setattr(radius, "compose", lambda system, best, *a: best)
     E = QuadraticSublevel(np.eye(2), 1e-4)
-    out = certify_neural(cases["case1"], exclude=E, R=1.0, R_rounds=3, R_max=10.0, progress=False)
+    lyap = dict(training="lyapunov", cegis_rounds=6)  # the growth of the lyapunov training (n >= 3's default)
+    out = certify_neural(cases["case1"], exclude=E, R=1.0, R_rounds=3, R_max=10.0, progress=False, **lyap)
     assert calls == [1.0, 1.5, 2.25]
     # a growth round only tests whether the bigger box pays (R_cegis_rounds, R_levels)
     assert cegis == [(6, 12), (1, 3), (1, 3)]
@@ -194,7 +196,7 @@ def test_growth_loop_stops_after_one_round_without_gain(cases, monkeypatch):
     # the box not the limit (no stable state beyond where the set meets it): no growth round at all
     calls.clear()
     monkeypatch.setattr(radius, "box_limits", lambda *a, **k: {"limited": False})
-    out = certify_neural(cases["case1"], exclude=E, R=1.0, R_rounds=3, R_max=10.0, progress=False)
+    out = certify_neural(cases["case1"], exclude=E, R=1.0, R_rounds=3, R_max=10.0, progress=False, **lyap)
     assert calls == [1.0] and "no stable state" in out.evidence["radius_rounds"][0]["stop"]
 
 
@@ -221,3 +223,44 @@ def test_box_limits_reads_the_truth_beyond_the_touching_states(cases, rng):
     assert left["touching"] > 0 and left["stable_beyond"] == 0 and not left["limited"]
     right = radius.box_limits(system, _V(1.0), 0.01, 1.0, oracle, rng, faces=True, m=4000)
     assert right["stable_beyond"] > 0 and right["limited"]
+
+
+def test_default_rule_reads_the_dimension_the_window_and_the_oracle_not_the_case(cases, monkeypatch):
+    # certify_neural with the stand-ins of the growth test and no settings given: a 2-D system trains by Zubov,
+    # with the by-dimension budget, in a box R_window times its window where the true ROA meets the window's faces
+    # (Case I) and in the window's own box where it does not (Van der Pol: the ROA ends at a limit cycle inside
+    # [-3, 3]^2); the case file's own numbers win over the rule (Case II's [neural] widths)
+    from certroa.certificates.neural import certify as cn
+    from certroa.oracle import SimulationOracle
+    from certroa.settings.neural import DEFAULTS_BY_DIMENSION
+
+    seen = []
+
+    class _T:
+        class net:
+            @staticmethod
+            def arrays():
+                return None
+
+        def train(self, *a, **k):
+            pass
+
+    monkeypatch.setattr(cn, "_trainer", lambda system, s, *a, **k: seen.append(s) or _T())
+    monkeypatch.setattr(cn, "_attempt", lambda system, s, *a, **k: _Attempt(s.R, level=0.5))
+    monkeypatch.setattr(radius, "compose", lambda system, best, *a: best)
+    E = QuadraticSublevel(np.eye(2), 1e-4)
+    vdp = certroa.load_case(USER / "vanderpol.toml")
+    rng = np.random.default_rng(0)
+    assert radius.meets_faces(cases["case1"], SimulationOracle(cases["case1"]), rng)
+    assert not radius.meets_faces(vdp, SimulationOracle(vdp), rng)
+    for system, windows in ((cases["case1"], NeuralSettings().R_window), (vdp, 1.0)):
+        seen.clear()
+        out = certify_neural(system, exclude=E, settings=NeuralSettings(), progress=False)
+        s = seen[0]
+        assert s.resolved and s.training == "zubov" and s.widths == DEFAULTS_BY_DIMENSION[1]["widths"]
+        assert s.R == pytest.approx(windows * system.evaluation.window) and out.evidence["R"] == s.R
+        assert len(out.evidence["radius_rounds"]) == 1  # no growth round at n <= 2 (R_rounds 0)
+    seen.clear()
+    certify_neural(cases["case2"], exclude=QuadraticSublevel(np.eye(4), 1e-4), progress=False)
+    s = seen[0]
+    assert s.training == "lyapunov" and s.widths == (8, 8) and s.steps == DEFAULTS_BY_DIMENSION[3]["steps"]
