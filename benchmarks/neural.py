@@ -36,8 +36,10 @@ from certroa.regions import QuadraticSublevel, Union
 
 #: R, widths and budgets per configuration.  case1:paper is the paper preset (16 per layer, R = 0.5).
 CONFIGS = {
-    "case1:paper": dict(R=0.5, widths=(16, 16), cegis_rounds=4),
-    "case1:wide": dict(R=1.0, widths=(16, 16), cegis_rounds=4),
+    "case1:paper": dict(R=0.5, training="lyapunov", widths=(16, 16), cegis_rounds=4),
+    "case1:wide": dict(R=1.0, training="lyapunov", widths=(16, 16), cegis_rounds=4),
+    # the default before the by-dimension rule (session 5: 0.727 of the true ROA)
+    "case1:lyapunov": dict(R=1.0, training="lyapunov", widths=(16, 16), steps=1500, cegis_rounds=6, R_rounds=3),
     "case2:base": dict(R=0.5, widths=(16, 16), levels=8, cegis_rounds=4, verify_max_cells=1_000_000, exclusion="sep"),
     "case3:base": dict(R=0.3, widths=(16, 16), levels=6, cegis_rounds=4, verify_max_cells=1_000_000, exclusion="sep"),
     # default exclusion "quadratic": the verified quadratic certificate of the warm start is excluded
@@ -47,11 +49,12 @@ CONFIGS = {
                        verify_max_cells=300_000, quadratic_max_cells=1_000_000),
     **{f"{c}:default": {} for c in ("case1", "case2", "case3")},
     **{f"{c}:crown": dict(bounds="crown") for c in ("case2", "case3")},
-    # issue 17 item 3: the Zubov preset that verifies 0.907 of Case I's true ROA (benchmarks/results/neural_issue17.md)
+    # issue 17 item 3: the Zubov preset that verifies 0.907 of Case I's true ROA (benchmarks/results/neural_issue17.md);
+    # since session 8 the default at n <= 2 (NeuralSettings.resolve, radius.initial), so `case1:default` runs it
     "case1:zubov15": dict(training="zubov", R=1.5, R_rounds=0, widths=(32, 32), steps=3000, cegis_rounds=2),
 }
 #: labels that apply to any case, e.g. `benchmarks/cases/smib_user.toml:default`
-GENERIC = {"default": {}, "zubov": dict(training="zubov")}
+GENERIC = {"default": {}, "zubov": dict(training="zubov"), "lyapunov": dict(training="lyapunov")}
 
 
 def box_percent(region, system, samples: int, seed: int) -> float:

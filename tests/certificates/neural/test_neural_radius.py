@@ -106,7 +106,7 @@ def test_user_certificate_is_at_least_its_quadratic(case, rng):
     q = certify_quadratic(system, lqr_matrix(system), settings=system.settings.certificate.override(rel_tol=0.1))
     region = certify_neural(system, P=q.P, exclude=q, widths=(8, 8), steps=300, warm_steps=150, samples=2048,
                             sphere_samples=256, cegis_rounds=1, levels=3, verify_max_cells=200_000,
-                            falsify_samples=20_000, R_rounds=1, progress=False)
+                            falsify_samples=20_000, R_rounds=1, zubov_trajectories=2000, progress=False)
     assert isinstance(region, Union) and region.kind == "verified"
     w = system.evaluation.window
     X = rng.uniform(-w, w, (20_000, 2))
