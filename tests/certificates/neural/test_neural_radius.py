@@ -98,10 +98,11 @@ def test_union_record_names_the_cell_bounds_and_rechecks(cases, tmp_path):
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("case", ["smib_user.toml", "pendulum.toml"])
+@pytest.mark.parametrize("case", ["smib_user.toml", "pendulum.toml", "vanderpol.toml"])
 def test_user_certificate_is_at_least_its_quadratic(case, rng):
     # the cases a new user tried (issue 17): default R would have capped the neural set below the quadratic
-    # (SMIB M = 0.8, D = 0.2, Pm = 1, Pmax = 1.8: 24 % against 65 %; the damped pendulum: 1.9 % against 33 %)
+    # (SMIB M = 0.8, D = 0.2, Pm = 1, Pmax = 1.8: 24 % against 65 %; the damped pendulum: 1.9 % against 33 %);
+    # Van der Pol: a ROA inside the window (limit cycle), where the zubov box is the window itself
     system = certroa.load_case(USER / case)
     q = certify_quadratic(system, lqr_matrix(system), settings=system.settings.certificate.override(rel_tol=0.1))
     region = certify_neural(system, P=q.P, exclude=q, widths=(8, 8), steps=300, warm_steps=150, samples=2048,
