@@ -113,8 +113,11 @@ def test_user_certificate_is_at_least_its_quadratic(case, rng):
     X = rng.uniform(-w, w, (20_000, 2))
     assert np.all(region.contains(X[q.contains(X)]))  # never smaller than the warm start, state by state
     rounds = region.evidence["radius_rounds"]
-    s = NeuralSettings().resolve(system)  # n = 2: zubov training, R from the window
-    assert rounds[0]["R"] == pytest.approx(min(radius.initial(system, q, s), radius.largest(system, s)))
+    from certroa.oracle import SimulationOracle
+
+    s = NeuralSettings().resolve(system)  # n = 2: zubov training, R from the window and the oracle
+    R0 = radius.initial(system, q, s, SimulationOracle(system))
+    assert rounds[0]["R"] == pytest.approx(min(R0, radius.largest(system, s)))
     if region.evidence["neural_status"] == "verified":  # the neural member re-verifies on its own
         S = region.members[0]
         v = verify_level(system, NeuralCandidate(S.net), S.c, exclude=q, domain=(S.lo, S.hi),
