@@ -72,7 +72,8 @@ if __name__ == "__main__":
         if path:
             region = from_run(name, path)
         elif name == "case1":
-            region = certify_neural(certroa.load_case(name), R=0.5, widths=(8, 8), steps=600, warm_steps=200,
+            region = certify_neural(certroa.load_case(name), R=0.5, training="lyapunov", widths=(8, 8), steps=600,
+                                    warm_steps=200,
                                     samples=4096, cegis_rounds=3, levels=6, verify_max_cells=300_000, progress=False)
             region = region if region.kind == "verified" else None
         else:
