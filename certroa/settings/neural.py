@@ -17,8 +17,8 @@ from certroa.settings.certificate import MAX_CELLS
 #: per state dimension n (the largest key <= n applies): how V is trained and its budget, for the fields left
 #: None / "auto".  n <= 2: Zubov training (trajectory values, `zubov.py`) of a 32-32 network, in a box `R_window`
 #: = 1.5 times the window where the true ROA meets the window's faces (`radius.initial`), no radius growth: on
-#: Case I it verifies 0.91 of the true ROA at seed 0 (seed 1: 0.66) against 0.73 for the lyapunov training (seed
-#: 0), in about 80 CPU s (a level set of the Zubov function can follow a ROA that meets the window's faces only in a
+#: Case I it verifies 0.91 of the true ROA at seed 0 (seeds 1, 2: 0.66, 0.87) against 0.73 for the lyapunov training
+#: (seed 0), in 80-210 CPU s (a level set of the Zubov function can follow a ROA that meets the window's faces only in a
 #: box beyond them; the exact Zubov cost allows 0.71 of the true ROA in the window's own box and 0.93 at 1.5 times
 #: it, `benchmarks/neural_zubov_ceiling.py`); 2000 steps verified 0.914, 3000 steps 0.907 at 1.4x the CPU, a 24-24 or
 #: 16-16 network fits W too coarsely there (0.33, 0.67).  n >= 3: the lyapunov training with radius growth (Case
