@@ -31,7 +31,8 @@ def test_pieces_are_even_and_answers_equal_one_call():
     lo, hi = centre - 0.05, centre + 0.05
     ref = classify_cells(s, cand, 0.5, ex, lo, hi, vs)
     job = cell_pool.cell_job(s, cand, ex, vs, None)
-    for workers, piece, sizes in ((2, 4, [3, 4, 3]), (2, 100, [5, 5]), (1, 100, [10]), (3, 2, [2, 2, 2, 2, 2])):
+    # more pieces than workers come in a multiple of the workers (executors.pieces)
+    for workers, piece, sizes in ((2, 4, [2, 3, 3, 2]), (2, 100, [5, 5]), (1, 100, [10]), (3, 2, [2, 1, 2, 2, 1, 2])):
         with _Recording(workers) as pool:
             codes, centres = cell_pool.classify_on(pool, job, 0.5, lo, hi, piece)
         # fixed-size cutting gave [4, 4, 2] and a single piece of 10 for two workers
