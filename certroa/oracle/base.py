@@ -105,12 +105,10 @@ class Oracle(ABC):
                 require_verified(safe_region, self.proof_system(), role="safe_region")
             except VerificationError as exc:
                 raise ConfigError(f"{exc}. Pass None to run to T_max") from None
-        if self.n_jobs > 1:
-            # Enough chunks to keep every worker busy, in a multiple of the workers and of even sizes (a chunk has
-            # a fixed cost, so an odd last chunk would leave the other workers idle); chunking never changes a result.
-            cuts = pieces(X.shape[0], self.n_jobs, self.chunk_size)
-        else:
-            cuts = [(i, min(i + self.chunk_size, X.shape[0])) for i in range(0, X.shape[0], self.chunk_size)]
+        # At most chunk_size rows a chunk, enough chunks to keep every worker busy, in a multiple of the workers and
+        # of even sizes (a chunk has a fixed cost, so an odd last chunk would leave the other workers idle);
+        # chunking never changes a result.
+        cuts = pieces(X.shape[0], self.n_jobs, self.chunk_size)
         executor = self._executor(len(cuts))
         # the oracle and the safe region travel once per worker process, not once per chunk (executors.sharing)
         with sharing(executor) as share:
