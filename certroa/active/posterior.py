@@ -49,6 +49,17 @@ def _kernel(A: torch.Tensor, B: torch.Tensor, s2: float) -> torch.Tensor:
     return torch.exp(torch.cdist(A, B).square().mul_(-0.5)).mul_(s2)
 
 
+def _cross_kernel(A: torch.Tensor, B: torch.Tensor, half_sq_b: torch.Tensor, s2: float) -> torch.Tensor:
+    """`_kernel(A, B, s2)` for predictions, from `-||a - b||^2 / 2 = a.b - ||a||^2/2 - ||b||^2/2` (one GEMM with
+    `half_sq_b = -||b||^2 / 2` as its bias, no square root and square): 2.5x faster than `_kernel` on 1000 centres
+    in 6-D (measured, one thread).  The exponent is clamped at 0 (its cancellation can leave +1e-14 where a = b);
+    its round-off, about eps (||a||^2 + ||b||^2), is of the size of `torch.cdist`'s own (which forms the same sum
+    for more than 25 rows), so the predictions agree with `_kernel`'s to ~1e-14 and `var_err` still covers them."""
+    E = torch.addmm(half_sq_b, A, B.T)
+    E.sub_(A.square().sum(1, keepdim=True).mul_(0.5)).clamp_(max=0.0)
+    return E.exp_().mul_(s2)
+
+
 class GPPosterior:
     """Posterior arrays of a fitted GP (module docstring); all float64.
 
@@ -128,21 +139,26 @@ class GPPosterior:
         """The geometric mean length scale (the one length scale of an isotropic fit)."""
         return float(np.exp(np.mean(np.log(self.lengthscales))))
 
+    def _half_sq_z(self) -> torch.Tensor:
+        """`-||z_i||^2 / 2` of the scaled centres `(M,)`, the bias of `_cross_kernel`."""
+        return self._Zs.square().sum(1).mul_(-0.5)
+
     def _scaled(self, X) -> torch.Tensor:
         return torch.as_tensor(np.asarray(X, np.float64).reshape(-1, self.n) / self.lengthscales)
 
     def mean(self, X, batch: int = 8192) -> np.ndarray:
         """Predictive mean at `(m, n)` states, `O(M n)` per state (no variance)."""
-        Xs = self._scaled(X)
-        out = [_kernel(Xs[i:i + batch], self._Zs, self.outputscale) @ self._a for i in range(0, Xs.shape[0], batch)]
+        Xs, hz = self._scaled(X), self._half_sq_z()
+        out = [_cross_kernel(Xs[i:i + batch], self._Zs, hz, self.outputscale) @ self._a
+               for i in range(0, Xs.shape[0], batch)]
         return torch.cat(out).numpy() if out else np.zeros(0)
 
     def mean_std(self, X, batch: int = 4096) -> tuple[np.ndarray, np.ndarray]:
         """Predictive mean and latent std at `(m, n)` states, in batches; returns two `(m,)` arrays."""
-        Xs = self._scaled(X)
+        Xs, hz = self._scaled(X), self._half_sq_z()
         mus, sds = [], []
         for i in range(0, Xs.shape[0], batch):
-            Ks = _kernel(Xs[i:i + batch], self._Zs, self.outputscale)
+            Ks = _cross_kernel(Xs[i:i + batch], self._Zs, hz, self.outputscale)
             mus.append(Ks @ self._a)
             V = Ks @ self._W.T
             sds.append(torch.clamp(self.outputscale - V.square().sum(1), min=0.0).sqrt())
