@@ -16,20 +16,28 @@ from certroa.settings.certificate import MAX_CELLS
 
 #: per state dimension n (the largest key <= n applies): how V is trained and its budget, for the fields left
 #: None / "auto".  n <= 2: Zubov training (trajectory values, `zubov.py`) of a 32-32 network, in a box `R_window`
-#: = 1.5 times the window where the true ROA meets the window's faces (`radius.initial`), no radius growth: on
-#: Case I it verifies 0.91 of the true ROA at seed 0 (seeds 1, 2: 0.66, 0.87) against 0.73 for the lyapunov training
-#: (seed 0), in 80-210 CPU s (a level set of the Zubov function can follow a ROA that meets the window's faces only in a
-#: box beyond them; the exact Zubov cost allows 0.71 of the true ROA in the window's own box and 0.93 at 1.5 times
-#: it, `benchmarks/neural_zubov_ceiling.py`); 2000 steps verified 0.914, 3000 steps 0.907 at 1.4x the CPU, a 24-24 or
-#: 16-16 network fits W too coarsely there (0.33, 0.67).  n >= 3: the lyapunov training with radius growth (Case
-#: II, Zubov-trained 16-16 at R = 1.5 times the window: 16 % of the slices alone, below its warm start;
-#: benchmarks/results/neural_issue17.md, session 8).
+#: = 1.5 times the window where the true ROA meets the window's faces (`radius.initial`), no radius growth, no
+#: CEGIS round: the first level (or the bisection below it) is proven on the network of the first training.  On
+#: Case I it verifies 0.91-0.93 of the true ROA at seeds 0-2 (session 9; with two CEGIS rounds, session 8: 0.91,
+#: 0.66, 0.87: a CEGIS round retrained a network whose bisection would have verified 0.93 and lowered V on the
+#: faces) in 80-170 CPU s (a level set of the Zubov function can follow a ROA that meets the window's faces only
+#: in a box beyond them; the exact Zubov cost allows 0.71 of the true ROA in the window's own box and 0.93 at 1.5
+#: times it, `benchmarks/neural_zubov_ceiling.py`); a 24-24 or 16-16 network fits W too coarsely there.
+#: 3 <= n <= 5: the lyapunov training of a 16-16 network in a ball of `R_window` = 1.25 windows where the true ROA
+#: meets the window's faces, two CEGIS rounds, no growth (Case II: 0.61 of the true ROA; 0.42 at R = 0.8 with an
+#: 8-8 network and no CEGIS round; at 1.5 windows the first level is inconclusive; a Zubov-trained 16-16 verifies
+#: 16 % of the slices alone, below its warm start).  n >= 6: the lyapunov training in a ball of `R_scale` times
+#: the warm-start set only (`R_window = 0`: a window-sized ball does not close in 6-D), with radius growth
+#: (benchmarks/results/neural_issue17.md, sessions 8 and 9).
 DEFAULTS_BY_DIMENSION = {
-    1: {"training": "zubov", "widths": (32, 32), "steps": 2000, "cegis_rounds": 2, "R_rounds": 0},
-    3: {"training": "lyapunov", "widths": (16, 16), "steps": 1500, "cegis_rounds": 6, "R_rounds": 3},
+    1: {"training": "zubov", "widths": (32, 32), "steps": 2000, "cegis_rounds": 0, "R_rounds": 0, "R_window": 1.5},
+    3: {"training": "lyapunov", "widths": (16, 16), "steps": 1500, "cegis_rounds": 2, "R_rounds": 0,
+        "R_window": 1.25},
+    6: {"training": "lyapunov", "widths": (16, 16), "steps": 1500, "cegis_rounds": 6, "R_rounds": 3,
+        "R_window": 0.0},
 }
 #: the fields `resolve` fills in from `DEFAULTS_BY_DIMENSION`
-BY_DIMENSION = ("training", "widths", "steps", "cegis_rounds", "R_rounds")
+BY_DIMENSION = ("training", "widths", "steps", "cegis_rounds", "R_rounds", "R_window")
 
 
 @dataclass(frozen=True)
@@ -48,8 +56,11 @@ class NeuralSettings(Settings):
             its quadratic: the paper's Case I preset 0.5 did).  A number: that first radius.  Either way R then
             grows (`R_growth`, up to `R_rounds` times) while the proven level is limited by it.
         R_scale: first radius over the warm-start set's largest half-width (R = None).
-        R_window: zubov training, R = None: the first radius is at least this many evaluation windows (the true
-            ROA can meet the window's faces, and a level set of V can only reach them inside a bigger box).
+        R_window: R = None: the first radius is at least this many evaluation windows where the oracle finds the
+            true ROA meeting the window's faces (it can meet them, and a level set of V can only reach them inside
+            a bigger box); 0: no window rule (R from the warm-start set only).  None: by dimension (n <= 2:
+            1.5, zubov training, which also takes at least one window where the faces are not met; 3-5: 1.25;
+            n >= 6: 0).
         R_growth: factor by which R grows while the proven level is limited by the box: when the level that
             verified is the sphere level `min_{||x|| = R} V` itself (the lyapunov training's set fills B_R), or
             reaches 0.9 of the sampled `min V` on the faces of `[-R, R]^n` (zubov training).
@@ -135,7 +146,7 @@ class NeuralSettings(Settings):
     eps: float = ranged(1e-3, gt=0)
     R: float | None = ranged(None, gt=0)
     R_scale: float = ranged(1.5, gt=0)
-    R_window: float = ranged(1.5, gt=0)
+    R_window: float | None = ranged(None, ge=0)
     R_growth: float = ranged(1.5, gt=1)
     R_rounds: int | None = ranged(None, ge=0)
     R_cegis_rounds: int = ranged(1, ge=0)

@@ -244,7 +244,7 @@ def _certify(system, *, settings: NeuralSettings | None = None, P=None, exclude=
     vs = verifier or VerifierSettings(max_cells=s.verify_max_cells, roundoff=1e-9)
     rng = np.random.default_rng(s.seed + 1)
     R_max = radius.largest(system, s)
-    if s.R is None and s.training == "zubov":  # its first radius reads the oracle (radius.initial)
+    if s.R is None and (s.training == "zubov" or s.R_window):  # the first radius reads the oracle (radius.initial)
         oracle = oracle or _oracle(system)
     R = min(s.R if s.R is not None else radius.initial(system, exclude, s, oracle), R_max)
     clock, trainer, tried, best = _Clock(), None, [], None

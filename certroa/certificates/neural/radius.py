@@ -2,8 +2,8 @@
 
 * `initial`: R from the warm-start set E (the verified quadratic the training starts from and the verifier
   excludes), `R = R_scale * e` with e the largest half-width of E's bounding box, so `[-R, R]^n` always holds E;
-  zubov training: at least the evaluation window w, and `R_window * w` where the oracle finds the true ROA
-  meeting the window's faces (`meets_faces`).
+  at least `R_window * w` (w the evaluation window, `R_window` by dimension) where the oracle finds the true ROA
+  meeting the window's faces (`meets_faces`); zubov training: at least w.
   (A fixed radius caps a certificate: Case I's paper preset R = 0.5 proved 16 % of the window where R = 1.0
   proves 55 %, and on a user's SMIB loading R = 0.5 gave 24 % against the quadratic's 65 %.)
 * `limited`: the proven level is limited by the box, not by the decrease condition: it reaches 0.9 of
@@ -59,18 +59,24 @@ def half_widths(E) -> np.ndarray:
 
 
 def initial(system, E, s, oracle=None, rng: np.random.Generator | None = None) -> float:
-    """First radius: `R_scale` times the largest half-width of the warm-start set E; for zubov training at least
-    the evaluation window w, and `R_window * w` where the true ROA meets the window's faces (`meets_faces`, with
-    `oracle`; without one it is assumed to): its targets come from the oracle anywhere, and where the true ROA
-    meets the faces a level set of V can only follow it inside a box beyond them (Case I: the exact Zubov cost
-    allows 0.71 of the true ROA in `[-w, w]^2` and 0.93 in `[-1.5 w, 1.5 w]^2`); where it does not (a ROA inside
-    the window, e.g. a limit cycle's), the window's own box holds it and a bigger one only thins the data."""
+    """First radius: `R_scale` times the largest half-width of the warm-start set E, and at least `R_window`
+    times the evaluation window w where the true ROA meets the window's faces (`meets_faces`, with `oracle`;
+    without one it is assumed to); zubov training: at least w in any case.  The zubov targets come from the
+    oracle anywhere, and where the true ROA meets the faces a level set of V can only follow it inside a box
+    beyond them (Case I: the exact Zubov cost allows 0.71 of the true ROA in `[-w, w]^2` and 0.93 in
+    `[-1.5 w, 1.5 w]^2`); where it does not (a ROA inside the window, e.g. a limit cycle's), the window's own
+    box holds it and a bigger one only thins the data.  The lyapunov training's set lies in the ball B_R: a
+    ball of 1.25 windows (n = 3-5) lets it reach the faces (Case II: 0.61 of the true ROA at R = 1.25 w, 0.42
+    at the warm-start rule's 0.84 = 1.05 w with a smaller network; `R_window` resolved by dimension)."""
+    s = s if s.resolved else s.resolve(system)
     R = float(s.R_scale * np.max(half_widths(E)))
-    if s.training != "zubov":
+    zubov = s.training == "zubov"
+    if not s.R_window and not zubov:
         return R
     w = float(system.evaluation.window)
     beyond = True if oracle is None else meets_faces(system, oracle, rng or np.random.default_rng(s.seed))
-    return max(R, s.R_window * w if beyond else w)
+    R = max(R, s.R_window * w) if beyond else R
+    return max(R, w) if zubov else R
 
 
 def meets_faces(system, oracle, rng: np.random.Generator, m: int = FACE_STATES) -> bool:

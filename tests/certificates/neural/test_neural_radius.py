@@ -29,13 +29,27 @@ USER = Path(__file__).resolve().parents[3] / "benchmarks" / "cases"
 def test_initial_radius_holds_the_warm_start_set(cases, rng):
     system = cases["case2"]
     E = QuadraticSublevel(np.diag([4.0, 1.0, 9.0, 2.0]), 0.5)
-    s = NeuralSettings(training="lyapunov")
+    s = NeuralSettings(training="lyapunov", R_window=0.0)  # the warm-start rule alone
     R = radius.initial(system, E, s)
     X = rng.standard_normal((20_000, 4))
     X = X / np.sqrt(np.einsum("mi,ij,mj->m", X, E.P, X))[:, None] * np.sqrt(E.c)  # on the boundary of E
     assert np.max(np.abs(X)) <= R / s.R_scale * (1 + 1e-9) and np.max(np.abs(X)) > 0.95 * R / s.R_scale
-    zubov = NeuralSettings(training="zubov")
-    assert radius.initial(system, E, zubov) == pytest.approx(max(zubov.R_window * system.evaluation.window, R))
+    w = system.evaluation.window
+    zubov = NeuralSettings(training="zubov", R_window=1.5)
+    assert radius.initial(system, E, zubov) == pytest.approx(max(zubov.R_window * w, R))
+    # the lyapunov training's window rule: R_window windows where the true ROA meets the window's faces (no
+    # oracle: assumed to), the warm-start radius where the oracle finds no stable state on them
+    wide = NeuralSettings(training="lyapunov", R_window=2.0)
+    assert radius.initial(system, E, wide) == pytest.approx(max(2.0 * w, R)) and 2.0 * w > R
+
+    class _NoneStable:
+        @staticmethod
+        def label(X):
+            return type("Res", (), {"labels": np.zeros(len(X), int)})()
+
+    assert radius.initial(system, E, wide, _NoneStable()) == pytest.approx(R)
+    assert radius.initial(system, E, NeuralSettings(training="zubov", R_window=1.5), _NoneStable()) == \
+        pytest.approx(max(w, R))
     assert radius.largest(system, s) == pytest.approx(2 * np.sqrt(4) * system.evaluation.window)
 
 
@@ -233,7 +247,7 @@ def test_default_rule_reads_the_dimension_the_window_and_the_oracle_not_the_case
     # certify_neural with the stand-ins of the growth test and no settings given: a 2-D system trains by Zubov,
     # with the by-dimension budget, in a box R_window times its window where the true ROA meets the window's faces
     # (Case I) and in the window's own box where it does not (Van der Pol: the ROA ends at a limit cycle inside
-    # [-3, 3]^2); the case file's own numbers win over the rule (Case II's [neural] widths)
+    # [-3, 3]^2); the case file's own numbers win over the rule (Case II's [neural] levels)
     from certroa.certificates.neural import certify as cn
     from certroa.oracle import SimulationOracle
     from certroa.settings.neural import DEFAULTS_BY_DIMENSION
@@ -257,7 +271,7 @@ def test_default_rule_reads_the_dimension_the_window_and_the_oracle_not_the_case
     rng = np.random.default_rng(0)
     assert radius.meets_faces(cases["case1"], SimulationOracle(cases["case1"]), rng)
     assert not radius.meets_faces(vdp, SimulationOracle(vdp), rng)
-    for system, windows in ((cases["case1"], NeuralSettings().R_window), (vdp, 1.0)):
+    for system, windows in ((cases["case1"], DEFAULTS_BY_DIMENSION[1]["R_window"]), (vdp, 1.0)):
         seen.clear()
         out = certify_neural(system, exclude=E, settings=NeuralSettings(), progress=False)
         s = seen[0]
@@ -266,5 +280,6 @@ def test_default_rule_reads_the_dimension_the_window_and_the_oracle_not_the_case
         assert len(out.evidence["radius_rounds"]) == 1  # no growth round at n <= 2 (R_rounds 0)
     seen.clear()
     certify_neural(cases["case2"], exclude=QuadraticSublevel(np.eye(4), 1e-4), progress=False)
-    s = seen[0]
-    assert s.training == "lyapunov" and s.widths == (8, 8) and s.steps == DEFAULTS_BY_DIMENSION[3]["steps"]
+    s = seen[0]  # n = 4: lyapunov in a ball of R_window windows (Case II's true ROA meets its window's faces)
+    assert s.training == "lyapunov" and s.widths == DEFAULTS_BY_DIMENSION[3]["widths"] and s.levels == 2
+    assert s.R == pytest.approx(DEFAULTS_BY_DIMENSION[3]["R_window"] * cases["case2"].evaluation.window)

@@ -54,15 +54,15 @@ def test_settings_resolve_by_dimension(cases):
     big = s.resolve(generic(lambda x: -x, 18, name="n18"))  # a 10-unit network's dimension
     assert two.resolved and {k: getattr(two, k) for k in BY_DIMENSION} == DEFAULTS_BY_DIMENSION[1]
     assert {k: getattr(four, k) for k in BY_DIMENSION} == DEFAULTS_BY_DIMENSION[3]
-    assert {k: getattr(big, k) for k in BY_DIMENSION} == DEFAULTS_BY_DIMENSION[3]
+    assert {k: getattr(big, k) for k in BY_DIMENSION} == DEFAULTS_BY_DIMENSION[6]
     assert two.resolve(cases["case1"]) == two  # resolving twice changes nothing
     # a value given (by the case file or the caller) wins over the rule, field by field
     mine = NeuralSettings(training="lyapunov", widths=(4,)).resolve(cases["case1"])
     assert mine.training == "lyapunov" and mine.widths == (4,) and mine.steps == DEFAULTS_BY_DIMENSION[1]["steps"]
-    assert NeuralSettings.from_system(cases["case2"]).resolve(cases["case2"]).widths == (8, 8)  # case2.toml
+    assert NeuralSettings.from_system(cases["case3"]).resolve(cases["case3"]).widths == (8, 8)  # case3.toml
     with pytest.raises(ConfigError, match="training"):
         NeuralSettings(training="newton")
     with pytest.raises(ConfigError, match="hidden layer"):
         NeuralSettings(widths=())
     with pytest.raises(ConfigError, match="R_window"):
-        NeuralSettings(R_window=0.0)
+        NeuralSettings(R_window=-1.0)
