@@ -18,17 +18,17 @@ from certroa.settings.certificate import MAX_CELLS
 #: None / "auto".  n <= 2: Zubov training (trajectory values, `zubov.py`) of a 32-32 network, in a box `R_window`
 #: = 1.5 times the window where the true ROA meets the window's faces (`radius.initial`), no radius growth, no
 #: CEGIS round: the first level (or the bisection below it) is proven on the network of the first training.  On
-#: Case I it verifies 0.91-0.93 of the true ROA at seeds 0-2 (session 9; with two CEGIS rounds, session 8: 0.91,
+#: Case I it verifies 0.91-0.93 of the true ROA at seeds 0-3 (session 9; with two CEGIS rounds, session 8: 0.91,
 #: 0.66, 0.87: a CEGIS round retrained a network whose bisection would have verified 0.93 and lowered V on the
 #: faces) in 80-170 CPU s (a level set of the Zubov function can follow a ROA that meets the window's faces only
 #: in a box beyond them; the exact Zubov cost allows 0.71 of the true ROA in the window's own box and 0.93 at 1.5
 #: times it, `benchmarks/neural_zubov_ceiling.py`); a 24-24 or 16-16 network fits W too coarsely there.
 #: 3 <= n <= 5: the lyapunov training of a 16-16 network in a ball of `R_window` = 1.25 windows where the true ROA
-#: meets the window's faces, two CEGIS rounds, no growth (Case II: 0.61 of the true ROA; 0.42 at R = 0.8 with an
-#: 8-8 network and no CEGIS round; at 1.5 windows the first level is inconclusive; a Zubov-trained 16-16 verifies
-#: 16 % of the slices alone, below its warm start).  n >= 6: the lyapunov training in a ball of `R_scale` times
-#: the warm-start set only (`R_window = 0`: a window-sized ball does not close in 6-D), with radius growth
-#: (benchmarks/results/neural_issue17.md, sessions 8 and 9).
+#: meets the window's faces, two CEGIS rounds, no growth (Case II: 0.61 / 0.53 of the true ROA at seeds 0 / 1; 0.42
+#: at R = 0.8 with an 8-8 network and no CEGIS round; at 1.5 windows the first level is inconclusive; a
+#: Zubov-trained 16-16 verifies 16 % of the slices alone, below its warm start).  n >= 6: the lyapunov training
+#: in a ball of `R_scale` times the warm-start set only (`R_window = 0`: a window-sized ball does not close in
+#: 6-D), with radius growth (benchmarks/results/neural_issue17.md, sessions 8 and 9).
 DEFAULTS_BY_DIMENSION = {
     1: {"training": "zubov", "widths": (32, 32), "steps": 2000, "cegis_rounds": 0, "R_rounds": 0, "R_window": 1.5},
     3: {"training": "lyapunov", "widths": (16, 16), "steps": 1500, "cegis_rounds": 2, "R_rounds": 0,

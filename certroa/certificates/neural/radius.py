@@ -66,8 +66,8 @@ def initial(system, E, s, oracle=None, rng: np.random.Generator | None = None) -
     beyond them (Case I: the exact Zubov cost allows 0.71 of the true ROA in `[-w, w]^2` and 0.93 in
     `[-1.5 w, 1.5 w]^2`); where it does not (a ROA inside the window, e.g. a limit cycle's), the window's own
     box holds it and a bigger one only thins the data.  The lyapunov training's set lies in the ball B_R: a
-    ball of 1.25 windows (n = 3-5) lets it reach the faces (Case II: 0.61 of the true ROA at R = 1.25 w, 0.42
-    at the warm-start rule's 0.84 = 1.05 w with a smaller network; `R_window` resolved by dimension)."""
+    ball of 1.25 windows (n = 3-5) lets it reach the faces (Case II: 0.61 / 0.53 of the true ROA at R = 1.25 w,
+    seeds 0 / 1; 0.42 at R = 0.8 with a smaller network; `R_window` resolved by dimension)."""
     s = s if s.resolved else s.resolve(system)
     R = float(s.R_scale * np.max(half_widths(E)))
     zubov = s.training == "zubov"
