@@ -77,14 +77,53 @@ class SecondOrderStep(TaylorStep):
         self.W = None if metric is None else np.asarray(metric, float)
         self.Wi = None if metric is None else np.linalg.inv(self.W)
 
-    def second_order_terms(self, Hc, Hr, Cb, b, dlt) -> np.ndarray:
+    def second_order_terms(self, Hc, Hr, Cb, b, dlt, cross=None) -> np.ndarray:
         """`(m, n)` bound of the parts of `[H][delta, delta] / 2` not carried in Q': the cross terms
-        `H_c[C r0, q + B r]` (both orders, halved), `H_c[q + B r, q + B r] / 2` and `(H - H_c)[delta, delta] / 2`
-        (its own method so that a test can drop it; production code never does)."""
+        `H_c[C r0, q + B r]` (both orders, halved; `cross` a tighter bound of them when given, `cross_terms`),
+        `H_c[q + B r, q + B r] / 2` and `(H - H_c)[delta, delta] / 2` (its own method so that a test can drop it;
+        production code never does)."""
         absH = np.abs(Hc)
         out = rg.form_up(absH, Cb, b)
-        out = _up(out + 0.5 * rg.form_up(absH, b, b))
+        bb = rg.form_up(absH, b, b)
+        if cross is not None:
+            out, bb = np.minimum(out, cross[0]), np.minimum(bb, cross[1])
+        out = _up(out + 0.5 * bb)
         return _up(out + 0.5 * rg.form_up(Hr, dlt, dlt))
+
+    def cross_terms(self, Hc, C, a0, b1, rho) -> tuple[np.ndarray, np.ndarray]:
+        """`(cross, quad)` `(m, n)` each: bounds of the cross terms `(H_c[C r0, E] + H_c[E, C r0]) / 2 =
+        E^T Hs_i C r0` and of `|H_c[E, E]| = |E^T Hs_i E|` over the set, `Hs_i = (H_c,i + H_c,i^T) / 2`,
+        `E = q + B r + W^-1 y` (`|q + B r| <= b1`, `|y|_2 <= rho`, `|r0| <= a0`), with `Hs_i C` and `Hs_i W^-1`
+        formed first, so that neither the sum over the state index of `C r0` nor that of the ball is bounded term
+        by term (Cauchy-Schwarz for the ball, `|M|_2 <= |M|_F`):
+
+            |(q + B r)^T Hs_i C r0| <= b1^T |Hs_i C| a0,
+            |y^T W^-T Hs_i C r0|    <= rho | |W^-T Hs_i C| a0 |_2,
+            |E^T Hs_i E|            <= |Hs_i|[b1, b1] + 2 rho | |Hs_i W^-1|^T b1 |_2 + rho^2 |W^-T Hs_i W^-1|_F.
+
+        Why: the plain bound `|H_c|[|C r0|, |q + B r + W^-1 y|]` multiplies the box of the ball (up to cond(W)
+        times its radius per axis) into every entry of |H|; along Case III's flows that made the ball's own cross
+        term feed its growth (its radius grew about 2.5 % a step, the enclosure blowing up after 30-40 s while
+        the linearised image of the box stayed 0.01-0.03 wide, benchmarks/results/flow.md)."""
+        m, n = a0.shape
+        Hs = 0.5 * (Hc + np.swapaxes(Hc, -1, -2))
+        Hsr = np.abs(Hs) * rg.U + rg.TINY                                 # fl(a + b) / 2: one rounding
+        HC, HCr = rg.matmul(Hs, Hsr, C[:, None], None)                    # (m, n, n, n): Hs_i C
+        cross = rg.form_up(np.abs(HC) + HCr, b1, a0)
+        quad = rg.form_up(np.abs(Hs) + Hsr, b1, b1)
+        if self.W is None or rho is None:
+            return cross, quad
+        Wt = np.broadcast_to(self.Wi.T, (m, 1, n, n))
+        G, Gr = rg.matmul(Wt, None, HC, HCr)                              # W^-T Hs_i C
+        v = rg.absmatvec_up((np.abs(G) + Gr).reshape(m, n * n, n), a0).reshape(m, n, n)
+        cross = _up(cross + _up(rho[:, None] * rg.norm2_up(v)))
+        HW, HWr = rg.matmul(Hs, Hsr, np.broadcast_to(self.Wi, (m, 1, n, n)), None)   # Hs_i W^-1
+        u = rg.absmatvec_up(np.swapaxes(np.abs(HW) + HWr, -1, -2).reshape(m, n * n, n), b1).reshape(m, n, n)
+        WHW, WHWr = rg.matmul(Wt, None, HW, HWr)                          # W^-T Hs_i W^-1
+        fro = rg.norm2_up((np.abs(WHW) + WHWr).reshape(m, n, n * n))
+        ring = _up(2.0 * _up(rho[:, None] * rg.norm2_up(u)))
+        quad = _up(_up(quad + ring) + _up(_up(rho * rho)[:, None] * fro))
+        return cross, quad
 
     def advance(self, S: LohnerSet, X: Interval, Y: Interval, h: np.ndarray) -> tuple[LohnerSet, np.ndarray]:
         m, n = S.xhat.shape
@@ -112,10 +151,12 @@ class SecondOrderStep(TaylorStep):
         Bb = _up(rg.absmatvec_up(S.B, _up(np.abs(rc) + rr)) + S.ball_box())  # |B r + W^-1 y|
         b = _up(qb + Bb)                                              # |q + B r|
         dlt = _up(np.maximum(X.hi - S.xhat, S.xhat - X.lo))           # |delta| over the hull
+        b1 = _up(qb + rg.absmatvec_up(S.B, _up(np.abs(rc) + rr)))     # |q + B r| without the ball
+        cross = self.cross_terms(Hc, S.C, a0, b1, S.rho)
         terms = [rg.matvec(np.zeros_like(Cn), CnR, r0c, r0r)[1],       # ([J] C - C') r0
                  0.5 * rg.form_up(Qr, a0, a0),                        # (exact - Q')[r0, r0] / 2
                  rg.absmatvec_up(Jr, qb),                             # J_r |q|
-                 self.second_order_terms(Hc, Hr, Cb, b, dlt)]
+                 self.second_order_terms(Hc, Hr, Cb, b, dlt, cross)]
         er = terms[0]
         for t in terms[1:]:
             er = _up(er + t)
