@@ -87,3 +87,19 @@ def test_case3_slice_box_enters_and_encloses_reference_solutions():
     assert check_trace(system, lo, hi, out, pts, owner)["end_checks"] > 3000
     last = out.trace[-1]
     assert np.max(last["hull_hi"] - last["hull_lo"]) < 0.03          # 0.047 with the plain bounds
+
+
+def test_second_order_terms_take_the_smaller_of_the_two_bounds():
+    """The step uses `min(plain, structured)` for the cross and the quadratic term, each on its own."""
+    st = SimpleNamespace()
+    n = 2
+    H = np.full((1, n, n, n), 0.5)
+    Cb, b, zero = np.full((1, n), 0.1), np.full((1, n), 0.2), np.zeros((1, n))
+    plain_cross, plain_quad = 4 * 0.5 * 0.1 * 0.2, 4 * 0.5 * 0.2 * 0.2      # form_up over n^2 = 4 equal terms
+    f = SecondOrderStep.second_order_terms
+    base = f(st, H, np.zeros_like(H), Cb, b, zero)
+    assert np.allclose(base, plain_cross + 0.5 * plain_quad, rtol=1e-12)
+    small = (np.full((1, n), 1e-3), np.full((1, n), 2e-3))
+    assert np.allclose(f(st, H, np.zeros_like(H), Cb, b, zero, small), 1e-3 + 1e-3, rtol=1e-12)
+    mixed = (np.full((1, n), 1e-3), np.full((1, n), 1.0))                      # quad: the plain bound is smaller
+    assert np.allclose(f(st, H, np.zeros_like(H), Cb, b, zero, mixed), 1e-3 + 0.5 * plain_quad, rtol=1e-12)
