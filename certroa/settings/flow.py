@@ -16,7 +16,7 @@ from certroa.settings.base import Settings, ranged
 # per state dimension n (the largest key <= n applies): the slice grid, the quadtree depth and the total box
 # budget.  Sized so that a default `certroa run` with flow fits 3 / 10 / 20 minutes at n = 2 / 4 / 6 on a 2-core
 # machine (CPU seconds measured under load, benchmarks/results/flow.md): flow gets about 1.5 / 3 / 4 CPU minutes
-# beside the other methods (measured: Case II 90 % and Case III 23 % of the true slice ROA).  The cost of a
+# beside the other methods (measured, session 9: Case II 92 % and Case III 38 % of the true slice ROA).  The cost of a
 # box-step grows with n (about 15 / 30 / 55 us at n = 2 / 4 / 6) and so do the flow times; at n >= 10 the
 # verifiers are skipped (certificates/budget.py), K is the SEP ellipsoid and flows are long: a coarse grid (16
 # roots a slice) and a small budget keep a 10-unit network's run affordable (it proves little there)

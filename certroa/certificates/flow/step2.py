@@ -107,7 +107,7 @@ class SecondOrderStep(TaylorStep):
         the linearised image of the box stayed 0.01-0.03 wide, benchmarks/results/flow.md)."""
         m, n = a0.shape
         Hs = 0.5 * (Hc + np.swapaxes(Hc, -1, -2))
-        Hsr = np.abs(Hs) * rg.U + rg.TINY                                 # fl(a + b) / 2: one rounding
+        Hsr = np.abs(Hs) * (2.0 * rg.U) + rg.TINY                         # fl(a + b) / 2: one rounding (<= u/(1-u))
         HC, HCr = rg.matmul(Hs, Hsr, C[:, None], None)                    # (m, n, n, n): Hs_i C
         cross = rg.form_up(np.abs(HC) + HCr, b1, a0)
         quad = rg.form_up(np.abs(Hs) + Hsr, b1, b1)
