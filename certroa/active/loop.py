@@ -144,11 +144,19 @@ def _add_labels(data: LabelledData, st: ExpansionSettings, res, queries: np.ndar
     return kept
 
 
-def _targets(data: LabelledData, st: ExpansionSettings) -> tuple[np.ndarray, float]:
-    """`(y, tau)`: the GP's regression targets (`certroa.active.targets`)."""
+def _targets(data: LabelledData, st: ExpansionSettings) -> tuple[np.ndarray, float, float]:
+    """`(y, tau, tau_u)`: the GP's regression targets and the time scales of their stable and unstable sides
+    (`certroa.active.targets`; `tau_u = tau` unless `unstable_scale = "own"`)."""
     q = data.source == QUERY
     tau = entry_tau(data.t[q & (data.y > 0.5)], fallback=entry_tau(data.t[q], 1.0))
-    return regression_targets(data.y, data.t, st.target, tau), tau
+    tau_u = entry_tau(data.t[q & (data.y < 0.5)], fallback=tau) if st.unstable_scale == "own" else tau
+    return regression_targets(data.y, data.t, st.target, tau, tau_u), tau, tau_u
+
+
+def _scales(data: LabelledData, st: ExpansionSettings) -> dict:
+    """`{"tau", "tau_unstable"}` of the history row (None for the 0/1 label)."""
+    _, tau, tau_u = _targets(data, st) if st.target == "entry_time" else (None, None, None)
+    return {"tau": tau, "tau_unstable": tau_u}
 
 
 def expand(system, core, oracle, settings: ExpansionSettings | None = None, progress=None,
@@ -192,7 +200,7 @@ def expand(system, core, oracle, settings: ExpansionSettings | None = None, prog
     def record(r, labels, kept, search, final=False):
         row = {"round": r, "queries_used": used, "labels": [int(v) for v in labels], "inherited": int(kept),
                "points": len(data), **{k: gp.info[k] for k in ("outputscale", "lengthscale", "lengthscales", "mll")},
-               "tau": _targets(data, st)[1] if st.target == "entry_time" else None,
+               **_scales(data, st),
                "max_J": None if search is None else search.max_J,
                "candidates": None if search is None else search.n_candidates,
                "roa_percent": None, "roa_mean": None, "box_pct": None, "seconds": time.perf_counter() - t0}
@@ -235,7 +243,7 @@ def expand(system, core, oracle, settings: ExpansionSettings | None = None, prog
         rule.queried()
         queried = np.vstack([queried, search.queries])
         kept = _add_labels(data, st, res, search.queries, st.far_scale * w)
-        y_fit, tau = _targets(data, st)
+        y_fit = _targets(data, st)[0]
         post = gp.fit(data.X, y_fit, first=np.flatnonzero(data.source == QUERY))
         record(r, res.labels, kept, search, final=used >= st.budget)
     evidence = {"method": f"GP LCB readout (eq. final) after {st.acquisition} search", "case": system.name,

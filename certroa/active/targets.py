@@ -26,6 +26,13 @@ last time (`far_exit_times`: the box on whose surface D_0's pseudo-negatives car
 agree there); a path whose last recorded state is inside that box keeps its decision time.  The transform stays
 continuous at the boundary (a path started next to it lingers there before it leaves).  `decision` keeps the
 oracle's decision time (sessions 4-5).
+
+Time scale of the unstable side (`unstable_scale`): a far-exit time is much shorter than an entry time (session
+9: the median unstable query left the far box after 0.15 tau in Case II, 0.06 tau in Case III, so its target was
+-0.86 / -0.94 while a stable query next to it had +0.37: a step at the boundary, which the SE kernel follows only
+with a doubled outputscale and overshoots past the data).  `own` (default) times the unstable side on its own
+scale `tau_u`, the median time of the unstable queries (`entry_tau` of theirs), so the median query has
+`|y| = exp(-1)` on both sides; `stable` uses `tau` for both (sessions 4-8).
 """
 
 from __future__ import annotations
@@ -34,6 +41,7 @@ import numpy as np
 
 TARGETS = ("label", "entry_time")
 UNSTABLE_TIMES = ("far_exit", "decision")
+UNSTABLE_SCALES = ("own", "stable")
 
 
 def entry_tau(t_stable_queries: np.ndarray, fallback: float = 1.0) -> float:
@@ -43,16 +51,19 @@ def entry_tau(t_stable_queries: np.ndarray, fallback: float = 1.0) -> float:
     return float(np.median(t)) if t.size else float(fallback)
 
 
-def regression_targets(labels: np.ndarray, t_remaining: np.ndarray, kind: str, tau: float = 1.0) -> np.ndarray:
-    """`(M,)` targets of `(M,)` 0/1 labels with the times still needed to decide them (module docstring)."""
+def regression_targets(labels: np.ndarray, t_remaining: np.ndarray, kind: str, tau: float = 1.0,
+                       tau_unstable: float | None = None) -> np.ndarray:
+    """`(M,)` targets of `(M,)` 0/1 labels with the times still needed to decide them (module docstring);
+    `tau_unstable` (default `tau`) is the time scale of the unstable side (`unstable_scale`)."""
     labels = np.asarray(labels, float)
     if kind == "label":
         return labels
     if kind != "entry_time":
         raise ValueError(f"unknown target {kind!r}; known: {TARGETS}")
     t = np.nan_to_num(np.asarray(t_remaining, float), nan=0.0)
-    mag = np.exp(-np.clip(t, 0.0, None) / tau)
-    return np.where(labels > 0.5, mag, -mag)
+    t = np.clip(t, 0.0, None)
+    tau_u = tau if tau_unstable is None else tau_unstable
+    return np.where(labels > 0.5, np.exp(-t / tau), -np.exp(-t / tau_u))
 
 
 def far_exit_times(labels: np.ndarray, t_decide: np.ndarray, points: np.ndarray, point_t: np.ndarray,

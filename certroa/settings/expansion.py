@@ -46,6 +46,9 @@ class ExpansionSettings(Settings):
         unstable_time: how the `entry_time` target times an unstable trajectory: `far_exit` (when it last left
             the far box `[-r, r]^n`; a `horizon` verdict's decision time T_max made its target ~0, no negative
             evidence) or `decision` (the oracle's decision time, sessions 4-5); `certroa.active.targets`.
+        unstable_scale: the time scale of the `entry_time` target's unstable side: `own` (the median time of the
+            unstable queries, so both sides of the boundary carry comparable targets) or `stable` (the stable
+            side's tau, sessions 4-8); `certroa.active.targets`.
         acquisition: `frontier` (n-D frontier batch, `certroa.active.acquisition`) or `ugfs` (the paper's search).
         n_archive (N_a), n_probes (N_m), q, xi, eps_sigma, d_div, iterations, n_init_probes: UGFS (Section III-D;
             `iterations` rounds of N_m probes per round from `n_init_probes` uniform seeds plus the positives).
@@ -102,6 +105,7 @@ class ExpansionSettings(Settings):
     gamma: float = ranged(0.1, gt=0, lt=1)
     target: Literal["label", "entry_time"] = "entry_time"
     unstable_time: Literal["far_exit", "decision"] = "far_exit"
+    unstable_scale: Literal["own", "stable"] = "own"
     acquisition: Literal["frontier", "ugfs"] = "frontier"
     n_archive: int = ranged(50, ge=2)
     n_probes: int = ranged(40, gt=0)

@@ -5,8 +5,8 @@ from types import SimpleNamespace
 import numpy as np
 import pytest
 
-from certroa.active.dataset import CORE, QUERY, LabelledData
-from certroa.active.loop import _add_labels
+from certroa.active.dataset import CORE, FAR, QUERY, LabelledData
+from certroa.active.loop import _add_labels, _targets
 from certroa.active.targets import far_exit_times, regression_targets
 from certroa.settings import ExpansionSettings
 
@@ -62,3 +62,25 @@ def test_loop_gives_a_horizon_verdict_a_negative_target_only_with_far_exit(rule)
     else:
         assert data.t[q][0] == 160.0
         assert abs(y[q][0]) < 1e-30  # the boundary's value: no negative evidence
+
+
+def test_unstable_side_on_its_own_time_scale():
+    labels = np.array([1, 1, 0, 0])
+    t = np.array([2.0, 4.0, 0.5, 1.0])
+    y = regression_targets(labels, t, "entry_time", tau=4.0, tau_unstable=0.5)
+    np.testing.assert_allclose(y, [np.exp(-0.5), np.exp(-1.0), -np.exp(-1.0), -np.exp(-2.0)])
+    # without tau_unstable both sides use tau (sessions 4-8)
+    np.testing.assert_allclose(regression_targets(labels, t, "entry_time", tau=4.0)[2:], -np.exp(-t[2:] / 4.0))
+
+
+@pytest.mark.parametrize("scale", ["own", "stable"])
+def test_loop_times_the_unstable_side_by_the_unstable_queries_median(scale):
+    st = ExpansionSettings(unstable_scale=scale)
+    data = LabelledData(np.zeros((1, 2)), np.ones(1), np.full(1, CORE), np.zeros(1))
+    data.add(np.ones((1, 2)) * 5, np.zeros(1), FAR, np.zeros(1))
+    data.add(np.ones((5, 2)) * 0.1, np.array([1, 1, 1, 0, 0]), QUERY, np.array([10.0, 20.0, 30.0, 1.0, 3.0]))
+    y, tau, tau_u = _targets(data, st)
+    assert tau == 20.0
+    assert tau_u == (2.0 if scale == "own" else 20.0)
+    np.testing.assert_allclose(y[-2:], -np.exp(-np.array([1.0, 3.0]) / tau_u))
+    assert y[1] == -1.0  # a far pseudo-negative (T = 0) stays at -1 on either scale
