@@ -30,9 +30,11 @@ oracle's decision time (sessions 4-5).
 Time scale of the unstable side (`unstable_scale`): a far-exit time is much shorter than an entry time (session
 9: the median unstable query left the far box after 0.15 tau in Case II, 0.06 tau in Case III, so its target was
 -0.86 / -0.94 while a stable query next to it had +0.37: a step at the boundary, which the SE kernel follows only
-with a doubled outputscale and overshoots past the data).  `own` (default) times the unstable side on its own
-scale `tau_u`, the median time of the unstable queries (`entry_tau` of theirs), so the median query has
-`|y| = exp(-1)` on both sides; `stable` uses `tau` for both (sessions 4-8).
+with a doubled outputscale).  `own` times the unstable side on its own scale `tau_u`, the median time of the
+unstable queries (`entry_tau` of theirs), so the median query has `|y| = exp(-1)` on both sides; `stable`
+(default) uses `tau` for both.  Measured (session 9, benchmarks/results/expansion.md): `own` moves the readout
+along the same coverage / false-inclusion curve (Case II box coverage 0.53 -> 0.73, audit 9 -> 86 unstable of
+25 000), so it is not the default.
 """
 
 from __future__ import annotations
