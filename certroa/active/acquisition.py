@@ -40,7 +40,7 @@ class Batch:
 
 def frontier_batch(post: GPPosterior, k: int, half_width: float, beta: float, gamma: float,
                    rng: np.random.Generator, n_candidates: int = 20_000, keep: int = 4_000,
-                   eps: float = 0.0, level: float = 0.5, exclude=None, inside: bool = False) -> Batch:
+                   eps: float = 0.0, level: float = 0.5, exclude=None) -> Batch:
     """Up to `k` queries (module docstring).
 
     Args:
@@ -51,8 +51,6 @@ def frontier_batch(post: GPPosterior, k: int, half_width: float, beta: float, ga
         level: the target's stable/unstable boundary (1/2 for the 0/1 label, 0 for the signed `entry_time`).
         exclude: a Region whose states are never queried (the verified core: they are stable by proof and in
             the readout already).
-        inside: also score candidates whose pointwise LCB already clears the level (`frontier_side = "both"`):
-            the readout's own claims can then be queried where sigma is still large.
     """
     n = post.n
     C = rng.uniform(-half_width, half_width, size=(int(n_candidates), n))
@@ -61,7 +59,7 @@ def frontier_batch(post: GPPosterior, k: int, half_width: float, beta: float, ga
         C = C[~exclude.contains(C)]
     if C.shape[0]:
         mu, sd = post.mean_std(C)
-        sel = np.ones(len(mu), bool) if inside else (mu - beta * sd) < gamma
+        sel = (mu - beta * sd) < gamma
         C, sd = C[sel], sd[sel]
     if C.shape[0] == 0:
         return Batch(np.zeros((0, n)), np.zeros(0), 0.0, 0)

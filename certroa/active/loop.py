@@ -222,7 +222,7 @@ def expand(system, core, oracle, settings: ExpansionSettings | None = None, prog
         k = min(st.batch, st.budget - used)
         if st.acquisition == "frontier":
             search = frontier_batch(post, k, s, st.beta, st.gamma, rng, st.n_candidates, eps=0.0, level=level,
-                                    exclude=core, inside=st.frontier_side == "both")
+                                    exclude=core)
         else:
             seeds, search = _ugfs_round(gp, data, st, s, rng, queried, k, n)
         if rule.calm_round(search.max_J):

@@ -50,9 +50,6 @@ class ExpansionSettings(Settings):
             tau, sessions 4-9, default) or `own` (the median time of the unstable queries, so both sides of the
             boundary carry comparable targets; session 9: Case II box coverage 0.53 -> 0.73 but 86 unstable of
             25 000 audit samples instead of 9, on the same trade-off curve; `certroa.active.targets`).
-        frontier_side: which candidates the frontier acquisition scores: `outside` (predicted stable, not yet in
-            the pointwise readout) or `both` (every predicted-stable candidate, so states the readout already
-            claims on thin evidence can be queried too); `certroa.active.acquisition`.
         acquisition: `frontier` (n-D frontier batch, `certroa.active.acquisition`) or `ugfs` (the paper's search).
         n_archive (N_a), n_probes (N_m), q, xi, eps_sigma, d_div, iterations, n_init_probes: UGFS (Section III-D;
             `iterations` rounds of N_m probes per round from `n_init_probes` uniform seeds plus the positives).
@@ -111,7 +108,6 @@ class ExpansionSettings(Settings):
     unstable_time: Literal["far_exit", "decision"] = "far_exit"
     unstable_scale: Literal["own", "stable"] = "stable"
     acquisition: Literal["frontier", "ugfs"] = "frontier"
-    frontier_side: Literal["outside", "both"] = "outside"
     n_archive: int = ranged(50, ge=2)
     n_probes: int = ranged(40, gt=0)
     q: float = ranged(0.1, gt=0)
