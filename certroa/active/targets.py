@@ -33,7 +33,7 @@ Time scale of the unstable side (`unstable_scale`): a far-exit time is much shor
 with a doubled outputscale).  `own` times the unstable side on its own scale `tau_u`, the median time of the
 unstable queries (`entry_tau` of theirs), so the median query has `|y| = exp(-1)` on both sides; `stable`
 (default) uses `tau` for both.  Measured (session 9, benchmarks/results/expansion.md): `own` moves the readout
-along the same coverage / false-inclusion curve (Case II box coverage 0.53 -> 0.73, audit 9 -> 86 unstable of
+along the same coverage / false-inclusion curve (Case II box coverage 0.53 -> 0.73, audit 6 -> 86 unstable of
 25 000), so it is not the default.
 """
 

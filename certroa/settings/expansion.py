@@ -49,7 +49,7 @@ class ExpansionSettings(Settings):
         unstable_scale: the time scale of the `entry_time` target's unstable side: `stable` (the stable side's
             tau, sessions 4-9, default) or `own` (the median time of the unstable queries, so both sides of the
             boundary carry comparable targets; session 9: Case II box coverage 0.53 -> 0.73 but 86 unstable of
-            25 000 audit samples instead of 9, on the same trade-off curve; `certroa.active.targets`).
+            25 000 audit samples instead of 6 (same audit seed), on the same trade-off curve; `certroa.active.targets`).
         acquisition: `frontier` (n-D frontier batch, `certroa.active.acquisition`) or `ugfs` (the paper's search).
         n_archive (N_a), n_probes (N_m), q, xi, eps_sigma, d_div, iterations, n_init_probes: UGFS (Section III-D;
             `iterations` rounds of N_m probes per round from `n_init_probes` uniform seeds plus the positives).
