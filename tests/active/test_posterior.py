@@ -68,3 +68,26 @@ def test_saved_arrays_rebuild_the_same_posterior(rng):
         back = GPPosterior.from_saved(post.params(), post.arrays())
         Q = rng.uniform(-1, 1, (10, 3))
         np.testing.assert_array_equal(back.mean_std(Q)[1], post.mean_std(Q)[1])
+
+
+def test_prediction_kernel_matches_the_direct_formula_at_far_and_coincident_states(rng):
+    """`mean` / `mean_std` use the GEMM form of the kernel (`_cross_kernel`): it must equal the direct
+    `s2 exp(-|x - z|^2 / 2l^2)` to round-off, never exceed s2 at a data point (the clamped exponent: without the
+    clamp the cancellation can give exp(+1e-14)), and give the same predictions at states far from every centre
+    (large norms, where the cancellation is largest)."""
+    import torch
+
+    from certroa.active.posterior import _cross_kernel, _kernel
+
+    X, y = _data(rng)
+    s2 = 0.4
+    post = GPPosterior.from_data(X, y, s2, LS, 1e-3)
+    Q = np.vstack([X[:20], rng.uniform(-1, 1, (30, 3)), 40.0 + rng.uniform(-1, 1, (5, 3))])
+    Qs, Zs = torch.as_tensor(Q / LS), torch.as_tensor(X / LS)
+    K = _cross_kernel(Qs, Zs, Zs.square().sum(1).mul(-0.5), s2).numpy()
+    np.testing.assert_allclose(K, _k(Q, X, s2, LS), rtol=1e-12, atol=1e-14)
+    np.testing.assert_allclose(K, _kernel(Qs, Zs, s2).numpy(), rtol=1e-12, atol=1e-14)
+    assert K.max() <= s2  # coincident states: exactly s2 at most
+    mu_direct = _k(Q, X, s2, LS) @ post.a
+    np.testing.assert_allclose(post.mean(Q), mu_direct, rtol=1e-10, atol=1e-12)
+    np.testing.assert_allclose(post.mean_std(Q)[0], mu_direct, rtol=1e-10, atol=1e-12)
