@@ -147,15 +147,21 @@ def _add_labels(data: LabelledData, st: ExpansionSettings, res, queries: np.ndar
 def _targets(data: LabelledData, st: ExpansionSettings) -> tuple[np.ndarray, float, float]:
     """`(y, tau, tau_u)`: the GP's regression targets and the time scales of their stable and unstable sides
     (`certroa.active.targets`; `tau_u = tau` unless `unstable_scale = "own"`)."""
+    tau, tau_u = _taus(data, st)
+    return regression_targets(data.y, data.t, st.target, tau, tau_u), tau, tau_u
+
+
+def _taus(data: LabelledData, st: ExpansionSettings) -> tuple[float, float]:
+    """`(tau, tau_u)`: the entry-time target's stable and unstable time scales (`certroa.active.targets`)."""
     q = data.source == QUERY
     tau = entry_tau(data.t[q & (data.y > 0.5)], fallback=entry_tau(data.t[q], 1.0))
     tau_u = entry_tau(data.t[q & (data.y < 0.5)], fallback=tau) if st.unstable_scale == "own" else tau
-    return regression_targets(data.y, data.t, st.target, tau, tau_u), tau, tau_u
+    return tau, tau_u
 
 
 def _scales(data: LabelledData, st: ExpansionSettings) -> dict:
     """`{"tau", "tau_unstable"}` of the history row (None for the 0/1 label)."""
-    _, tau, tau_u = _targets(data, st) if st.target == "entry_time" else (None, None, None)
+    tau, tau_u = _taus(data, st) if st.target == "entry_time" else (None, None)
     return {"tau": tau, "tau_unstable": tau_u}
 
 

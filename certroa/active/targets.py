@@ -42,8 +42,6 @@ from __future__ import annotations
 import numpy as np
 
 TARGETS = ("label", "entry_time")
-UNSTABLE_TIMES = ("far_exit", "decision")
-UNSTABLE_SCALES = ("own", "stable")
 
 
 def entry_tau(t_stable_queries: np.ndarray, fallback: float = 1.0) -> float:

@@ -107,10 +107,11 @@ class SecondOrderStep(TaylorStep):
         the linearised image of the box stayed 0.01-0.03 wide, benchmarks/results/flow.md)."""
         m, n = a0.shape
         Hs = 0.5 * (Hc + np.swapaxes(Hc, -1, -2))
-        Hsr = np.abs(Hs) * (2.0 * rg.U) + rg.TINY                         # fl(a + b) / 2: one rounding (<= u/(1-u))
+        aHs = np.abs(Hs)
+        Hsr = aHs * (2.0 * rg.U) + rg.TINY                                # fl(a + b) / 2: one rounding (<= u/(1-u))
         HC, HCr = rg.matmul(Hs, Hsr, C[:, None], None)                    # (m, n, n, n): Hs_i C
         cross = rg.form_up(np.abs(HC) + HCr, b1, a0)
-        quad = rg.form_up(np.abs(Hs) + Hsr, b1, b1)
+        quad = rg.form_up(aHs + Hsr, b1, b1)
         if self.W is None or rho is None:
             return cross, quad
         Wt = np.broadcast_to(self.Wi.T, (m, 1, n, n))
@@ -148,10 +149,11 @@ class SecondOrderStep(TaylorStep):
         qb = _up(np.abs(qc) + qr)                                     # |q|
         Cb = rg.absmatvec_up(S.C, a0)                                 # |C r0|
         rc, rr = S.r_midrad()
-        Bb = _up(rg.absmatvec_up(S.B, _up(np.abs(rc) + rr)) + S.ball_box())  # |B r + W^-1 y|
+        Br = rg.absmatvec_up(S.B, _up(np.abs(rc) + rr))              # |B r|
+        Bb = _up(Br + S.ball_box())                                   # |B r + W^-1 y|
         b = _up(qb + Bb)                                              # |q + B r|
         dlt = _up(np.maximum(X.hi - S.xhat, S.xhat - X.lo))           # |delta| over the hull
-        b1 = _up(qb + rg.absmatvec_up(S.B, _up(np.abs(rc) + rr)))     # |q + B r| without the ball
+        b1 = _up(qb + Br)                                             # |q + B r| without the ball
         cross = self.cross_terms(Hc, S.C, a0, b1, S.rho)
         terms = [rg.matvec(np.zeros_like(Cn), CnR, r0c, r0r)[1],       # ([J] C - C') r0
                  0.5 * rg.form_up(Qr, a0, a0),                        # (exact - Q')[r0, r0] / 2
