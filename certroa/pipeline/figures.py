@@ -62,7 +62,10 @@ def pick_trajectories(system, region, sl, oracle, t_end: float = 30.0, direction
     """
     angles = np.linspace(0, 2 * np.pi, directions, endpoint=False)
     D = np.column_stack([np.cos(angles), np.sin(angles)])
-    radii = boundary_points(region, sl, D)
+    # 8 halvings of the march's bracket (window corner / 199) place each boundary to 2e-5 of the corner radius,
+    # far inside the +-4 % margin of the start states; the default 40 cost a costly rule (the LCB readout,
+    # whose segments at its own boundary bisect to full depth) 100+ CPU s on a 2-D case, for no visible change
+    radii = boundary_points(region, sl, D, iters=8)
     edge = np.max(np.abs(D * radii[:, None]), axis=1) >= (1 - margin) * sl.window / (1 + margin)
     ok = (radii > 0) & ~edge
     if not ok.any():
@@ -174,12 +177,23 @@ def draw_figures(system, doc: dict, outputs: dict, maps: dict, oracle, fig_dir, 
     return [save(fig, fig_dir / f"{name}.png") for name, fig in figs.items()]
 
 
+def _system_of(doc: dict):
+    """The run's System: the case file results.json records (path + sha256, else its stored text), so a user's
+    own case file is found again; a record without it (older runs) falls back to the case name."""
+    from certroa.systems import load_case, load_recorded
+
+    if isinstance((doc.get("system") or {}).get("case"), dict):
+        return load_recorded(doc["system"])
+    return load_case(doc["case"])
+
+
 def figures_from_run(run_dir, system=None, oracle=None, figure_grid: int | None = None) -> dict:
     """The figures of a finished run, drawn again from its files: `{file stem: Figure}`.
 
     Args:
         run_dir: the directory `certroa run` wrote (results.json, regions/, truth/, expansion/).
-        system: the System of the run (default: `load_case` of the case named in results.json).
+        system: the System of the run (default: the case file results.json records, `load_recorded`; a
+            user's own case file included).
         oracle: the oracle for the trajectories and the labels along the GP section (default: the case's
             `SimulationOracle`); evaluation-only calls.
         figure_grid: raster points per axis (default: the run's).
@@ -187,11 +201,10 @@ def figures_from_run(run_dir, system=None, oracle=None, figure_grid: int | None 
     from certroa.oracle import SimulationOracle
     from certroa.pipeline import results
     from certroa.regions import load_region
-    from certroa.systems import load_case
 
     run_dir = Path(run_dir)
     doc = results.read(run_dir)
-    system = system or load_case(doc["case"])
+    system = system or _system_of(doc)
     oracle = oracle or SimulationOracle(system)
     regions = {m: load_region(run_dir / e["region"]) for m, e in doc["methods"].items() if e.get("region")}
     maps = {}

@@ -105,3 +105,19 @@ def test_a_case_without_paper_values_has_no_paper_bars(tmp_path):
     assert not any("paper" in e for e in legend(fig)) and not any("SMOKE" in t for t in texts(fig))
     assert "(2.23)" not in (d / "tables.md").read_text()
     shutil.rmtree(d)
+
+
+def test_a_user_case_file_is_found_again_from_the_run_even_when_deleted(tmp_path):
+    """results.json records the case file (path, sha256, text): the figures of a run on a user's own case come
+    back without naming the case again, also after the file is gone (before: CaseError "unknown case")."""
+    from certroa.systems import case_file
+
+    src = case_file.resolve("case1").read_text()
+    mine = tmp_path / "mine.toml"
+    mine.write_text(src[:src.index("[paper]")].replace('name = "case1"', 'name = "mine"'))
+    d = tmp_path / "run"
+    make_run(str(mine), d)
+    mine.unlink()
+    figs = figures_from_run(d, oracle=disc_oracle(2))
+    assert {"roa_comparison", "case_bars"} <= set(figs)
+    assert any("mine" in t for ax in figs["case_bars"].axes for t in [x.get_text() for x in ax.get_xticklabels()])
