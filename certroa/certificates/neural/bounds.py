@@ -65,12 +65,20 @@ def _isum(X: Interval, axis: int) -> Interval:
 
 
 def tanh_dd(t: Interval) -> Interval:
-    """Enclosure of `q(t) = -2 t (1 - t^2)` (= tanh''(z) with t = tanh(z)) over `t`."""
+    """Enclosure of `q(t) = -2 t (1 - t^2)` (= tanh''(z) with t = tanh(z)) over `t`.
+
+    q is evaluated in plain float64 at the ends as `2 (v v v) - 2 v`: three roundings, so it is off by at most
+    `6.01 eps |v|^3 + 2 eps |v| <= 8.01 eps (|v|^3 + |v|)` (eps = eps_mach); the ends are widened by twice that
+    bound, `16 eps (1 + |v|^3 + |v|)` of the larger end.  As sound as interval products at the ends and ~10x
+    cheaper (this ran on every cell of the crown and affine bounds: 17 % of a Case II verifier call's time,
+    benchmarks/results/neural_issue17.md session 10)."""
     def q(v):
-        p = Interval(v, v)
-        return (p * p * p) * 2.0 - p * 2.0
+        return 2.0 * (v * v * v) - 2.0 * v
     ql, qh = q(t.lo), q(t.hi)
-    lo, hi = np.minimum(ql.lo, qh.lo), np.maximum(ql.hi, qh.hi)
+    lo, hi = np.minimum(ql, qh), np.maximum(ql, qh)
+    big = np.maximum(np.abs(t.lo), np.abs(t.hi))
+    pad = 16.0 * _EPS * (1.0 + big * big * big + big) + _TINY
+    lo, hi = lo - pad, hi + pad
     tol = 1e-9
     has_min = (t.lo <= _T_CRIT + tol) & (t.hi >= _T_CRIT - tol)    # q(+1/sqrt3) = -peak
     has_max = (t.lo <= -_T_CRIT + tol) & (t.hi >= -_T_CRIT - tol)  # q(-1/sqrt3) = +peak
