@@ -2,12 +2,14 @@
 measure the readout against that run's truth maps (slices and box).
 
     python benchmarks/expansion_from_run.py CASE RUN_DIR TAG '{"n_core_boundary": 0}' [--box BOX.npz]
-        [--save READOUT.npz] [--audit N]
+        [--save READOUT.npz] [--audit N] [--readout SAVED.npz]
 
 Prints one JSON line: core, overrides, queries, CPU s, per-slice coverage of the truth and false inclusion (% of
 the window), box coverage and false inclusion (on the run's `truth/box.npz`, or `--box`: any npz with `X`,
 `labels`, e.g. a larger uniform box set), and with `--audit N` the audit of the readout (N uniform samples,
-seed 987654, confidence 1 - 1e-6, the core as the oracle's safe region).  `--save` keeps the readout, so
+seed 987654, confidence 1 - 1e-6, the core as the oracle's safe region).  `--readout` measures a saved readout
+(e.g. the run's own `regions/proposed.npz`: the baseline) by the same code instead of re-running the expansion.
+`--save` keeps the readout, so
 `benchmarks/expansion_readout.py` can re-read it out with other levels.  Used for the session-5 boundary-positive
 comparison and the session-8 rows (benchmarks/results/expansion.md).
 """
@@ -50,6 +52,7 @@ def main() -> None:
     ap.add_argument("--box", default=None)
     ap.add_argument("--save", default=None)
     ap.add_argument("--audit", type=int, default=0)
+    ap.add_argument("--readout", default=None)
     args = ap.parse_args()
     case, run, tag, over = args.case, args.run, args.tag, json.loads(args.overrides)
     system = certroa.load_case(case)
@@ -59,10 +62,17 @@ def main() -> None:
     st = ExpansionSettings.from_system(system)
     st = dataclasses.replace(st, **{k: tuple(v) if isinstance(v, list) else v for k, v in over.items()})
     t0 = time.process_time()
-    res = expand(system, core, SimulationOracle(system), st)
-    out = {"tag": tag, "core": name, "over": over, "queries": int(res.queries), "cpu": time.process_time() - t0,
+    if args.readout:
+        R = load_region(args.readout)
+        queries, hyper = R.evidence.get("queries"), R.evidence.get("hyperparameters", {})
+    else:
+        res = expand(system, core, SimulationOracle(system), st)
+        R, queries, hyper = res.readout, int(res.queries), res.readout.evidence.get("hyperparameters", {})
+        edge = [int(h.get("edge_queries", 0)) for h in res.history]
+    out = {"tag": tag, "core": name, "over": over, "queries": queries, "cpu": time.process_time() - t0,
            "slices": []}
-    R = res.readout
+    if not args.readout:
+        out["edge_queries"] = int(sum(edge))
     for f in sorted(os.listdir(f"{run}/truth")):
         d = np.load(f"{run}/truth/{f}")
         if "axis" not in d:
@@ -78,8 +88,7 @@ def main() -> None:
     out["box_coverage"] = float((inR & (lab == 1)).sum() / (lab == 1).sum())
     out["box_false_pct"] = float(100 * (inR & (lab == 0)).mean())
     out["box_claimed_pct"] = float(100 * inR.mean())
-    out["hyper"] = {k: v for k, v in res.readout.evidence.get("hyperparameters", {}).items()
-                    if k in ("outputscale", "lengthscales", "points")}
+    out["hyper"] = {k: v for k, v in hyper.items() if k in ("outputscale", "lengthscales", "points")}
     if args.save:
         R.save(args.save)
     if args.audit:

@@ -15,6 +15,18 @@ the label, so the update is exact for the fantasised point):
 
 so the next pick avoids the neighbourhood the previous ones will explain, at the GP's own length scales (no
 distance parameter), and the oracle labels the whole batch in one call.
+
+The readout's edge from inside (`edge > 0`): the frontier rule never queries a state the readout already claims,
+so a false claim made by extrapolation (a corner far from every datum whose `mu` rides above its neighbours') is
+never corrected by a label.  `edge` of the batch's picks are taken instead among the claimed candidates within
+`band` posterior stds of the level,
+
+    mu - beta sigma >= gamma > mu - (beta + band) sigma        (pointwise claimed, one `band` sigma from unclaimed),
+
+by the same greedy variance rule (score `sigma`, shared variance updates, so edge and frontier picks avoid each
+other's neighbourhoods).  These are the claims a label can most easily overturn: their LCB margin is small and
+their sigma large.  A pool with no candidate left gives its picks to the other one.  `max_J` (the stop rule's
+uncertainty) stays the frontier pool's largest score, so the stop rule is the same with or without edge picks.
 """
 
 from __future__ import annotations
@@ -30,50 +42,64 @@ from certroa.active.posterior import GPPosterior
 @dataclass
 class Batch:
     """Queries of one round: `queries (k, n)`, `J_queries (k,)` (scores when picked), `max_J` (the largest score
-    among the candidates: the stop rule's uncertainty), `n_candidates`."""
+    among the frontier candidates: the stop rule's uncertainty), `n_candidates` (frontier candidates), `n_edge`
+    (how many of the queries came from the edge pool)."""
 
     queries: np.ndarray
     J_queries: np.ndarray
     max_J: float
     n_candidates: int
+    n_edge: int = 0
 
 
 def frontier_batch(post: GPPosterior, k: int, half_width: float, beta: float, gamma: float,
                    rng: np.random.Generator, n_candidates: int = 20_000, keep: int = 4_000,
-                   eps: float = 0.0, level: float = 0.5, exclude=None) -> Batch:
+                   eps: float = 0.0, level: float = 0.5, exclude=None, edge: int = 0, band: float = 1.0) -> Batch:
     """Up to `k` queries (module docstring).
 
     Args:
         post: the current posterior.  half_width: `s`.  beta, gamma: the readout level.
         n_candidates: uniform samples of the box drawn this round.
-        keep: the best-scoring candidates kept for the greedy batch (bounds memory: `keep x M`).
+        keep: the best-scoring candidates kept per pool for the greedy batch (bounds memory: `keep x M`).
         eps: picks stop once the best remaining score is below this (the stop rule's `eps_sigma`).
         level: the target's stable/unstable boundary (1/2 for the 0/1 label, 0 for the signed `entry_time`).
         exclude: a Region whose states are never queried (the verified core: they are stable by proof and in
             the readout already).
+        edge: how many of the `k` picks come from the readout's edge from inside (module docstring; 0: none).
+        band: the edge pool's width in posterior stds below `mu - beta sigma` (states with
+            `gamma <= mu - beta sigma < gamma + band sigma`).
     """
     n = post.n
     C = rng.uniform(-half_width, half_width, size=(int(n_candidates), n))
     C = C[post.mean(C) > level]
     if exclude is not None and C.shape[0]:
         C = C[~exclude.contains(C)]
-    if C.shape[0]:
-        mu, sd = post.mean_std(C)
-        sel = (mu - beta * sd) < gamma
-        C, sd = C[sel], sd[sel]
-    if C.shape[0] == 0:
+    mu, sd = post.mean_std(C) if C.shape[0] else (np.zeros(0), np.zeros(0))
+    lcb = mu - beta * sd
+    out_pool = np.flatnonzero(lcb < gamma)
+    edge_pool = np.flatnonzero((lcb >= gamma) & (lcb - band * sd < gamma)) if edge > 0 else np.zeros(0, int)
+    out_pool = out_pool[np.argsort(-sd[out_pool], kind="stable")[:keep]]
+    edge_pool = edge_pool[np.argsort(-sd[edge_pool], kind="stable")[:keep]]
+    if out_pool.size + edge_pool.size == 0:
         return Batch(np.zeros((0, n)), np.zeros(0), 0.0, 0)
-    order = np.argsort(-sd, kind="stable")[:keep]
-    C, var = C[order], sd[order] ** 2
-    max_J = float(np.sqrt(var[0]))
+    max_J = float(sd[out_pool[0]]) if out_pool.size else 0.0
+    sel = np.concatenate([out_pool, edge_pool])
+    in_edge = torch.as_tensor(np.arange(sel.size) >= out_pool.size)
+    C, var = C[sel], sd[sel] ** 2
     Cs = torch.as_tensor(C / post.lengthscales)
     Ks = torch.exp(torch.cdist(Cs, post._Zs).square().mul_(-0.5)).mul_(post.outputscale)
     V = Ks @ post._W.T  # (c, M): W k_Z(x)
     var_t = torch.as_tensor(var.copy())
+    floor = max(eps, 0.0) ** 2
     picks, scores = [], []
-    for _ in range(int(k)):
-        j = int(torch.argmax(var_t))
-        if var_t[j] <= max(eps, 0.0) ** 2 or var_t[j] <= 0:
+    n_edge = min(int(edge), int(k))
+    for i in range(int(k)):
+        pool = in_edge if i >= int(k) - n_edge else ~in_edge  # frontier picks first, then the edge's
+        masked = torch.where(pool, var_t, torch.zeros_like(var_t))
+        if masked.max() <= floor or masked.max() <= 0:  # this pool is spent: the other one takes the pick
+            masked = torch.where(~pool, var_t, torch.zeros_like(var_t))
+        j = int(torch.argmax(masked))
+        if masked[j] <= floor or masked[j] <= 0:
             break
         picks.append(j)
         scores.append(float(var_t[j].sqrt()))
@@ -82,4 +108,5 @@ def frontier_batch(post: GPPosterior, k: int, half_width: float, beta: float, ga
         var_t = torch.clamp(var_t - cov.square() / (var_t[j] + post.alpha), min=0.0)
         var_t[j] = 0.0
     idx = np.asarray(picks, dtype=int)
-    return Batch(C[idx] if idx.size else np.zeros((0, n)), np.asarray(scores), max_J, int(C.shape[0]))
+    return Batch(C[idx] if idx.size else np.zeros((0, n)), np.asarray(scores), max_J, int(out_pool.size),
+                 int(np.count_nonzero(idx >= out_pool.size)))

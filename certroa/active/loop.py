@@ -42,7 +42,8 @@ class ExpansionResult:
         readout: the final `LCBReadout` (kind `probabilistic`, status `estimated`).
         history: one dict per round (round 0 = D_0 only): `queries_used` (cumulative), `labels` (this
             round), `inherited` (kept this round), `points`, `outputscale`, `lengthscale`, `lengthscales`, `mll`,
-            `max_J`, `candidates`, and on measured rounds `roa_percent` (per slice, % of the window), `roa_mean`,
+            `max_J`, `candidates`, `edge_queries` (this round's queries from the readout's edge, `edge_share`),
+            and on measured rounds `roa_percent` (per slice, % of the window), `roa_mean`,
             `box_pct` (% of the window box), else None; `seconds`.
         data: the final training set.  queries: oracle queries spent.  stop_reason: `uncertainty` |
             `budget` | `no_candidates`.  settings: `ExpansionSettings.to_dict()`.  seconds: wall time.
@@ -209,6 +210,7 @@ def expand(system, core, oracle, settings: ExpansionSettings | None = None, prog
                **_scales(data, st),
                "max_J": None if search is None else search.max_J,
                "candidates": None if search is None else search.n_candidates,
+               "edge_queries": int(getattr(search, "n_edge", 0)) if search is not None and len(labels) else 0,
                "roa_percent": None, "roa_mean": None, "box_pct": None, "seconds": time.perf_counter() - t0}
         if r % st.history_every == 0 or final:
             last["readout"], last["post"] = build_readout(post, core, system, st), post
@@ -228,7 +230,7 @@ def expand(system, core, oracle, settings: ExpansionSettings | None = None, prog
         k = min(st.batch, st.budget - used)
         if st.acquisition == "frontier":
             search = frontier_batch(post, k, s, st.beta, st.gamma, rng, st.n_candidates, eps=0.0, level=level,
-                                    exclude=core)
+                                    exclude=core, edge=int(round(st.edge_share * k)), band=st.edge_band)
         else:
             seeds, search = _ugfs_round(gp, data, st, s, rng, queried, k, n)
         if rule.calm_round(search.max_J):

@@ -55,6 +55,10 @@ class ExpansionSettings(Settings):
             `iterations` rounds of N_m probes per round from `n_init_probes` uniform seeds plus the positives).
             `eps_sigma` is also the stop rule's level for the frontier acquisition.
         n_candidates: uniform box samples the frontier acquisition scores per round.
+        edge_share, edge_band: the share of each frontier batch queried at the readout's edge from inside
+            (pointwise claimed states with `gamma <= mu - beta sigma < gamma + edge_band sigma`, largest sigma
+            first; `certroa.active.acquisition`), so claims made by extrapolation meet a label; 0: none (the
+            frontier rule alone, sessions 4-9).
         alpha: fixed GP observation noise = soft-label margin of eq. (gpmean); small alpha lets oracle labels
             dominate the pseudo-labels and lets sigma collapse near data (sensitivity study in
             `benchmarks/results/expansion.md`).
@@ -117,6 +121,8 @@ class ExpansionSettings(Settings):
     iterations: int = ranged(25, gt=0)
     n_init_probes: int = ranged(2000, ge=0)
     n_candidates: int = ranged(20_000, gt=0)
+    edge_share: float = ranged(0.0, ge=0, le=1)
+    edge_band: float = ranged(1.0, gt=0)
     alpha: float = ranged(1e-4, gt=0)
     surrogate: Literal["sparse", "exact"] = "sparse"
     ard: bool = True

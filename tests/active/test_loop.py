@@ -119,3 +119,11 @@ def test_same_seed_same_history():
     np.testing.assert_array_equal(a.queried, b.queried)
     c = expand(_system(), _core(), DiskOracle(), _settings(budget=10, seed=8))
     assert not np.array_equal(a.queried, c.queried)
+
+
+def test_edge_share_queries_claimed_states_and_records_them():
+    # edge_share 0.4 of a batch of 5: 2 picks per round at the readout's edge from inside (when it has any)
+    res = expand(_system(), _core(), DiskOracle(), _settings(edge_share=0.4))
+    edge = [r["edge_queries"] for r in res.history]
+    assert edge[0] == 0 and sum(edge) > 0 and all(e <= 2 for e in edge)
+    assert sum(r["edge_queries"] for r in expand(_system(), _core(), DiskOracle(), _settings()).history) == 0
