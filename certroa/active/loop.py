@@ -149,7 +149,7 @@ def _targets(data: LabelledData, st: ExpansionSettings) -> tuple[np.ndarray, flo
     """`(y, tau, tau_u)`: the GP's regression targets and the time scales of their stable and unstable sides
     (`certroa.active.targets`; `tau_u = tau` unless `unstable_scale = "own"`)."""
     tau, tau_u = _taus(data, st)
-    return regression_targets(data.y, data.t, st.target, tau, tau_u), tau, tau_u
+    return regression_targets(data.y, data.t, st.target, tau, tau_u, st.unstable_floor), tau, tau_u
 
 
 def _taus(data: LabelledData, st: ExpansionSettings) -> tuple[float, float]:

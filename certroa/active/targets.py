@@ -35,6 +35,12 @@ unstable queries (`entry_tau` of theirs), so the median query has `|y| = exp(-1)
 (default) uses `tau` for both.  Measured (session 9, benchmarks/results/expansion.md): `own` moves the readout
 along the same coverage / false-inclusion curve (Case II box coverage 0.53 -> 0.73, audit 6 -> 86 unstable of
 25 000), so it is not the default.
+
+Floor of the unstable side (`unstable_floor = f`): `y = -(f + (1 - f) exp(-T / tau_u))`, so an unstable state is
+never closer to the boundary value 0 than `-f`.  Why: where the verified core reaches the ROA boundary (Case I: the
+flow core covers 99 % of the truth) the stable side next to it carries `y = 1` (T = 0) and the unstable side,
+whose paths linger there, `y ~ -0`; the SE fit of that step is ~1/2 at the boundary, above gamma, so the readout
+claims a band beyond it (session 10, benchmarks/results/expansion.md).  0 (default) keeps the transform above.
 """
 
 from __future__ import annotations
@@ -52,9 +58,10 @@ def entry_tau(t_stable_queries: np.ndarray, fallback: float = 1.0) -> float:
 
 
 def regression_targets(labels: np.ndarray, t_remaining: np.ndarray, kind: str, tau: float = 1.0,
-                       tau_unstable: float | None = None) -> np.ndarray:
+                       tau_unstable: float | None = None, unstable_floor: float = 0.0) -> np.ndarray:
     """`(M,)` targets of `(M,)` 0/1 labels with the times still needed to decide them (module docstring);
-    `tau_unstable` (default `tau`) is the time scale of the unstable side (`unstable_scale`)."""
+    `tau_unstable` (default `tau`) is the time scale of the unstable side (`unstable_scale`); `unstable_floor`
+    `f` in [0, 1) keeps the unstable side at most `-f`: `y = -(f + (1 - f) exp(-T / tau_u))` (0: as before)."""
     labels = np.asarray(labels, float)
     if kind == "label":
         return labels
@@ -63,7 +70,8 @@ def regression_targets(labels: np.ndarray, t_remaining: np.ndarray, kind: str, t
     t = np.nan_to_num(np.asarray(t_remaining, float), nan=0.0)
     t = np.clip(t, 0.0, None)
     tau_u = tau if tau_unstable is None else tau_unstable
-    return np.where(labels > 0.5, np.exp(-t / tau), -np.exp(-t / tau_u))
+    f = float(unstable_floor)
+    return np.where(labels > 0.5, np.exp(-t / tau), -(f + (1.0 - f) * np.exp(-t / tau_u)))
 
 
 def far_exit_times(labels: np.ndarray, t_decide: np.ndarray, points: np.ndarray, point_t: np.ndarray,

@@ -84,3 +84,18 @@ def test_loop_times_the_unstable_side_by_the_unstable_queries_median(scale):
     assert tau_u == (2.0 if scale == "own" else 20.0)
     np.testing.assert_allclose(y[-2:], -np.exp(-np.array([1.0, 3.0]) / tau_u))
     assert y[1] == -1.0  # a far pseudo-negative (T = 0) stays at -1 on either scale
+
+
+@pytest.mark.parametrize("floor", [0.0, 0.5])
+def test_unstable_floor_keeps_the_unstable_side_at_most_minus_f(floor):
+    labels = np.array([1, 1, 0, 0, 0])
+    t = np.array([0.0, 200.0, 0.0, 1.0, 200.0])  # 200 tau: the boundary's ~0 without a floor
+    y = regression_targets(labels, t, "entry_time", tau=1.0, unstable_floor=floor)
+    np.testing.assert_allclose(y[:2], [1.0, np.exp(-200.0)])  # the stable side never moves
+    np.testing.assert_allclose(y[2:], -(floor + (1 - floor) * np.exp(-t[2:])))
+    assert y[2] == -1.0 and y[-1] == pytest.approx(-floor, abs=1e-80)
+    # the loop passes the setting through
+    st = ExpansionSettings(unstable_floor=floor)
+    data = LabelledData(np.zeros((1, 2)), np.ones(1), np.full(1, CORE), np.zeros(1))
+    data.add(np.full((2, 2), 0.1), np.array([1, 0]), QUERY, np.array([1.0, 500.0]))
+    assert _targets(data, st)[0][-1] == pytest.approx(-floor, abs=1e-80)
