@@ -51,7 +51,9 @@ class ExpansionSettings(Settings):
             boundary carry comparable targets; session 9: Case II box coverage 0.53 -> 0.73 but 86 unstable of
             25 000 audit samples instead of 6 (same audit seed), on the same trade-off curve; `certroa.active.targets`).
         unstable_floor: `f` of the `entry_time` target's unstable side, `y = -(f + (1 - f) exp(-T / tau_u))`
-            (`certroa.active.targets`): unstable states never read as the boundary's ~0; 0: none (sessions 4-9).
+            (`certroa.active.targets`): unstable states never read as the boundary's ~0; 0: none (sessions 4-9,
+            default).  Session 10, 0.5: Case I audit 23 / 38 -> 0 / 0 unstable of 25 000 (seeds 0 / 1, coverage
+            0.993 kept), Case II 3 of 25 000 but box coverage 0.628 -> 0.545, so not the default.
         acquisition: `frontier` (n-D frontier batch, `certroa.active.acquisition`) or `ugfs` (the paper's search).
         n_archive (N_a), n_probes (N_m), q, xi, eps_sigma, d_div, iterations, n_init_probes: UGFS (Section III-D;
             `iterations` rounds of N_m probes per round from `n_init_probes` uniform seeds plus the positives).
@@ -60,7 +62,8 @@ class ExpansionSettings(Settings):
         edge_share, edge_band: the share of each frontier batch queried at the readout's edge from inside
             (pointwise claimed states with `gamma <= mu - beta sigma < gamma + edge_band sigma`, largest sigma
             first; `certroa.active.acquisition`), so claims made by extrapolation meet a label; 0: none (the
-            frontier rule alone, sessions 4-9).
+            frontier rule alone, sessions 4-9, default).  Session 10, 0.3: Case II audit 2 of 25 000 (box coverage
+            0.622 against 0.628), Case I 32 against 23, so not the default.
         alpha: fixed GP observation noise = soft-label margin of eq. (gpmean); small alpha lets oracle labels
             dominate the pseudo-labels and lets sigma collapse near data (sensitivity study in
             `benchmarks/results/expansion.md`).
