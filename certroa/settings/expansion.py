@@ -50,11 +50,20 @@ class ExpansionSettings(Settings):
             tau, sessions 4-9, default) or `own` (the median time of the unstable queries, so both sides of the
             boundary carry comparable targets; session 9: Case II box coverage 0.53 -> 0.73 but 86 unstable of
             25 000 audit samples instead of 6 (same audit seed), on the same trade-off curve; `certroa.active.targets`).
+        unstable_floor: `f` of the `entry_time` target's unstable side, `y = -(f + (1 - f) exp(-T / tau_u))`
+            (`certroa.active.targets`): unstable states never read as the boundary's ~0; 0: none (sessions 4-9,
+            default).  Session 10, 0.5: Case I audit 23 / 38 -> 0 / 0 unstable of 25 000 (seeds 0 / 1, coverage
+            0.993 kept), Case II 3 of 25 000 but box coverage 0.628 -> 0.545, so not the default.
         acquisition: `frontier` (n-D frontier batch, `certroa.active.acquisition`) or `ugfs` (the paper's search).
         n_archive (N_a), n_probes (N_m), q, xi, eps_sigma, d_div, iterations, n_init_probes: UGFS (Section III-D;
             `iterations` rounds of N_m probes per round from `n_init_probes` uniform seeds plus the positives).
             `eps_sigma` is also the stop rule's level for the frontier acquisition.
         n_candidates: uniform box samples the frontier acquisition scores per round.
+        edge_share, edge_band: the share of each frontier batch queried at the readout's edge from inside
+            (pointwise claimed states with `gamma <= mu - beta sigma < gamma + edge_band sigma`, largest sigma
+            first; `certroa.active.acquisition`), so claims made by extrapolation meet a label; 0: none (the
+            frontier rule alone, sessions 4-9, default).  Session 10, 0.3: Case II audit 2 of 25 000 (box coverage
+            0.622 against 0.628), Case I 32 against 23, so not the default.
         alpha: fixed GP observation noise = soft-label margin of eq. (gpmean); small alpha lets oracle labels
             dominate the pseudo-labels and lets sigma collapse near data (sensitivity study in
             `benchmarks/results/expansion.md`).
@@ -107,6 +116,7 @@ class ExpansionSettings(Settings):
     target: Literal["label", "entry_time"] = "entry_time"
     unstable_time: Literal["far_exit", "decision"] = "far_exit"
     unstable_scale: Literal["own", "stable"] = "stable"
+    unstable_floor: float = ranged(0.0, ge=0, lt=1)
     acquisition: Literal["frontier", "ugfs"] = "frontier"
     n_archive: int = ranged(50, ge=2)
     n_probes: int = ranged(40, gt=0)
@@ -117,6 +127,8 @@ class ExpansionSettings(Settings):
     iterations: int = ranged(25, gt=0)
     n_init_probes: int = ranged(2000, ge=0)
     n_candidates: int = ranged(20_000, gt=0)
+    edge_share: float = ranged(0.0, ge=0, le=1)
+    edge_band: float = ranged(1.0, gt=0)
     alpha: float = ranged(1e-4, gt=0)
     surrogate: Literal["sparse", "exact"] = "sparse"
     ard: bool = True
