@@ -51,9 +51,11 @@ class ExpansionSettings(Settings):
             boundary carry comparable targets; session 9: Case II box coverage 0.53 -> 0.73 but 86 unstable of
             25 000 audit samples instead of 6 (same audit seed), on the same trade-off curve; `certroa.active.targets`).
         unstable_floor: `f` of the `entry_time` target's unstable side, `y = -(f + (1 - f) exp(-T / tau_u))`
-            (`certroa.active.targets`): unstable states never read as the boundary's ~0; 0: none (sessions 4-9,
-            default).  Session 10, 0.5: Case I audit 23 / 38 -> 0 / 0 unstable of 25 000 (seeds 0 / 1, coverage
-            0.993 kept), Case II 3 of 25 000 but box coverage 0.628 -> 0.545, so not the default.
+            (`certroa.active.targets`): unstable states never read as the boundary's ~0 (where the core reaches
+            the ROA boundary, the step from +1 to ~-0 fits to ~1/2 there, above gamma, and the readout claimed a
+            band beyond the boundary).  Default 0.5 (session 10): Case I audit 23 / 38 -> 0 / 0 unstable of 25 000
+            (seeds 0 / 1, coverage 0.993 kept), Case II 6 -> 3, Case III 52 -> 11, generic 2-D (Van der Pol) 0
+            false inclusion; the price, Case II box coverage 0.628 -> 0.545.  0: none (sessions 4-9).
         acquisition: `frontier` (n-D frontier batch, `certroa.active.acquisition`) or `ugfs` (the paper's search).
         n_archive (N_a), n_probes (N_m), q, xi, eps_sigma, d_div, iterations, n_init_probes: UGFS (Section III-D;
             `iterations` rounds of N_m probes per round from `n_init_probes` uniform seeds plus the positives).
@@ -116,7 +118,7 @@ class ExpansionSettings(Settings):
     target: Literal["label", "entry_time"] = "entry_time"
     unstable_time: Literal["far_exit", "decision"] = "far_exit"
     unstable_scale: Literal["own", "stable"] = "stable"
-    unstable_floor: float = ranged(0.0, ge=0, lt=1)
+    unstable_floor: float = ranged(0.5, ge=0, lt=1)
     acquisition: Literal["frontier", "ugfs"] = "frontier"
     n_archive: int = ranged(50, ge=2)
     n_probes: int = ranged(40, gt=0)

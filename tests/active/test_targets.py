@@ -75,7 +75,7 @@ def test_unstable_side_on_its_own_time_scale():
 
 @pytest.mark.parametrize("scale", ["own", "stable"])
 def test_loop_times_the_unstable_side_by_the_unstable_queries_median(scale):
-    st = ExpansionSettings(unstable_scale=scale)
+    st = ExpansionSettings(unstable_scale=scale, unstable_floor=0.0)  # the time scales alone (no floor)
     data = LabelledData(np.zeros((1, 2)), np.ones(1), np.full(1, CORE), np.zeros(1))
     data.add(np.ones((1, 2)) * 5, np.zeros(1), FAR, np.zeros(1))
     data.add(np.ones((5, 2)) * 0.1, np.array([1, 1, 1, 0, 0]), QUERY, np.array([10.0, 20.0, 30.0, 1.0, 3.0]))
