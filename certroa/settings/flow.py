@@ -43,6 +43,8 @@ class FlowSettings(Settings):
             below h_min stops with reason `stalled`).
         rel_tol, abs_tol: target radius of the Taylor remainder per step, `rel_tol * width + abs_tol`
             (width = largest edge of the enclosure's box hull); steps adapt to it, per box.
+        hessian_pieces: k in (1, 2, 4, 8): the Lagrange remainder's Hessian is enclosed on k nested sub-hulls
+            `xhat + (j/k) (X - xhat)` (`step2.SecondOrderStep.hessian_radius_term`; 1: the whole hull only).
         apriori_iters: Picard iterations tried before the step is halved; apriori_inflate: relative
             inflation of the first guess of the a-priori box.
         backend: interval evaluation of the Taylor tapes: "auto" (compiled C when a compiler works, else
@@ -85,6 +87,7 @@ class FlowSettings(Settings):
     h_min: float = ranged(1e-5, gt=0)
     rel_tol: float = ranged(1e-4, ge=0)
     abs_tol: float = ranged(1e-10, gt=0)
+    hessian_pieces: Literal[1, 2, 4, 8] = 1
     apriori_iters: int = ranged(3, ge=1)
     apriori_inflate: float = ranged(0.1, gt=0)
     backend: Literal["auto", "c", "numpy"] = "auto"

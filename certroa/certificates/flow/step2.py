@@ -41,6 +41,7 @@ from certroa.certificates.flow.step import TaylorStep
 from certroa.systems.interval import Interval, round_down, round_up
 
 _down, _up = round_down, round_up  # short names for the formulas below
+PIECES = (1, 2, 4, 8)  # allowed `hessian_pieces` (powers of two: the fractions j / k of `sub_hulls` are exact)
 
 
 def make_step(system, settings) -> TaylorStep:
@@ -50,7 +51,8 @@ def make_step(system, settings) -> TaylorStep:
 
     tapes = TaylorTapes(system, settings.order, settings.backend, second=settings.degree == 2)
     if settings.degree == 2:
-        return SecondOrderStep(tapes, settings.apriori_iters, settings.apriori_inflate, lyapunov_metric(system))
+        return SecondOrderStep(tapes, settings.apriori_iters, settings.apriori_inflate, lyapunov_metric(system),
+                               getattr(settings, "hessian_pieces", 1))
     return TaylorStep(tapes, settings.apriori_iters, settings.apriori_inflate)
 
 
@@ -67,28 +69,66 @@ def lyapunov_metric(system) -> np.ndarray:
     return W / np.linalg.norm(W, 2)
 
 
+def hessian_radius_term(Hc, Hr, Hsub, dlt) -> np.ndarray:
+    """`(m, n)` bound of `|(H - H_c)[delta, delta]| / 2` in the Lagrange remainder: with
+    `T(xhat + delta) = T(xhat) + J delta + int_0^1 (1 - s) H(xhat + s delta)[delta, delta] ds` and
+    `H(xhat + s delta)` in `[H](X_j)` for `s <= j / k` (`Hsub`, the enclosures over `sub_hulls`; `X_k = X`),
+
+        |int_0^1 (1 - s) (H - H_c)[delta, delta] ds| <= sum_j w_j D_j[|delta|, |delta|],
+        w_j = int_{(j-1)/k}^{j/k} (1 - s) ds = (2k - 2j + 1) / (2 k^2),   D_j = max|[H](X_j) - H_c|,  D_k = H_r.
+
+    Why: the whole hull's radius `H_r` is the largest error of Case III's second-order step (session 9);
+    near `xhat` (small s) the Hessian varies less, and the weight `1 - s` is largest there: with k = 2,
+    `D_1 ~ H_r / 2` gives about `(3/16 + 1/8) H_r = 0.31 H_r` instead of `H_r / 2`.  The smaller of this and
+    the plain `H_r[|delta|, |delta|] / 2` is taken (both are bounds; `[H](X_j)` within `[H](X)` makes this
+    one the smaller up to rounding)."""
+    plain = 0.5 * rg.form_up(Hr, dlt, dlt)
+    k = len(Hsub) + 1
+    if k == 1:
+        return plain
+    out = np.zeros_like(plain)
+    for j, Hj in enumerate(Hsub, start=1):
+        D = np.maximum(_up(Hj.hi - Hc), _up(Hc - Hj.lo))
+        out = _up(out + _up(((2 * k - 2 * j + 1) / (2 * k * k)) * rg.form_up(D, dlt, dlt)))  # w_j exact (k = 2^i)
+    out = _up(out + _up((1.0 / (2 * k * k)) * rg.form_up(Hr, dlt, dlt)))
+    return np.minimum(out, plain)
+
+
 class SecondOrderStep(TaylorStep):
     """The step above; `tapes` must be built with `second=True` (order >= 2)."""
 
-    def __init__(self, tapes, apriori_iters: int = 3, apriori_inflate: float = 0.1, metric: np.ndarray | None = None):
+    def __init__(self, tapes, apriori_iters: int = 3, apriori_inflate: float = 0.1, metric: np.ndarray | None = None,
+                 hessian_pieces: int = 1):
         if not getattr(tapes, "second", False):
             raise ValueError("SecondOrderStep needs TaylorTapes(..., second=True)")
+        if hessian_pieces not in PIECES:
+            raise ValueError(f"hessian_pieces must be one of {PIECES} (exact fractions j/k), got {hessian_pieces}")
+        self.pieces = int(hessian_pieces)
         super().__init__(tapes, apriori_iters, apriori_inflate)
         self.W = None if metric is None else np.asarray(metric, float)
         self.Wi = None if metric is None else np.linalg.inv(self.W)
 
-    def second_order_terms(self, Hc, Hr, Cb, b, dlt, cross=None) -> np.ndarray:
+    def sub_hulls(self, xhat: np.ndarray, X: Interval) -> list[Interval]:
+        """`X_j = xhat + (j / k) (X - xhat)`, j = 1..k-1 (k = `pieces`, a power of two: j / k is exact), outward
+        rounded: `X_j` holds `xhat + s delta` for every `delta in X - xhat` and `0 <= s <= j / k`."""
+        k = self.pieces
+        below = np.minimum(_down(X.lo - xhat), 0.0)  # <= 0 <= above even if xhat sat on the hull's edge
+        above = np.maximum(_up(X.hi - xhat), 0.0)
+        return [Interval(_down(xhat + _down((j / k) * below)), _up(xhat + _up((j / k) * above))) for j in range(1, k)]
+
+    def second_order_terms(self, Hc, Hr, Cb, b, dlt, cross=None, Hsub=()) -> np.ndarray:
         """`(m, n)` bound of the parts of `[H][delta, delta] / 2` not carried in Q': the cross terms
         `H_c[C r0, q + B r]` (both orders, halved; `cross` a tighter bound of them when given, `cross_terms`),
-        `H_c[q + B r, q + B r] / 2` and `(H - H_c)[delta, delta] / 2` (its own method so that a test can drop it;
-        production code never does)."""
+        `H_c[q + B r, q + B r] / 2` and `(H - H_c)[delta, delta] / 2` (`hessian_radius_term` with the
+        sub-hull enclosures `Hsub` over `sub_hulls`; its own method so that a test can drop it; production code
+        never does)."""
         absH = np.abs(Hc)
         out = rg.form_up(absH, Cb, b)
         bb = rg.form_up(absH, b, b)
         if cross is not None:
             out, bb = np.minimum(out, cross[0]), np.minimum(bb, cross[1])
         out = _up(out + 0.5 * bb)
-        return _up(out + 0.5 * rg.form_up(Hr, dlt, dlt))
+        return _up(out + hessian_radius_term(Hc, Hr, Hsub, dlt))
 
     def cross_terms(self, Hc, C, a0, b1, rho) -> tuple[np.ndarray, np.ndarray]:
         """`(cross, quad)` `(m, n)` each: bounds of the cross terms `(H_c[C r0, E] + H_c[E, C r0]) / 2 =
@@ -155,10 +195,11 @@ class SecondOrderStep(TaylorStep):
         dlt = _up(np.maximum(X.hi - S.xhat, S.xhat - X.lo))           # |delta| over the hull
         b1 = _up(qb + Br)                                             # |q + B r| without the ball
         cross = self.cross_terms(Hc, S.C, a0, b1, S.rho)
+        Hsub = [self.tapes.hessian(Xj, h) for Xj in self.sub_hulls(S.xhat, X)]
         terms = [rg.matvec(np.zeros_like(Cn), CnR, r0c, r0r)[1],       # ([J] C - C') r0
                  0.5 * rg.form_up(Qr, a0, a0),                        # (exact - Q')[r0, r0] / 2
                  rg.absmatvec_up(Jr, qb),                             # J_r |q|
-                 self.second_order_terms(Hc, Hr, Cb, b, dlt, cross)]
+                 self.second_order_terms(Hc, Hr, Cb, b, dlt, cross, Hsub)]
         er = terms[0]
         for t in terms[1:]:
             er = _up(er + t)

@@ -17,6 +17,7 @@ import time
 import numpy as np
 
 from certroa.certificates.levels import largest_level
+from certroa.certificates.quadratic.bracket import decrease_limit
 from certroa.certificates.quadratic.candidate import QuadraticCandidate
 from certroa.certificates.quadratic.optimised import sampled_level
 from certroa.certificates.records import verifier_record
@@ -63,7 +64,7 @@ def certificate_region(P: np.ndarray, verdict: Verdict, *, method: str, exclude=
 def certify_quadratic(system, P, *, method: str = "quadratic", exclude=None, c_init: float | None = None,
                       c_upper: float | str | None = "sampled", settings: CertificateSettings | None = None,
                       verifier: VerifierSettings | None = None, cell_test=None, name: str | None = None,
-                      executor=None, **overrides) -> QuadraticSublevel:
+                      executor=None, refine: bool = True, **overrides) -> QuadraticSublevel:
     """Largest verified sublevel set of `x^T P x` as a Region (see module docstring).
 
     Args:
@@ -73,6 +74,10 @@ def certify_quadratic(system, P, *, method: str = "quadratic", exclude=None, c_i
         c_upper: upper end of the search: "sampled" (the sampled decrease limit `optimised.sampled_level` on
             `bracket_samples` seeded samples: a level above which some sample has `Vdot >= 0`; it only
             bounds the search, nothing sampled is claimed), a number, or None (bracket by doubling).
+        refine: with c_upper "sampled", tighten it by local minimisations of V subject to `Vdot >= 0`
+            (`bracket.decrease_limit`; again only the search is bounded); where a state is found, the
+            bisection starts at `c_upper / (1 + 2 rel_tol)` instead of half the bracket (measured on Case III:
+            2 verifier calls instead of 6 and 4, benchmarks/results/flow.md, Session 10).
         settings: `CertificateSettings` (rel_tol, max_calls, bracket_samples, seed, max_cells per verifier call);
             default the system's `[certificate]` settings, so a direct call and `certroa run` use the same numbers.
         verifier: `VerifierSettings` of every call (default `settings.verifier()`).
@@ -93,6 +98,7 @@ def certify_quadratic(system, P, *, method: str = "quadratic", exclude=None, c_i
     t_sep = time.perf_counter() - t0
     cand = QuadraticCandidate(P)
     c_in = level_inside(cand.P, exclude)
+    c_sampled, x_fail = None, None
     if c_upper == "sampled":
         c_upper = None
         if bracket_samples > 0:
@@ -100,15 +106,21 @@ def certify_quadratic(system, P, *, method: str = "quadratic", exclude=None, c_i
             c_max = lam_max * system.n * w * w  # {V <= c_max} covers the window cube
             r_ex = float(np.sqrt(c_in / lam_max))  # a ball inside the exclusion
             c_s = sampled_level(system, cand.P, c_max, int(bracket_samples), np.random.default_rng(seed), r_ex)
+            c_sampled = c_s
+            if refine:
+                c_s, x_fail = decrease_limit(system, cand.P, c_s, exclude, np.random.default_rng([seed, 1]))
             c_upper = c_s if c_s > 4 * c_in * (1 + 2 * rel_tol) else None
+            x_fail = x_fail if c_upper is not None else None
     if c_init is None:
-        c_init = 0.5 * c_upper if c_upper is not None else 4 * c_in
+        tight = x_fail is not None  # a state with Vdot >= 0 at the bracket: the limit is just below it
+        c_init = (c_upper / (1 + 2 * rel_tol) if tight else 0.5 * c_upper) if c_upper is not None else 4 * c_in
     res = largest_level(system, cand, c_init=c_init, exclude=exclude, rel_tol=rel_tol, settings=settings,
                         c_upper=c_upper, max_iter=st.max_calls, cell_test=cell_test,
                         executor=executor)
     timings = {"sep_neighbourhood_s": t_sep, "bisection_s": res.time_s,
                "final_verification_s": None if res.verdict is None else res.verdict.time_s}
-    search = {"c_upper": c_upper, "c_init": c_init, "rel_tol": rel_tol, "max_cells": settings.max_cells,
-              "bracket_samples": bracket_samples, "seed": seed}
+    search = {"c_upper": c_upper, "c_sampled": c_sampled, "refine": bool(refine),
+              "decrease_fails_at": None if x_fail is None else x_fail.tolist(), "c_init": c_init, "rel_tol": rel_tol,
+              "max_cells": settings.max_cells, "bracket_samples": bracket_samples, "seed": seed}
     return certificate_region(cand.P, res.verdict, method=method, exclude=exclude, name=name,
                               extra={"history": res.history, "timings": timings, "search": search})

@@ -118,7 +118,7 @@ def test_reference_catches_dropped_second_order_terms():
     reference solutions of the pendulum within one step; the correct step keeps every one."""
 
     class NoSecondOrderTerms(SecondOrderStep):
-        def second_order_terms(self, Hc, Hr, Cb, b, dlt, cross=None):
+        def second_order_terms(self, Hc, Hr, Cb, b, dlt, cross=None, Hsub=()):
             return np.zeros_like(Cb)
 
     system = pendulum()

@@ -33,10 +33,13 @@ def run(system, step, centres, half, t_max, seed=0):
     return out, check_trace(system, lo, hi, out, pts, owner)
 
 
-@pytest.mark.parametrize(("order", "ball"), [(2, False), (4, False), (4, True)])
-def test_second_order_step_encloses_reference_solutions(order, ball):
+@pytest.mark.parametrize(("order", "ball", "pieces"), [(2, False, 1), (4, False, 1), (4, True, 1), (2, False, 2),
+                                                      (4, True, 2), (4, True, 4)])
+def test_second_order_step_encloses_reference_solutions(order, ball, pieces):
+    """`pieces` > 1: the Hessian-radius term on nested sub-hulls (`hessian_radius_term`)."""
     system = pendulum()
-    step = SecondOrderStep(TaylorTapes(system, order, second=True), metric=lyapunov_metric(system) if ball else None)
+    step = SecondOrderStep(TaylorTapes(system, order, second=True), metric=lyapunov_metric(system) if ball else None,
+                           hessian_pieces=pieces)
     centres = np.array([[-2.0, 3.6730], [1.0, 1.0], [2.0, -1.0]])
     _, counts = run(system, step, centres, 0.1, 1.5 if order > 2 else 0.4)
     assert counts["end_checks"] > 500
