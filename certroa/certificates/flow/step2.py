@@ -46,13 +46,13 @@ PIECES = (1, 2, 4, 8)  # allowed `hessian_pieces` (powers of two: the fractions 
 
 def make_step(system, settings) -> TaylorStep:
     """The validated step of `settings` (`FlowSettings`: order, degree, backend, a-priori parameters); the
-    second-order step gets the ball norm `lyapunov_metric(system)`."""
+    second-order step gets the ball norm `lyapunov_metric(system)` and `hessian_pieces`."""
     from certroa.certificates.flow.taylor import TaylorTapes
 
     tapes = TaylorTapes(system, settings.order, settings.backend, second=settings.degree == 2)
     if settings.degree == 2:
         return SecondOrderStep(tapes, settings.apriori_iters, settings.apriori_inflate, lyapunov_metric(system),
-                               getattr(settings, "hessian_pieces", 1))
+                               settings.hessian_pieces)
     return TaylorStep(tapes, settings.apriori_iters, settings.apriori_inflate)
 
 

@@ -87,9 +87,10 @@ def test_lyapunov_metric_is_the_contracting_norm():
 
 def test_make_step_builds_the_step_of_the_settings():
     system = pendulum()
-    s2 = FlowSettings(order=3, apriori_iters=5, apriori_inflate=0.25, backend="numpy").resolve(system)
+    s2 = FlowSettings(order=3, apriori_iters=5, apriori_inflate=0.25, backend="numpy", hessian_pieces=4).resolve(system)
     step = make_step(system, s2)
-    assert type(step) is SecondOrderStep and step.order == 3 and step.tapes.second
+    assert type(step) is SecondOrderStep and step.order == 3 and step.tapes.second and step.pieces == 4
+    assert make_step(system, FlowSettings().resolve(system)).pieces == FlowSettings().hessian_pieces
     assert step.iters == 5 and step.inflate == 0.25 and step.tapes.backend == "numpy"
     assert np.array_equal(step.W, lyapunov_metric(system)) and np.allclose(step.Wi @ step.W, np.eye(2))
     s1 = FlowSettings(order=3, degree=1, apriori_iters=4, apriori_inflate=0.2).resolve(system)
