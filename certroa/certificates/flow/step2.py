@@ -20,8 +20,9 @@ so with `J` enclosed at the point (`J_c +- J_r`), `[H] = H_c +- H_r`, the step i
 
 and e (a radius) bounds the rest: the interval width of `T(xhat) + h^p f^[p](Y)` around xhat', the float
 error of C' and Q' (`gamma` bounds times |r0|), `J_r |q|`, `|H_c|[|C r0|, |q + B r|]` (cross terms),
-`|H_c|[|q + B r|, |q + B r|]/2` and `H_r[|delta|, |delta|]/2` (|delta| bounded by the hull around xhat): all
-third order in w or linear in the small error part.
+`|H_c|[|q + B r|, |q + B r|]/2` and `H_r[|delta|, |delta|]/2` (|delta| bounded by the hull around xhat; with
+`hessian_pieces = k > 1` the Hessian is also enclosed on the sub-hulls `xhat + (j/k)(X - xhat)`, where the
+remainder's weight `1 - s` is largest, `hessian_radius_term`): all third order in w or linear in the small error part.
 
 **Ball part.**  Near an equilibrium whose modes share one decay rate (every paper case: `D_i = 0.1 M_i`) the QR
 frame of the box part never becomes triangular, so the box keeps wrapping (measured: Case III boxes 0.01 from
