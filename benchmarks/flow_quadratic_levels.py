@@ -5,9 +5,14 @@
 
 Writes OUT.json and the regions OUT_lqr.npz, OUT_quadratic.npz (usable as flow targets: benchmarks/flow.py --K).
 """
-import sys, time, json, numpy as np, certroa
+import json
+import sys
+import time
+
+import certroa
 from certroa.certificates import certify_quadratic, lqr_matrix, optimise_quadratic
 from certroa.settings import CertificateSettings
+
 case, refine, out = sys.argv[1], sys.argv[2] == "1", sys.argv[3]
 s = certroa.load_case(case)
 st = CertificateSettings.from_system(s)
