@@ -33,10 +33,13 @@ def run(system, step, centres, half, t_max, seed=0):
     return out, check_trace(system, lo, hi, out, pts, owner)
 
 
-@pytest.mark.parametrize(("order", "ball"), [(2, False), (4, False), (4, True)])
-def test_second_order_step_encloses_reference_solutions(order, ball):
+@pytest.mark.parametrize(("order", "ball", "pieces"), [(2, False, 1), (4, False, 1), (4, True, 1), (2, False, 2),
+                                                      (4, True, 2), (4, True, 4)])
+def test_second_order_step_encloses_reference_solutions(order, ball, pieces):
+    """`pieces` > 1: the Hessian-radius term on nested sub-hulls (`hessian_radius_term`)."""
     system = pendulum()
-    step = SecondOrderStep(TaylorTapes(system, order, second=True), metric=lyapunov_metric(system) if ball else None)
+    step = SecondOrderStep(TaylorTapes(system, order, second=True), metric=lyapunov_metric(system) if ball else None,
+                           hessian_pieces=pieces)
     centres = np.array([[-2.0, 3.6730], [1.0, 1.0], [2.0, -1.0]])
     _, counts = run(system, step, centres, 0.1, 1.5 if order > 2 else 0.4)
     assert counts["end_checks"] > 500
@@ -84,9 +87,10 @@ def test_lyapunov_metric_is_the_contracting_norm():
 
 def test_make_step_builds_the_step_of_the_settings():
     system = pendulum()
-    s2 = FlowSettings(order=3, apriori_iters=5, apriori_inflate=0.25, backend="numpy").resolve(system)
+    s2 = FlowSettings(order=3, apriori_iters=5, apriori_inflate=0.25, backend="numpy", hessian_pieces=4).resolve(system)
     step = make_step(system, s2)
-    assert type(step) is SecondOrderStep and step.order == 3 and step.tapes.second
+    assert type(step) is SecondOrderStep and step.order == 3 and step.tapes.second and step.pieces == 4
+    assert make_step(system, FlowSettings().resolve(system)).pieces == FlowSettings().hessian_pieces
     assert step.iters == 5 and step.inflate == 0.25 and step.tapes.backend == "numpy"
     assert np.array_equal(step.W, lyapunov_metric(system)) and np.allclose(step.Wi @ step.W, np.eye(2))
     s1 = FlowSettings(order=3, degree=1, apriori_iters=4, apriori_inflate=0.2).resolve(system)
