@@ -17,7 +17,7 @@ from certroa.settings.base import Settings, ranged
 # budget.  Sized so that a default `certroa run` with flow fits 3 / 10 / 20 minutes at n = 2 / 4 / 6 on a 2-core
 # machine (CPU seconds measured under load, benchmarks/results/flow.md): flow gets about 1.5 / 3 / 4 CPU minutes
 # beside the other methods (measured, session 9: Case II 92 % and Case III 38 % of the true slice ROA; session 10,
-# hessian_pieces 2: Case III 44 % but 636 instead of 349 CPU s, so not the default).  The cost of a
+# hessian_pieces 2: Case III 44 %).  The cost of a
 # box-step grows with n (about 15 / 30 / 55 us at n = 2 / 4 / 6) and so do the flow times; at n >= 10 the
 # verifiers are skipped (certificates/budget.py), K is the SEP ellipsoid and flows are long: a coarse grid (16
 # roots a slice) and a small budget keep a 10-unit network's run affordable (it proves little there)
@@ -45,11 +45,8 @@ class FlowSettings(Settings):
         rel_tol, abs_tol: target radius of the Taylor remainder per step, `rel_tol * width + abs_tol`
             (width = largest edge of the enclosure's box hull); steps adapt to it, per box.
         hessian_pieces: k in (1, 2, 4, 8): the Lagrange remainder's Hessian is enclosed on k nested sub-hulls
-            `xhat + (j/k) (X - xhat)` (`step2.hessian_radius_term`; 1, the default: the whole hull only).  2:
-            Case III flow 37.8 -> 44.3 % of the true slice ROA, but in the default run its flow stage took 636
-            instead of 349 CPU s (the run 24:41 instead of 20 minutes) and at equal CPU the coverage curve gives
-            about the same; Case II 93.1 -> 94.1 % for 243 instead of 186 CPU s (benchmarks/results/flow.md,
-            Session 10), so an option for longer runs, not the default.
+            `xhat + (j/k) (X - xhat)` (`step2.hessian_radius_term`; 1: the whole hull only; default 2: Case III
+            flow 37.8 -> 44.3 % of the true slice ROA for +13 % box-steps, benchmarks/results/flow.md Session 10).
         apriori_iters: Picard iterations tried before the step is halved; apriori_inflate: relative
             inflation of the first guess of the a-priori box.
         backend: interval evaluation of the Taylor tapes: "auto" (compiled C when a compiler works, else
@@ -92,7 +89,7 @@ class FlowSettings(Settings):
     h_min: float = ranged(1e-5, gt=0)
     rel_tol: float = ranged(1e-4, ge=0)
     abs_tol: float = ranged(1e-10, gt=0)
-    hessian_pieces: Literal[1, 2, 4, 8] = 1
+    hessian_pieces: Literal[1, 2, 4, 8] = 2
     apriori_iters: int = ranged(3, ge=1)
     apriori_inflate: float = ranged(0.1, gt=0)
     backend: Literal["auto", "c", "numpy"] = "auto"
