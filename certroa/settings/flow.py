@@ -17,7 +17,7 @@ from certroa.settings.base import Settings, ranged
 # budget.  Sized so that a default `certroa run` with flow fits 3 / 10 / 20 minutes at n = 2 / 4 / 6 on a 2-core
 # machine (CPU seconds measured under load, benchmarks/results/flow.md): flow gets about 1.5 / 3 / 4 CPU minutes
 # beside the other methods (measured, session 9: Case II 92 % and Case III 38 % of the true slice ROA; session 10,
-# hessian_pieces 2: Case III 44 %).  The cost of a
+# hessian_pieces 2: Case III 44 %, Case II 94 %).  The cost of a
 # box-step grows with n (about 15 / 30 / 55 us at n = 2 / 4 / 6) and so do the flow times; at n >= 10 the
 # verifiers are skipped (certificates/budget.py), K is the SEP ellipsoid and flows are long: a coarse grid (16
 # roots a slice) and a small budget keep a 10-unit network's run affordable (it proves little there)
@@ -45,8 +45,10 @@ class FlowSettings(Settings):
         rel_tol, abs_tol: target radius of the Taylor remainder per step, `rel_tol * width + abs_tol`
             (width = largest edge of the enclosure's box hull); steps adapt to it, per box.
         hessian_pieces: k in (1, 2, 4, 8): the Lagrange remainder's Hessian is enclosed on k nested sub-hulls
-            `xhat + (j/k) (X - xhat)` (`step2.hessian_radius_term`; 1: the whole hull only; default 2: Case III
-            flow 37.8 -> 44.3 % of the true slice ROA for +13 % box-steps, benchmarks/results/flow.md Session 10).
+            `xhat + (j/k) (X - xhat)` (`step2.hessian_radius_term`; 1: the whole hull only).  Default 2, from
+            the default runs of session 10 with k = 2 and k = 1 on the same machine and day: Case III flow 44.0
+            against 37.3 % of the true slice ROA (flow stage 636 against 508 CPU s, the whole run 24:41 against
+            25:28 wall), Case II 94.1 against 93.1 % (243 against 206 CPU s; 14:15 against 14:25).
         apriori_iters: Picard iterations tried before the step is halved; apriori_inflate: relative
             inflation of the first guess of the a-priori box.
         backend: interval evaluation of the Taylor tapes: "auto" (compiled C when a compiler works, else
