@@ -40,7 +40,8 @@ Floor of the unstable side (`unstable_floor = f`): `y = -(f + (1 - f) exp(-T / t
 never closer to the boundary value 0 than `-f`.  Why: where the verified core reaches the ROA boundary (Case I: the
 flow core covers 99 % of the truth) the stable side next to it carries `y = 1` (T = 0) and the unstable side,
 whose paths linger there, `y ~ -0`; the SE fit of that step is ~1/2 at the boundary, above gamma, so the readout
-claims a band beyond it (session 10, benchmarks/results/expansion.md).  0 (default) keeps the transform above.
+claims a band beyond it (session 10, benchmarks/results/expansion.md).  `ExpansionSettings` uses f = 0.5; 0
+(this function's default) keeps the transform above.
 """
 
 from __future__ import annotations
