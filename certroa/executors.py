@@ -247,21 +247,32 @@ def sharing(executor: Executor | None) -> Iterator[Callable[[Any], tuple[str, An
 #: worker-side cache of `shared_value`: key -> value, least recently used dropped first
 _SHARED: OrderedDict[str, Any] = OrderedDict()
 _SHARED_LOCK = threading.Lock()  # threads of one worker process (a Dask worker with several threads) share it
+_UNPICKLE_LOCK = threading.Lock()  # one unpickling at a time in a process (`shared_value`)
 
 
 def shared_value(key: str, payload: Any) -> Any:
-    """The value of a `sharing` reference, on the worker: unpickled on its first use in this process only."""
+    """The value of a `sharing` reference, on the worker: unpickled on its first use in this process only.
+
+    Threads of one process (a `ThreadPoolExecutor`, a Dask worker with several threads) that ask for the same
+    key at once get the one object: the unpickling happens under `_UNPICKLE_LOCK`, so two threads never build
+    CasADi objects at the same time (CasADi releases the GIL and its expression graph's reference counts are
+    not atomic: concurrent builds can corrupt them) and the work is done once."""
     if key == LOCAL:
         return payload
     with _SHARED_LOCK:
         if key in _SHARED:
             _SHARED.move_to_end(key)
             return _SHARED[key]
-    value = pickle.loads(payload)
-    with _SHARED_LOCK:
-        _SHARED[key] = value
-        while len(_SHARED) > SHARED_CACHE:
-            _SHARED.popitem(last=False)
+    with _UNPICKLE_LOCK:
+        with _SHARED_LOCK:  # another thread may have unpickled it while this one waited
+            if key in _SHARED:
+                _SHARED.move_to_end(key)
+                return _SHARED[key]
+        value = pickle.loads(payload)
+        with _SHARED_LOCK:
+            _SHARED[key] = value
+            while len(_SHARED) > SHARED_CACHE:
+                _SHARED.popitem(last=False)
     return value
 
 

@@ -6,6 +6,7 @@ f, its Jacobian Df and its second derivatives D2f are all replays of that one gr
 
 from __future__ import annotations
 
+import threading
 from functools import cached_property
 from typing import Any
 
@@ -63,11 +64,13 @@ class System:
     # -- tapes (built lazily: Hessians of big networks take a moment) ---------------------------
     @cached_property
     def _tape_f(self) -> Tape:
-        return Tape(self.x_sym, self.f_expr)
+        with SYMBOLIC_LOCK:
+            return Tape(self.x_sym, self.f_expr)
 
     @cached_property
     def jac_expr(self) -> ca.SX:
-        return ca.jacobian(self.f_expr, self.x_sym)
+        with SYMBOLIC_LOCK:
+            return ca.jacobian(self.f_expr, self.x_sym)
 
     @property
     def twice_differentiable(self) -> bool:
@@ -81,7 +84,9 @@ class System:
         if ca.OP_SIGN in self._tape_f.ops:  # sign in f: f is discontinuous, CasADi's derivative 0 is wrong
             raise ModelError(f"{self.name}: the vector field uses sign(), so it is discontinuous and has no "
                              "Jacobian bounds; write it with continuous operations (fabs is fine)")
-        return Tape(self.x_sym, self.jac_expr)
+        jac = self.jac_expr  # outside the lock: cached_property (3.11) takes a lock of its own first
+        with SYMBOLIC_LOCK:
+            return Tape(self.x_sym, jac)
 
     @cached_property
     def _tape_hess(self) -> Tape:
@@ -90,8 +95,10 @@ class System:
                              "no second-derivative bounds (sep_neighbourhood, Taylor bounds); give the verifier "
                              "an exclusion set of your own, or write f with smooth operations")
         # Rows k*n + i, columns j: d^2 f_k / dx_i dx_j
-        rows = [ca.jacobian(self.jac_expr[k, :].T, self.x_sym) for k in range(self.n)]
-        return Tape(self.x_sym, ca.vertcat(*rows))
+        jac = self.jac_expr  # outside the lock, as in `_tape_jac`
+        with SYMBOLIC_LOCK:
+            rows = [ca.jacobian(jac[k, :].T, self.x_sym) for k in range(self.n)]
+            return Tape(self.x_sym, ca.vertcat(*rows))
 
     # -- evaluators --------------------------------------------------------------------------
     def f(self, X: np.ndarray) -> np.ndarray:
@@ -211,16 +218,24 @@ class System:
         equilibrium are computed here and carried, so a worker uses exactly the parent's numbers."""
         self.fingerprint, self.A, self.eigenvalues  # noqa: B018 - computed once here, carried to the worker
         state = {k: v for k, v in self.__dict__.items() if k not in _REBUILT}
-        state["_f_blob"] = ca.Function("system_f", [self.x_sym], [self.f_expr]).serialize()
+        with SYMBOLIC_LOCK:
+            state["_f_blob"] = ca.Function("system_f", [self.x_sym], [self.f_expr]).serialize()
         return state
 
     def __setstate__(self, state: dict) -> None:
         state = dict(state)
-        fun = ca.Function.deserialize(state.pop("_f_blob"))
-        x = symbols(int(state["n"]))
-        self.__dict__.update(state)
-        self.x_sym, self.f_expr = x, fun(x)
+        with SYMBOLIC_LOCK:
+            fun = ca.Function.deserialize(state.pop("_f_blob"))
+            x = symbols(int(state["n"]))
+            self.__dict__.update(state)
+            self.x_sym, self.f_expr = x, fun(x)
 
+
+#: held while CasADi expressions are built (tapes, derivatives, (de)serialising f): CasADi releases the GIL in its
+#: calls and the reference counts of its expression graph are not atomic, so two threads building expressions at
+#: once (the verifier's pieces on a thread pool, a Dask worker with several threads) can corrupt them.  Numeric
+#: evaluation (the tapes run in numpy, compiled Functions keep per-call memory) needs no lock.
+SYMBOLIC_LOCK = threading.RLock()
 
 #: attributes rebuilt from the serialised f after unpickling (SX expressions and tapes built from them)
 _REBUILT = frozenset({"x_sym", "f_expr", "_tape_f", "jac_expr", "_tape_jac", "_tape_hess"})
