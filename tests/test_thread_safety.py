@@ -79,3 +79,23 @@ def test_systems_unpickled_and_taped_in_threads_at_once_agree_with_the_original(
         with ThreadPoolExecutor(4) as pool:
             for a, b in pool.map(build, range(4)):
                 assert np.array_equal(a, want[0]) and np.array_equal(b, want[1])
+
+
+def test_a_candidates_lie_bounds_built_in_threads_at_once_agree_with_one_thread():
+    from certroa.certificates import QuadraticCandidate
+
+    s = generic(lambda x: ca.vertcat(-x[0] + x[1] ** 2, -x[1] - x[0] ** 3), 2, name="threads_lie")
+    lo = np.array([[-0.3, -0.2], [0.1, 0.4], [0.5, -0.6]])
+    hi = lo + 0.1
+    P = np.array([[2.0, 0.3], [0.3, 1.0]])
+    want = QuadraticCandidate(P).lie_upper(s, lo, hi)
+    for _ in range(5):
+        cand, start = QuadraticCandidate(P), threading.Barrier(4)  # fresh: its tapes are built by the threads
+
+        def lie(_, cand=cand, start=start):
+            start.wait(10)
+            return cand.lie_upper(s, lo, hi)
+
+        with ThreadPoolExecutor(4) as pool:
+            for got in pool.map(lie, range(4)):
+                assert np.array_equal(got, want)

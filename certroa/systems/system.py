@@ -6,7 +6,6 @@ f, its Jacobian Df and its second derivatives D2f are all replays of that one gr
 
 from __future__ import annotations
 
-import threading
 from functools import cached_property
 from typing import Any
 
@@ -15,6 +14,7 @@ import numpy as np
 
 from certroa.errors import ModelError
 from certroa.settings import CaseSettings, EvaluationSettings
+from certroa.systems.symbolic import SYMBOLIC_LOCK
 from certroa.systems.tape import Tape
 
 
@@ -230,12 +230,6 @@ class System:
             self.__dict__.update(state)
             self.x_sym, self.f_expr = x, fun(x)
 
-
-#: held while CasADi expressions are built (tapes, derivatives, (de)serialising f): CasADi releases the GIL in its
-#: calls and the reference counts of its expression graph are not atomic, so two threads building expressions at
-#: once (the verifier's pieces on a thread pool, a Dask worker with several threads) can corrupt them.  Numeric
-#: evaluation (the tapes run in numpy, compiled Functions keep per-call memory) needs no lock.
-SYMBOLIC_LOCK = threading.RLock()
 
 #: attributes rebuilt from the serialised f after unpickling (SX expressions and tapes built from them)
 _REBUILT = frozenset({"x_sym", "f_expr", "_tape_f", "jac_expr", "_tape_jac", "_tape_hess"})

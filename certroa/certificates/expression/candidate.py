@@ -34,6 +34,7 @@ from certroa.certificates.expression.source import VSource, as_expression
 from certroa.errors import ConfigError
 from certroa.systems.bounds import spectral_upper
 from certroa.systems.interval import Interval
+from certroa.systems.symbolic import SYMBOLIC_LOCK
 from certroa.systems.tape import Tape
 
 _SUM = 1e-12
@@ -77,23 +78,30 @@ class ExpressionCandidate(Candidate):
     # -- tapes (built lazily: the Hessian of g of a large V takes a moment) --------------------------------
     @cached_property
     def _grad_expr(self):
-        return ca.gradient(self.expr, self._x)
+        with SYMBOLIC_LOCK:
+            return ca.gradient(self.expr, self._x)
 
     @cached_property
     def _hess_expr(self):
-        return ca.hessian(self.expr, self._x)[0]
+        with SYMBOLIC_LOCK:
+            return ca.hessian(self.expr, self._x)[0]
 
     @cached_property
     def _t_v(self) -> Tape:
-        return Tape(self._x, self.expr)
+        with SYMBOLIC_LOCK:
+            return Tape(self._x, self.expr)
 
     @cached_property
     def _t_vg(self) -> Tape:
-        return Tape(self._x, ca.vertcat(self.expr, self._grad_expr))
+        grad = self._grad_expr  # cached properties before the lock (`certroa.systems.symbolic`)
+        with SYMBOLIC_LOCK:
+            return Tape(self._x, ca.vertcat(self.expr, grad))
 
     @cached_property
     def _t_vgh(self) -> Tape:
-        return Tape(self._x, ca.vertcat(self.expr, self._grad_expr, ca.vec(self._hess_expr)))
+        grad, hess = self._grad_expr, self._hess_expr
+        with SYMBOLIC_LOCK:
+            return Tape(self._x, ca.vertcat(self.expr, grad, ca.vec(hess)))
 
     def _lie_tapes(self, system):
         """`(natural g, [g, grad g, V, grad V] at centres, [Hess g, Hess V] over boxes)` for this system."""
@@ -102,13 +110,17 @@ class ExpressionCandidate(Candidate):
                               "candidate from the system it is verified on")
         cache = self.__dict__.setdefault("_lie_cache", {})
         if id(system) not in cache:
-            g = ca.dot(self._grad_expr, system.f_expr)
-            t_g = Tape(self._x, g)
-            t1 = t2 = None
-            if self.second_order and system.twice_differentiable:
-                t1 = Tape(self._x, ca.vertcat(g, ca.gradient(g, self._x), self.expr, self._grad_expr))
-                t2 = Tape(self._x, ca.vertcat(ca.vec(ca.hessian(g, self._x)[0]), ca.vec(self._hess_expr)))
-            cache[id(system)] = (system, t_g, t1, t2)  # the system is kept so its id cannot be reused
+            # cached properties first, then the expressions under the lock (`certroa.systems.symbolic`)
+            second = self.second_order and system.twice_differentiable
+            grad, hess = self._grad_expr, (self._hess_expr if second else None)
+            with SYMBOLIC_LOCK:
+                g = ca.dot(grad, system.f_expr)
+                t_g = Tape(self._x, g)
+                t1 = t2 = None
+                if second:
+                    t1 = Tape(self._x, ca.vertcat(g, ca.gradient(g, self._x), self.expr, grad))
+                    t2 = Tape(self._x, ca.vertcat(ca.vec(ca.hessian(g, self._x)[0]), ca.vec(hess)))
+                cache[id(system)] = (system, t_g, t1, t2)  # the system is kept so its id cannot be reused
         return cache[id(system)][1:]
 
     # -- point evaluations -------------------------------------------------------------------------------

@@ -34,6 +34,7 @@ import numpy as np
 from certroa.certificates.candidate import Candidate, CellBounds
 from certroa.digest import array_digest
 from certroa.errors import ConfigError
+from certroa.systems.symbolic import SYMBOLIC_LOCK
 from certroa.systems.tape import Tape
 
 _EIG = 1e-9
@@ -75,10 +76,14 @@ class QuadraticCandidate(Candidate):
     def _cached(self, key, system, build):
         """`self._tapes[key]`, built once by `build()`.  The keys hold `id(system)`, so the system is kept alive
         beside its entries: a system freed while its tapes are cached would let a new system reuse its id and be
-        handed another field's tapes (unsound bounds for the wrong f)."""
+        handed another field's tapes (unsound bounds for the wrong f).  `build` runs under `SYMBOLIC_LOCK` (it
+        may build CasADi graphs) and so must not touch a cached property of the system (`certroa.systems.symbolic`:
+        the caller takes those first)."""
         if key not in self._tapes:
-            self._tapes[key] = build()
-            self._systems[id(system)] = system
+            with SYMBOLIC_LOCK:
+                if key not in self._tapes:
+                    self._tapes[key] = build()
+                    self._systems[id(system)] = system
         return self._tapes[key]
 
     def identity(self) -> dict:
@@ -306,8 +311,9 @@ class QuadraticCandidate(Candidate):
 
     def _q_matrix(self, system):
         """`Q = -(A^T P + P A)` and a rigorous lower bound of its smallest eigenvalue (may be <= 0)."""
+        A = system.A  # a cached property: before `_cached` takes the lock
+
         def build():
-            A = system.A
             Q = -(A.T @ self.P + self.P @ A)
             Q = 0.5 * (Q + Q.T)
             lam = np.linalg.eigvalsh(Q)[0]
