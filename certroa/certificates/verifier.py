@@ -22,11 +22,14 @@ Cell test.  `D` is covered by axis boxes (cells), refined by bisection of the lo
     covering radius, `L_g = sup||Hess V|| sup||f|| + sup||grad V|| sup||Df||` over the cell (all l2
     norms, rigorous: candidate `cell_bounds`, `systems.bounds.f_norm` / `jac_norm`), since
     `|g(x) - g(z)| <= L_g ||x - z||_2 <= L_g r` (these steps are the strategy `SoundCellTest`, `cell_test.py`,
-    which the verdict records); or when the candidate's direct bound `lie_upper` is `< 0`
+    which the verdict records; only for cells where the candidate reports finite sups of `||grad V||` and
+    `||Hess V||`: neural candidates with "affine" / "crown" bounds report inf, where that bound would be inf or
+    NaN, so the field's norms are not computed for them); or when the candidate's direct bound `lie_upper` is `< 0`
     (given `c` and E, it may bound g on `cell ∩ S \\ E` only - e.g. `g + l (c - V) + m (q_E - c_E)`, `l, m >= 0`,
     which is `>= g` there - the only part of the cell the claim needs).  The value bound `v_lo` comes first
     (`Candidate.value_bounds`, cheap); derivative bounds are computed for the remaining cells only.
-    `g_hi(z)` encloses f(z) by interval evaluation and covers round-off of grad V(z) by `roundoff`;
+    `g_hi(z)` encloses f(z) by interval evaluation and covers round-off of grad V(z) by `roundoff` (computed only
+    for the cells the direct bound left unproven);
   * a counterexample when its centre is in `S`, outside `E` and `g(z) >= 0` (rigorous lower bound);
   * otherwise split, up to `max_depth` bisections; cells still failing then leave the verdict inconclusive.
 Cells are made and split by `certroa.certificates.cells`.  Before the test each cell is contracted to the
@@ -183,7 +186,6 @@ def classify_cells(system, candidate, c, exclude, lo, hi, s: VerifierSettings,
     if idx.size == 0:
         return code, z
     L, H, Z = lo[idx], hi[idx], z[idx]
-    g_lo, g_hi = _centre_lie(system, candidate, Z, s.roundoff)
     proven = np.zeros(idx.size, bool)
     delta = float(system.meta.get("field_rel_error", 0.0))
     # multipliers: the candidate may bound Vdot on cell ∩ {V <= c} \ E only (module docstring)
@@ -196,25 +198,32 @@ def classify_cells(system, candidate, c, exclude, lo, hi, s: VerifierSettings,
         proven = direct < 0
         code[idx[proven]] = 4
     rest = np.flatnonzero(~proven)
-    if rest.size:
-        Lr, Hr = L[rest], H[rest]
-        fs, dfs = f_norm(system, Lr, Hr), jac_norm(system, Lr, Hr)
-        lip = cell_test.lipschitz(cb.hess_sup[rest], cb.grad_sup[rest], fs, dfs)
-        r = cell_test.covering_radius(Lr, Hr)
-        bound = g_hi[rest] + lip * r * (1 + 1e-12)
-        if delta > 0:
-            bound = bound + delta * cb.grad_sup[rest] * fs * (1 + 1e-12)
-        ok = bound < 0
+    if rest.size:  # g at the centre: for the Lipschitz bound and the counterexample test of these cells only
+        g_lo, g_hi = _centre_lie(system, candidate, Z[rest], s.roundoff)
+        # the Lipschitz bound needs finite sups of ||grad V|| and ||Hess V||; a candidate without them (neural
+        # "affine" / "crown" bounds report inf) has no Lipschitz fallback: its bound would be inf or NaN (never
+        # < 0), so the field's norms (two interval tapes per cell) are not computed for those cells
+        lipable = np.isfinite(cb.grad_sup[rest]) & np.isfinite(cb.hess_sup[rest])
+        ok = np.zeros(rest.size, bool)
+        if np.any(lipable):
+            sel = rest[lipable]
+            Lr, Hr = L[sel], H[sel]
+            fs, dfs = f_norm(system, Lr, Hr), jac_norm(system, Lr, Hr)
+            lip = cell_test.lipschitz(cb.hess_sup[sel], cb.grad_sup[sel], fs, dfs)
+            r = cell_test.covering_radius(Lr, Hr)
+            bound = g_hi[lipable] + lip * r * (1 + 1e-12)
+            if delta > 0:
+                bound = bound + delta * cb.grad_sup[sel] * fs * (1 + 1e-12)
+            ok[lipable] = bound < 0
         code[idx[rest[ok]]] = 3
-        proven[rest[ok]] = True
-    failing = np.flatnonzero(~proven)
-    if failing.size:
-        zf = Z[failing]
-        bad = g_lo[failing] >= 0
-        bad &= candidate.value(zf) <= c
-        if exclude is not None:
-            bad &= ~exclude.contains(zf)
-        code[idx[failing[bad]]] = 5
+        failing = ~ok
+        if np.any(failing):
+            zf = Z[rest[failing]]
+            bad = g_lo[failing] >= 0
+            bad &= candidate.value(zf) <= c
+            if exclude is not None:
+                bad &= ~exclude.contains(zf)
+            code[idx[rest[failing][bad]]] = 5
     return code, z
 
 

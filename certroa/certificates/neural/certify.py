@@ -99,15 +99,15 @@ class _Clock:
         return _Ctx()
 
 
-def _verify(system, cand, c, exclude, R, vs, progress=False, rng=None, margins=(1.2, 1.6), cell_test=None,
+def _verify(system, cand, c, exclude, R, vs, progress=False, rays=None, margins=(1.2, 1.6), cell_test=None,
             executor=None):
-    """Verify level c on a domain box D: first tight boxes around the sampled extent of `{V <= c}` (`level_box`,
-    enlarged by each of `margins`), then `[-R, R]^n`.  The verifier proves `V > c` on the faces of D (else the
-    verdict says `domain_boundary` and the next box is tried), so each D is sound; a tight D only saves the cells
-    that `[-R, R]^n` spends proving `V > c` far outside the set (in 6-D most of the box).  Returns
-    `(verdict, (lo, hi))`."""
+    """Verify level c on a domain box D: first tight boxes around the sampled extent of `{V <= c}` (`rays`, a
+    `LevelRays` of this candidate, enlarged by each of `margins`), then `[-R, R]^n`.  The verifier proves `V > c`
+    on the faces of D (else the verdict says `domain_boundary` and the next box is tried), so each D is sound; a
+    tight D only saves the cells that `[-R, R]^n` spends proving `V > c` far outside the set (in 6-D most of the
+    box).  Returns `(verdict, (lo, hi))`."""
     full = (-R * np.ones(system.n), R * np.ones(system.n))
-    boxes = [level_box(cand, c, R, rng, m) for m in margins] if rng is not None else []
+    boxes = [rays.box(c, m) for m in margins] if rays is not None else []
     boxes = [b for b in boxes if b is not None] + [full]
     for lo, hi in boxes:
         v = verify_level(system, cand, c, exclude=exclude, domain=(lo, hi), settings=vs, cell_test=cell_test,
@@ -120,26 +120,43 @@ def _verify(system, cand, c, exclude, R, vs, progress=False, rng=None, margins=(
     return v, (lo, hi)
 
 
+class LevelRays:
+    """V sampled along `dirs` random rays from the SEP (plus the 2n axis rays), `steps` points each up to
+    `R sqrt(n)` (points outside `[-R, R]^n` count as beyond every level): computed once per candidate, then
+    `box(c, margin)` reads the extent of `{V <= c}` for any level c at no further network evaluation.
+
+    The level search asks for boxes at many levels of one network (the bisection: 13 verifier calls, two margins
+    each); sampling the rays afresh for each was 4.8 CPU s a box on a 32-32 network, ~90 % of a 2-D stage's
+    verify phase.  A search aid only: `verify_level` proves V > c on the box's faces before anything is claimed.
+    """
+
+    def __init__(self, cand, R: float, rng, dirs: int = 4000, steps: int = 400):
+        n = cand.n
+        d = rng.standard_normal((dirs, n))
+        d /= np.linalg.norm(d, axis=1, keepdims=True)
+        self.d = np.vstack([d, np.eye(n), -np.eye(n)])
+        self.t = np.linspace(0.0, R * np.sqrt(n), steps + 1)[1:]
+        X = (self.d[:, None, :] * self.t[None, :, None]).reshape(-1, n)
+        inside = np.all(np.abs(X) <= R, axis=1)
+        v = np.full(X.shape[0], np.inf)
+        v[inside] = cand.value(X[inside])
+        self.v, self.R, self.steps = v.reshape(self.d.shape[0], steps), float(R), steps
+
+    def box(self, c: float, margin: float):
+        """A box `[-b, b]` around the sampled extent of the component of `{V <= c}` at the SEP, times `margin`,
+        capped at R (None if it would be the whole `[-R, R]^n`)."""
+        out = self.v > c
+        first = np.where(out.any(1), out.argmax(1), self.steps - 1)  # first sample beyond the level on each ray
+        ext = np.max(np.abs(self.d * self.t[first][:, None]), axis=0) * margin
+        b = np.minimum(ext, self.R)
+        if np.all(b >= self.R):
+            return None
+        return -b, b
+
+
 def level_box(cand, c: float, R: float, rng, margin: float, dirs: int = 4000, steps: int = 400):
-    """A box `[-b, b]` around the sampled extent of the component of `{V <= c}` at the SEP, times `margin`,
-    capped at R (None if it would be the whole `[-R, R]^n`).  A search aid only: `verify_level` proves V > c on
-    the box's faces before anything is claimed."""
-    n = cand.n
-    d = rng.standard_normal((dirs, n))
-    d /= np.linalg.norm(d, axis=1, keepdims=True)
-    d = np.vstack([d, np.eye(n), -np.eye(n)])
-    t = np.linspace(0.0, R * np.sqrt(n), steps + 1)[1:]
-    X = (d[:, None, :] * t[None, :, None]).reshape(-1, n)
-    inside = np.all(np.abs(X) <= R, axis=1)
-    v = np.full(X.shape[0], np.inf)
-    v[inside] = cand.value(X[inside])
-    out = (v > c).reshape(d.shape[0], steps)
-    first = np.where(out.any(1), out.argmax(1), steps - 1)  # first sample beyond the level along each ray
-    ext = np.max(np.abs(d * t[first][:, None]), axis=0) * margin
-    b = np.minimum(ext, R)
-    if np.all(b >= R):
-        return None
-    return -b, b
+    """`LevelRays(cand, R, rng, dirs, steps).box(c, margin)`: one level's box (a search aid only)."""
+    return LevelRays(cand, R, rng, dirs, steps).box(c, margin)
 
 
 def resolve_exclusion(system, exclude, P: np.ndarray, s: NeuralSettings, executor=None):
@@ -318,6 +335,7 @@ def _attempt(system, s, trainer, exclude, exclusion_info, vs, rng, cell_test, pr
     for rnd in range(s.cegis_rounds + 1):
         cand = NeuralCandidate(trainer.net.arrays(), bounds=s.bounds)
         clock.start("verify")
+        rays = None  # sampled once per network, when its first verifier call needs a box (LevelRays)
         c_lb = 0.0
         if s.training == "zubov":  # below the unstable training states, capped by the box's faces
             c_ub = face_minimum(cand, s.R, rng)
@@ -337,8 +355,9 @@ def _attempt(system, s, trainer, exclude, exclusion_info, vs, rng, cell_test, pr
                             "states": int(X.shape[0])})
             clock.stop()
         else:
-            verdict, box = _verify(system, cand, c_try, exclude, s.R, vs, progress, rng, cell_test=cell_test,
-                                  executor=executor)
+            rays = LevelRays(cand, s.R, rng)
+            verdict, box = _verify(system, cand, c_try, exclude, s.R, vs, progress, rays, cell_test=cell_test,
+                                   executor=executor)
             clock.stop()
             history.append({"round": rnd, "c_star": c_lb, "c_star_upper": c_ub, "c_try": c_try,
                             "status": verdict.status,
@@ -360,8 +379,8 @@ def _attempt(system, s, trainer, exclude, exclusion_info, vs, rng, cell_test, pr
         lo_c, hi_c = min(_level_inside(cand, exclude, rng), 0.5 * c_try), c_try
         for _ in range(s.levels):
             mid = 0.5 * (lo_c + hi_c)
-            v, vbox = _verify(system, cand, mid, exclude, s.R, vs, progress, rng, cell_test=cell_test,
-                                  executor=executor)
+            v, vbox = _verify(system, cand, mid, exclude, s.R, vs, progress, rays, cell_test=cell_test,
+                              executor=executor)
             history.append({"round": "bisection", "c": mid, "status": v.status, "reason": v.reason,
                             "cells": v.n_cells, "time_s": v.time_s, "box": float(vbox[1].max())})
             if v.verified:
@@ -369,8 +388,8 @@ def _attempt(system, s, trainer, exclude, exclusion_info, vs, rng, cell_test, pr
             else:
                 hi_c = mid
         if best is None and lo_c > 0:  # the start itself (a guess from samples: verified like any level)
-            v, vbox = _verify(system, cand, lo_c, exclude, s.R, vs, progress, rng, cell_test=cell_test,
-                                  executor=executor)
+            v, vbox = _verify(system, cand, lo_c, exclude, s.R, vs, progress, rays, cell_test=cell_test,
+                              executor=executor)
             history.append({"round": "bisection start", "c": lo_c, "status": v.status, "reason": v.reason,
                             "cells": v.n_cells, "time_s": v.time_s, "box": float(vbox[1].max())})
             best_c, best = (lo_c, v) if v.verified else (0.0, None)
