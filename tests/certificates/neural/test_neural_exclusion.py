@@ -84,7 +84,7 @@ def test_tight_domain_box_is_proven_or_replaced(cases):
     import certroa
     from certroa.certificates import VerifierSettings, verify_level
     from certroa.certificates.neural import NeuralCandidate
-    from certroa.certificates.neural.certify import _verify, level_box
+    from certroa.certificates.neural.certify import LevelRays, _verify, level_box
 
     system = cases["case1"]
     region = certroa.load_region(DATA / "neural_case1_R1.npz")
@@ -99,8 +99,8 @@ def test_tight_domain_box_is_proven_or_replaced(cases):
     assert np.all((inside >= lo) & (inside <= hi))  # the sampled extent holds every sampled state of the set
     cut = verify_level(system, cand, c, exclude=E, domain=(0.5 * lo, 0.5 * hi), settings=vs)
     assert cut.status == "inconclusive" and cut.domain_boundary
-    v, box = _verify(system, cand, c, E, R, vs, rng=np.random.default_rng(0))
+    v, box = _verify(system, cand, c, E, R, vs, rays=LevelRays(cand, R, np.random.default_rng(0)))
     assert v.verified and not v.domain_boundary and np.all(box[1] < R)  # the tight box, proven
     assert level_box(cand, region.c, R, rng, 1.2) is None
-    v_full, box_full = _verify(system, cand, region.c, E, R, vs, rng=np.random.default_rng(0))
+    v_full, box_full = _verify(system, cand, region.c, E, R, vs, rays=LevelRays(cand, R, np.random.default_rng(0)))
     assert v_full.verified and np.all(box_full[1] == R)
