@@ -26,6 +26,7 @@ import gpytorch
 import numpy as np
 import torch
 
+from certroa.active.mll_fit import as_float32, fit_adam, to_raw
 from certroa.active.posterior import GPPosterior
 from certroa.errors import ConfigError
 
@@ -78,11 +79,13 @@ class GPSurrogate:
             optimum are cheaper but may lag (Case I with 15: the stop rule fired at 18 queries).
         ard: one length scale per coordinate.
         sparse, inducing: projected posterior of all the data through at most `inducing` inducing states.
+        backend: `closed_form` (default: `certroa.active.mll_fit`, the MLL's gradient in closed form, 4-5x
+            cheaper) or `gpytorch` (the same model and Adam run through gpytorch's autograd: the reference).
     """
 
     def __init__(self, alpha: float, lengthscale_bounds=(0.02, 1.0), outputscale_bounds=(0.05, 4.0),
                  fit_iters: int = 60, fit_lr: float = 0.05, ard: bool = False, sparse: bool = False,
-                 inducing: int = 1000, refit_iters: int | None = None):
+                 inducing: int = 1000, refit_iters: int | None = None, backend: str = "closed_form"):
         if alpha <= 0:
             raise ConfigError(f"GP noise alpha must be > 0, got {alpha}")
         self.alpha = float(alpha)
@@ -90,6 +93,9 @@ class GPSurrogate:
         self.fit_iters, self.fit_lr = int(fit_iters), float(fit_lr)
         self.refit_iters = self.fit_iters if refit_iters is None else int(refit_iters)
         self.ard, self.sparse, self.inducing = bool(ard), bool(sparse), int(inducing)
+        if backend not in ("closed_form", "gpytorch"):
+            raise ConfigError(f"GP fit backend must be 'closed_form' or 'gpytorch', got {backend!r}")
+        self.backend = backend
         self._raw = None  # raw hyperparameters of the last fit (warm start)
         self._ls: np.ndarray | None = None
         self.posterior: GPPosterior | None = None
@@ -128,7 +134,31 @@ class GPSurrogate:
                      "inducing": int(self.posterior.Z.shape[0]), "exact_cholesky": bool(exact_in_force)}
         return self.posterior
 
+    def _init_values(self, X: np.ndarray, y: np.ndarray) -> tuple[float, np.ndarray]:
+        """First fit's start: outputscale `var(y) + 1/4` (clipped), length scales 0.3 x the data's spread."""
+        n = X.shape[1]
+        s2 = float(np.clip(np.var(y) + 0.25, *self.s_bounds)) * 0.999
+        spread = np.std(X, axis=0) if X.shape[0] > 1 else np.full(n, 0.5)
+        init = np.clip(0.3 * (spread if self.ard else np.full(n, np.mean(spread))), *self.l_bounds)
+        return s2, (init if self.ard else init[:1])
+
     def _fit_hyper(self, X: np.ndarray, y: np.ndarray):
+        if self.backend == "gpytorch":
+            return self._fit_hyper_gpytorch(X, y)
+        iters = self.fit_iters if self._raw is None else self.refit_iters
+        if self._raw is None:
+            s2, ls = self._init_values(X, y)
+            s_b = tuple(as_float32(b) for b in self.s_bounds)
+            l_b = tuple(as_float32(b) for b in self.l_bounds)
+            raw = (float(to_raw(s2, s_b)), to_raw(ls, l_b))
+        else:
+            raw = self._raw
+        s2, ls, logp, raw_s, raw_l = fit_adam(X, y, self.alpha, raw[0], raw[1], self.s_bounds, self.l_bounds,
+                                              iters, self.fit_lr, self.ard)
+        self._raw = (raw_s, raw_l)
+        return s2, ls, logp, True
+
+    def _fit_hyper_gpytorch(self, X: np.ndarray, y: np.ndarray):
         n = X.shape[1]
         Xt, yt = torch.as_tensor(X), torch.as_tensor(y)
         lik = gpytorch.likelihoods.FixedNoiseGaussianLikelihood(
@@ -141,10 +171,9 @@ class GPSurrogate:
             kern.base_kernel.raw_lengthscale.data.copy_(torch.as_tensor(self._raw[1]).reshape(
                 kern.base_kernel.raw_lengthscale.shape))
         else:
-            kern.outputscale = float(np.clip(np.var(y) + 0.25, *self.s_bounds)) * 0.999
-            spread = np.std(X, axis=0) if X.shape[0] > 1 else np.full(n, 0.5)
-            init = np.clip(0.3 * (spread if self.ard else np.full(n, np.mean(spread))), *self.l_bounds)
-            kern.base_kernel.lengthscale = torch.as_tensor(init if self.ard else init[:1]).reshape(1, -1)
+            s2, init = self._init_values(X, y)
+            kern.outputscale = s2
+            kern.base_kernel.lengthscale = torch.as_tensor(init).reshape(1, -1)
         model.train()
         lik.train()
         mll = gpytorch.mlls.ExactMarginalLogLikelihood(lik, model)
@@ -160,7 +189,8 @@ class GPSurrogate:
                 final_mll = float(mll(model(Xt), yt)) * X.shape[0]
         s2 = float(kern.outputscale.detach())
         ls = np.broadcast_to(kern.base_kernel.lengthscale.detach().numpy().ravel(), (n,)).copy()
-        self._raw = (float(kern.raw_outputscale.detach()), kern.base_kernel.raw_lengthscale.detach().numpy().copy())
+        self._raw = (float(kern.raw_outputscale.detach()),
+                     kern.base_kernel.raw_lengthscale.detach().numpy().reshape(-1).copy())
         return s2, ls, final_mll, exact_in_force
 
     def predict(self, X) -> tuple[np.ndarray, np.ndarray]:
