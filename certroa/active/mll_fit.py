@@ -38,9 +38,12 @@ def as_float32(v: float) -> float:
 
 
 def to_raw(value, bounds) -> np.ndarray:
-    """The raw parameter of `value` inside `Interval(lo, hi)` (gpytorch's `inv_sigmoid` of `(v - lo) / (hi - lo)`)."""
+    """The raw parameter of `value` inside `Interval(lo, hi)` (gpytorch's `inv_sigmoid` of `(v - lo) / (hi - lo)`).
+
+    A value on (or, by the float32 rounding of the bounds, just past) a bound is moved `1e-6 (hi - lo)` inside:
+    gpytorch refuses such a start; here Adam can still leave it (its steps do not scale with the sigmoid's slope)."""
     lo, hi = bounds
-    p = (np.asarray(value, np.float64) - lo) / (hi - lo)
+    p = np.clip((np.asarray(value, np.float64) - lo) / (hi - lo), 1e-6, 1.0 - 1e-6)
     return np.log(p) - np.log1p(-p)
 
 

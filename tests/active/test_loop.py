@@ -127,3 +127,16 @@ def test_edge_share_queries_claimed_states_and_records_them():
     edge = [r["edge_queries"] for r in res.history]
     assert edge[0] == 0 and sum(edge) > 0 and all(e <= 2 for e in edge)
     assert sum(r["edge_queries"] for r in expand(_system(), _core(), DiskOracle(), _settings()).history) == 0
+
+
+def test_history_every_changes_only_which_rounds_are_measured():
+    """The per-round measuring is a record: measuring every third round gives the same queries and readout."""
+    every = expand(_system(), _core(), DiskOracle(), _settings(budget=20, history_every=1))
+    sparse = expand(_system(), _core(), DiskOracle(), _settings(budget=20, history_every=3))
+    np.testing.assert_array_equal(every.queried, sparse.queried)
+    X = np.random.default_rng(3).uniform(-1, 1, (400, 2))
+    np.testing.assert_array_equal(every.readout.contains(X), sparse.readout.contains(X))
+    measured = [h["round"] for h in sparse.history if h["box_pct"] is not None]
+    assert measured == [r for r in range(len(sparse.history)) if r % 3 == 0 or r == len(sparse.history) - 1]
+    last = sparse.history[-1]
+    assert last["box_pct"] == every.history[-1]["box_pct"]  # the final round is always measured

@@ -59,3 +59,12 @@ def test_not_positive_definite_raises(rng):
 def test_unknown_backend_refused():
     with pytest.raises(ConfigError, match="backend"):
         GPSurrogate(1e-3, backend="scipy")
+
+
+def test_start_on_a_bound_still_fits(rng):
+    """A start clipped onto the lower length-scale bound (float32 bounds put it just outside, where gpytorch
+    refuses) is moved inside: the fit runs (no NaN from the logit of a negative share) and stays in the bounds."""
+    X, y = _data(rng, 60, 2)
+    gp = GPSurrogate(1e-3, (0.1, 1.0), (0.05, 4.0), fit_iters=40, fit_lr=0.1, ard=True)
+    s2, ls, logp, _ = gp._fit_hyper(X * 0.1, y)  # spread 0.06: 0.3 x spread is below 0.1, clipped to it
+    assert np.all(np.isfinite(ls)) and np.isfinite(logp) and np.all((ls > 0.1) & (ls <= 1.0))
