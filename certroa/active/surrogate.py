@@ -3,7 +3,8 @@
 Kernel `ScaleKernel(RBFKernel)`, one length scale per coordinate when `ard` (automatic relevance determination;
 the paper's isotropic kernel otherwise); zero prior mean (far from data mu -> 0, i.e. "unstable", the conservative
 side); fixed noise `alpha` (the soft-label margin, never learned).  The hyperparameters are refitted each round by
-maximising the exact log marginal likelihood with Adam, warm-started, inside box constraints (the upper length-scale
+maximising the exact log marginal likelihood with Adam (`certroa.active.mll_fit`: the gradient in closed form, the
+same path as gpytorch's autograd at 3-4x less CPU), warm-started, inside box constraints (the upper length-scale
 bound is one half of the first-fit guard, `loop.py`).
 
 Two posteriors (`certroa.active.posterior`):
@@ -74,8 +75,9 @@ class GPSurrogate:
         lengthscale_bounds, outputscale_bounds: `(lo, hi)` box constraints of the MLL fit (absolute units).
         fit_iters, fit_lr: Adam iterations and step size of the first fit.
         refit_iters: Adam iterations of a warm-started refit (None: `fit_iters`).  The fit is most of a round's
-            cost (one MLL step on 1000 states ~0.25 CPU s; Van der Pol, 40 queries: 89 % of the loop's time at
-            60 iterations per refit, benchmarks/results/expansion.md session 8); fewer steps from the last round's
+            cost (one MLL step on 1000 states ~0.25 CPU s with gpytorch, ~0.1 in closed form, session 11; Van der
+            Pol, 40 queries: 89 % of the loop's time at 60 gpytorch iterations per refit,
+            benchmarks/results/expansion.md session 8); fewer steps from the last round's
             optimum are cheaper but may lag (Case I with 15: the stop rule fired at 18 queries).
         ard: one length scale per coordinate.
         sparse, inducing: projected posterior of all the data through at most `inducing` inducing states.

@@ -98,9 +98,10 @@ class ExpansionSettings(Settings):
             benchmarks/results/expansion.md).
         fit_iters, fit_lr: Adam iterations and step of the first MLL fit.
         refit_iters: Adam iterations of each later refit (warm-started from the last fit); 0: `fit_iters` (as
-            before session 8, the default).  The fit is most of a
-            round's cost (Van der Pol: 89 % at 60 per refit); 15 cuts a 2-D round 3x (Van der Pol: 118 queries in
-            57 CPU s, coverage 0.94) and Case II's expansion 2x, but Case I then stops at 18 queries with 0.54 %
+            before session 8, the default).  The fit is most of a round's cost (Van der Pol: 89 % at 60 per refit
+            with gpytorch's autograd; the closed-form gradient of session 11, `certroa.active.mll_fit`, makes a fit
+            3.3-3.6x cheaper with the same result); 15 cuts a 2-D round 3x (Van der Pol: 118 queries in 57 CPU s,
+            coverage 0.94) and Case II's expansion 2x, but Case I then stops at 18 queries with 0.54 %
             false inclusion (60: 50 queries, 0.05 %; benchmarks/results/expansion.md session 8), so it is not the
             default.
         history_every, history_samples: every this many rounds (and at the last) the history measures the readout
