@@ -65,7 +65,10 @@ class FlowSettings(Settings):
             split: "all" (every splittable axis at once, a quadtree on a plane, a 2^n-tree on the window box)
             or "stretch" (bisect the splittable axis whose image under the flow's linear part was longest: a
             k-d tree, two children; it pays on window boxes in high n, where "all" makes 2^n children);
-            off_plane: half-width of slice boxes in the other coordinates (> 0: proven sets have volume in n-D).
+            budget_order: which cells of the round in which the box budget ends are integrated (`certify.budget_order`):
+            "probe" (the shortest probe flows of the cells' centres first) or "progress" (the children of the
+            parents whose enclosure survived the largest share of the parent's probe flow first).
+        off_plane: half-width of slice boxes in the other coordinates (> 0: proven sets have volume in n-D).
         point_width, point_depth: half-width of the first box around a requested point, and how many halvings
             are tried after it fails.
         box_grid, box_depth: initial cells per axis and levels of the 2^n-tree on the window box.
@@ -103,6 +106,7 @@ class FlowSettings(Settings):
     grid: int | None = ranged(None, ge=1)
     max_depth: int | None = ranged(None, ge=0)
     split_rule: Literal["all", "stretch"] = "all"
+    budget_order: Literal["probe", "progress"] = "probe"
     off_plane: float = ranged(1e-3, gt=0)
     point_width: float = ranged(0.02, gt=0)
     point_depth: int = ranged(3, ge=0)

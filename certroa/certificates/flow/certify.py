@@ -9,7 +9,9 @@ enclosure may straddle several of them.  A float probe (`probe.py`) skips cells 
 splitting cells none of whose children's centres does; it only steers work.
 
 Budgets are counts: `max_boxes` integrated boxes in all, `max_depth` / `point_depth` / `box_depth` levels.  When
-the budget ends inside a round, the cells whose centres' probe flows reach K soonest are integrated first.
+the budget ends inside a round, the most promising cells are integrated first (`FlowSettings.budget_order`: the
+children of the parents whose enclosures survived the largest share of their probe flow, or the cells whose
+centres' probe flows reach K soonest).
 """
 
 from __future__ import annotations
@@ -62,13 +64,14 @@ def _run_round(step, targets, cells, settings, executor, bar):
 
 def _split(pending: cl.Cells, failed: np.ndarray, stretch: np.ndarray, max_depth: np.ndarray, rule: str):
     """`(kids, owner)`: the children of the failed cells that may still be split, and each child's parent index
-    into the split parents (`rule` "all": every splittable axis at once; "stretch": the splittable axis whose
-    image under the flow's linear part was longest, `stretch` `(m, n)`)."""
+    into `pending` (`rule` "all": every splittable axis at once; "stretch": the splittable axis whose image under
+    the flow's linear part was longest, `stretch` `(m, n)`)."""
     if rule == "all":
-        parents = pending.take(np.flatnonzero(failed & (pending.depth < max_depth[pending.family])))
+        idx = np.flatnonzero(failed & (pending.depth < max_depth[pending.family]))
+        parents = pending.take(idx)
         kids = cl.children(parents)
         per = np.where(parents.split.any(axis=1), 2 ** parents.split.sum(axis=1), 1)
-        return kids, np.repeat(np.arange(parents.m), per)
+        return kids, np.repeat(idx, per).astype(np.int64)
     lim = max_depth[pending.family][:, None]
     can = pending.split & (pending.level < lim)
     point = (pending.family == cl.POINT) & (pending.depth < max_depth[pending.family])
@@ -76,8 +79,19 @@ def _split(pending: cl.Cells, failed: np.ndarray, stretch: np.ndarray, max_depth
     pts = np.flatnonzero(failed & point)
     axis = np.argmax(np.where(can[tree], stretch[tree], -1.0), axis=1)
     kids = cl.Cells.concat([cl.bisect(pending.take(tree), axis), cl.children(pending.take(pts))], pending.lo.shape[1])
-    owner = np.concatenate([np.repeat(np.arange(tree.size), 2), tree.size + np.arange(pts.size)])
+    owner = np.concatenate([np.repeat(tree, 2), pts])
     return kids, owner.astype(np.int64)
+
+
+def budget_order(tprobe: np.ndarray, progress: np.ndarray, rule: str) -> np.ndarray:
+    """Order in which the cells of a round are integrated when the box budget ends inside it (indices into the
+    cells, best first).  "probe": the shortest probe flows first.  "progress": the children of the parents
+    whose enclosure survived the largest share of their own probe flow first (`progress` = the parent's stop
+    time / the parent's probe time; 0 for cells without an integrated parent), ties by the probe time.  Only
+    which cells are integrated changes, never a proof."""
+    if rule == "probe":
+        return np.argsort(tprobe, kind="stable")
+    return np.lexsort((tprobe, -progress))
 
 
 def certify_flow(system, K, settings: FlowSettings | None = None, *, slices="all", points=None, box: bool = False,
@@ -132,6 +146,7 @@ def certify_flow(system, K, settings: FlowSettings | None = None, *, slices="all
 
     tprobe = probe(pending)
     reach = np.isfinite(tprobe)
+    promise = np.zeros(pending.m)    # per pending cell: its parent's stop time / the parent's probe time
     proven: dict[str, list] = {k: [] for k in ("lo", "hi", "t_entry", "width", "target", "family", "depth")}
     stats = {"integrated": 0, "proven": 0, "skipped_by_probe": 0, "rounds": 0,
              "reasons": {r: 0 for r in REASONS[1:]}, "proven_at_t0_in_chain": 0, "box_steps": 0,
@@ -146,8 +161,8 @@ def certify_flow(system, K, settings: FlowSettings | None = None, *, slices="all
             todo = np.flatnonzero(reach)
             if budget <= 0:
                 break
-            if todo.size > budget:  # the budget ends in this round: the cells with the shortest probe flows first
-                todo = np.sort(todo[np.argsort(tprobe[todo], kind="stable")[:budget]])
+            if todo.size > budget:  # the budget ends in this round: the most promising cells first
+                todo = np.sort(todo[budget_order(tprobe[todo], promise[todo], settings.budget_order)[:budget]])
             stats["skipped_by_probe"] += int(np.sum(~reach))
             tset = list(core)
             chain_id = tiling_id = -1
@@ -192,12 +207,16 @@ def certify_flow(system, K, settings: FlowSettings | None = None, *, slices="all
             stretch = pending.hi - pending.lo                      # cells not integrated: their own edges
             if todo.size:
                 stretch[todo] = res["stretch"]
+            share = np.zeros(pending.m)                           # how far each integrated cell's flow got
+            if todo.size:
+                share[todo] = res["t"] / np.maximum(tprobe[todo], 1e-12)
             kids, owner = _split(pending, failed, stretch, max_depth, settings.split_rule)
             ktime = probe(kids)
             kreach = np.isfinite(ktime)
             # a parent none of whose children's centres reaches K is not split (its children are dropped)
-            alive = np.bincount(owner, weights=kreach, minlength=int(owner.max()) + 1 if owner.size else 0) > 0
+            alive = np.bincount(owner, weights=kreach, minlength=pending.m) > 0
             keep_kids = alive[owner]
+            promise = share[owner][keep_kids]
             pending, reach, tprobe = kids.take(np.flatnonzero(keep_kids)), kreach[keep_kids], ktime[keep_kids]
     finally:
         bar.close()

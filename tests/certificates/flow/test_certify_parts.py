@@ -165,8 +165,8 @@ def test_split_stretch_halves_the_longest_splittable_image():
     stretch = np.array([[1.0, 5.0, 2.0], [1.0, 0.5, 9.0], [1.0, 1.0, 1.0], [9.0, 9.0, 9.0], [9.0, 1.0, 3.0]])
     kids, owner = _split(c, failed, stretch, MAX_DEPTH, "stretch")
     # cell 0: axis 1; cell 1: axis 0 (axis 2 is not a slice axis); cell 3: every axis at its limit, not split;
-    # cell 4: axis 0 at its limit, so axis 2; the point cell: its one child, last
-    assert list(owner) == [0, 0, 1, 1, 2, 2, 3]
+    # cell 4: axis 0 at its limit, so axis 2; the point cell: its one child, last (owner: the parent's index)
+    assert list(owner) == [0, 0, 1, 1, 4, 4, 2]
     assert np.array_equal(kids.hi[0], [1.0, 1.0, 4.0]) and np.array_equal(kids.lo[1], [0.0, 1.0, 0.0])
     assert np.array_equal(kids.hi[2], [0.5, 1.0, 0.1]) and np.array_equal(kids.lo[3], [0.5, 0.0, -0.1])
     assert np.array_equal(kids.hi[4], [1.0, 1.0, 0.5]) and np.array_equal(kids.lo[5], [0.0, 0.0, 0.5])

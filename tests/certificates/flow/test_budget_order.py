@@ -1,0 +1,102 @@
+"""`FlowSettings.budget_order`: which cells of the round in which the box budget ends are integrated
+(`certify.budget_order`), on the spiral of `test_certify_parts.py` (ROA: the open unit disk, known exactly).
+
+The ordering only steers work: every proven box must still lie in the disk, and a cell's promise must be its
+parent's stop time over the parent's probe time (checked against the parents' own integration)."""
+
+from __future__ import annotations
+
+import casadi as ca
+import numpy as np
+import pytest
+
+from certroa.certificates import sep_neighbourhood
+from certroa.certificates.flow import FlowSettings, certify_flow
+from certroa.certificates.flow import certify as cf
+from certroa.certificates.flow.integrate import integrate
+from certroa.certificates.flow.probe import Probe
+from certroa.certificates.flow.step2 import make_step
+from certroa.certificates.flow.targets import TargetSet, targets_of
+from certroa.systems import generic
+
+SETTINGS = FlowSettings(window=1.2, grid=4, max_depth=2, box_grid=4, box_depth=3, t_max=12.0, width_limit=0.5,
+                        domain=3.0, max_boxes=60, probe=True)
+
+
+@pytest.fixture(scope="module")
+def spiral():
+    return generic(lambda x: ca.vertcat((x[0] ** 2 + x[1] ** 2 - 1.0) * x[0] - x[1],
+                                        (x[0] ** 2 + x[1] ** 2 - 1.0) * x[1] + x[0]), 2, name="spiral")
+
+
+def test_budget_order_by_probe_and_by_progress():
+    tprobe = np.array([3.0, 1.0, 2.0, 1.0, 5.0])
+    promise = np.array([0.2, 0.9, 0.9, 0.1, 0.0])
+    assert list(cf.budget_order(tprobe, promise, "probe")) == [1, 3, 2, 0, 4]     # stable on the tie 1, 3
+    # the highest promise first, ties (cells 1 and 2) by the shorter probe flow
+    assert list(cf.budget_order(tprobe, promise, "progress")) == [1, 2, 0, 3, 4]
+
+
+def test_progress_order_integrates_the_children_of_the_parents_that_got_furthest(spiral, monkeypatch):
+    K = sep_neighbourhood(spiral)
+    calls = []
+    real = cf.budget_order
+
+    def spy(tprobe, promise, rule):
+        order = real(tprobe, promise, rule)
+        calls.append((tprobe.copy(), promise.copy(), order))
+        return order
+
+    monkeypatch.setattr(cf, "budget_order", spy)
+    s = SETTINGS.replace(budget_order="progress")
+    R = cf.certify_flow(spiral, K, s, slices=None, box=True, progress=False)
+    st = R.evidence["stats"]
+    assert st["integrated"] == s.max_boxes and len(calls) == 1               # the budget ended inside one round
+    tprobe, promise, order = calls[0]
+    assert promise.max() > 0 and np.unique(promise).size > 2       # the parents' flows got to different shares
+    budget = s.max_boxes - R.evidence["history"][-2]["integrated"]
+    chosen = order[:budget]
+    assert promise[chosen].min() >= promise[order[budget:]].max()            # the best parents' children chosen
+    # soundness does not depend on the order: every proven box lies in the disk (convex: check its corners)
+    lo, hi = R.boxes["lo"], R.boxes["hi"]
+    for X in (lo, hi, np.stack([lo[:, 0], hi[:, 1]], 1), np.stack([hi[:, 0], lo[:, 1]], 1)):
+        assert np.all(np.sum(X ** 2, axis=1) < 1.0)
+    # the same budget in probe order proves boxes of the same kind, and both runs are deterministic
+    P = certify_flow(spiral, K, SETTINGS, slices=None, box=True, progress=False)
+    assert P.evidence["stats"]["integrated"] == s.max_boxes
+    again = cf.certify_flow(spiral, K, s, slices=None, box=True, progress=False)
+    assert np.array_equal(again.boxes["lo"], R.boxes["lo"])
+
+
+def test_promise_is_the_parents_stop_time_over_its_probe_time(spiral):
+    """Round 0 by hand: integrate the root cells, then every child's promise in round 1 equals its parent's
+    `t_stop / t_probe` (the children inherit it through `_split`'s owner index)."""
+    from certroa.certificates.flow import cells as cl
+
+    K = sep_neighbourhood(spiral)
+    s = SETTINGS.replace(box_grid=8).resolve(spiral)          # root edges 0.3, below the width limit
+    roots = cl.window_cells(2, s.window, s.box_grid)
+    tp = Probe(spiral, K, s.t_max, s.domain).times(roots.centre)
+    todo = np.flatnonzero(np.isfinite(tp))
+    out = integrate(make_step(spiral, s), TargetSet(list(targets_of(K, spiral))), roots.lo[todo], roots.hi[todo], s)
+    share = out.t / tp[todo]
+    failed = out.reason != 1
+    assert failed.any()
+    seen = []
+    real = cf.budget_order
+
+    def spy(tprobe, promise, rule):
+        seen.append(promise.copy())
+        return real(tprobe, promise, rule)
+
+    mp = pytest.MonkeyPatch()
+    mp.setattr(cf, "budget_order", spy)
+    try:   # budget: the roots and one child, so round 1 is cut
+        cf.certify_flow(spiral, K, s.replace(budget_order="progress", max_boxes=todo.size + 1, max_depth=0,
+                                             box_depth=1), slices=None, box=True, progress=False)
+    finally:
+        mp.undo()
+    assert len(seen) == 1
+    # every child's promise is a failed integrated root's share, or 0 (a root the probe skipped, split anyway)
+    vals = np.unique(seen[0])
+    assert np.isin(vals, np.append(share[failed], 0.0)).all() and (vals > 0).any()
