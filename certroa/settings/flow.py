@@ -67,7 +67,8 @@ class FlowSettings(Settings):
             k-d tree, two children; it pays on window boxes in high n, where "all" makes 2^n children);
             budget_order: which cells of the round in which the box budget ends are integrated (`certify.budget_order`):
             "probe" (the shortest probe flows of the cells' centres first) or "progress" (the children of the
-            parents whose enclosure survived the largest share of the parent's probe flow first).
+            parents whose enclosure survived the largest share of the parent's probe flow first) or "fair" (that
+            order within each slice plane / family, each cut at the same fraction of its cells).
         off_plane: half-width of slice boxes in the other coordinates (> 0: proven sets have volume in n-D).
         point_width, point_depth: half-width of the first box around a requested point, and how many halvings
             are tried after it fails.
@@ -106,7 +107,7 @@ class FlowSettings(Settings):
     grid: int | None = ranged(None, ge=1)
     max_depth: int | None = ranged(None, ge=0)
     split_rule: Literal["all", "stretch"] = "all"
-    budget_order: Literal["probe", "progress"] = "probe"
+    budget_order: Literal["probe", "progress", "fair"] = "probe"
     off_plane: float = ranged(1e-3, gt=0)
     point_width: float = ranged(0.02, gt=0)
     point_depth: int = ranged(3, ge=0)

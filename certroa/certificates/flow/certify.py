@@ -83,15 +83,28 @@ def _split(pending: cl.Cells, failed: np.ndarray, stretch: np.ndarray, max_depth
     return kids, owner.astype(np.int64)
 
 
-def budget_order(tprobe: np.ndarray, progress: np.ndarray, rule: str) -> np.ndarray:
+def budget_order(tprobe: np.ndarray, progress: np.ndarray, rule: str, group: np.ndarray | None = None) -> np.ndarray:
     """Order in which the cells of a round are integrated when the box budget ends inside it (indices into the
     cells, best first).  "probe": the shortest probe flows first.  "progress": the children of the parents
     whose enclosure survived the largest share of their own probe flow first (`progress` = the parent's stop
     time / the parent's probe time; 0 for cells without an integrated parent), ties by the probe time.  Only
-    which cells are integrated changes, never a proof."""
+    which cells are integrated changes, never a proof.  "fair": the "progress" order within each group of
+    cells (rows of `group`, `(m, k)`: the family and the split axes, so one slice plane is one group), every
+    group cut at the same fraction of its cells."""
     if rule == "probe":
         return np.argsort(tprobe, kind="stable")
-    return np.lexsort((tprobe, -progress))
+    order = np.lexsort((tprobe, -progress))
+    if group is None or rule == "progress":
+        return order
+    # "fair": the same order within each group (a slice plane, the points, the window tree), and each group cut
+    # at the same fraction of its cells: the budget is not spent on the planes whose flows are easiest
+    _, g = np.unique(group, axis=0, return_inverse=True)
+    g = g.reshape(-1)[order]
+    rank = np.empty(order.size)
+    for k in range(int(g.max()) + 1 if g.size else 0):
+        at = np.flatnonzero(g == k)
+        rank[at] = (np.arange(at.size) + 0.5) / at.size
+    return order[np.argsort(rank, kind="stable")]
 
 
 def certify_flow(system, K, settings: FlowSettings | None = None, *, slices="all", points=None, box: bool = False,
@@ -162,7 +175,8 @@ def certify_flow(system, K, settings: FlowSettings | None = None, *, slices="all
             if budget <= 0:
                 break
             if todo.size > budget:  # the budget ends in this round: the most promising cells first
-                todo = np.sort(todo[budget_order(tprobe[todo], promise[todo], settings.budget_order)[:budget]])
+                group = np.column_stack([pending.family[todo], pending.split[todo]])
+                todo = np.sort(todo[budget_order(tprobe[todo], promise[todo], settings.budget_order, group)[:budget]])
             stats["skipped_by_probe"] += int(np.sum(~reach))
             tset = list(core)
             chain_id = tiling_id = -1

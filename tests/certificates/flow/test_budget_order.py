@@ -37,19 +37,37 @@ def test_budget_order_by_probe_and_by_progress():
     assert list(cf.budget_order(tprobe, promise, "progress")) == [1, 2, 0, 3, 4]
 
 
+def test_fair_order_cuts_every_group_at_the_same_fraction():
+    tprobe = np.arange(1.0, 7.0)
+    promise = np.array([0.9, 0.8, 0.7, 0.1, 0.2, 0.3])
+    group = np.array([[0, 1, 1], [0, 1, 1], [0, 1, 1], [0, 1, 0], [0, 1, 0], [0, 1, 0]])   # two slice planes
+    order = cf.budget_order(tprobe, promise, "fair", group)
+    assert list(order) == [0, 5, 1, 4, 2, 3]       # alternating, each plane in its own promise order
+    for k in range(1, 7):                          # any budget k: the planes' shares differ by at most one cell
+        first = order[:k]
+        assert abs(int(np.sum(first < 3)) - int(np.sum(first >= 3))) <= 1
+    # one group: the progress order itself
+    assert list(cf.budget_order(tprobe, promise, "fair", np.zeros((6, 2)))) == list(
+        cf.budget_order(tprobe, promise, "progress"))
+
+
 def test_progress_order_integrates_the_children_of_the_parents_that_got_furthest(spiral, monkeypatch):
     K = sep_neighbourhood(spiral)
     calls = []
     real = cf.budget_order
 
-    def spy(tprobe, promise, rule):
-        order = real(tprobe, promise, rule)
+    def spy(tprobe, promise, rule, group=None):
+        order = real(tprobe, promise, rule, group)
         calls.append((tprobe.copy(), promise.copy(), order))
         return order
 
     monkeypatch.setattr(cf, "budget_order", spy)
     s = SETTINGS.replace(budget_order="progress")
     R = cf.certify_flow(spiral, K, s, slices=None, box=True, progress=False)
+    F = cf.certify_flow(spiral, K, s.replace(budget_order="fair"), slices=None, box=True, progress=False)
+    assert F.evidence["stats"]["integrated"] == s.max_boxes     # one group (the window tree): the same cells
+    assert np.array_equal(F.boxes["lo"], R.boxes["lo"]) and len(calls) == 2
+    calls.pop()
     st = R.evidence["stats"]
     assert st["integrated"] == s.max_boxes and len(calls) == 1               # the budget ended inside one round
     tprobe, promise, order = calls[0]
@@ -85,9 +103,9 @@ def test_promise_is_the_parents_stop_time_over_its_probe_time(spiral):
     seen = []
     real = cf.budget_order
 
-    def spy(tprobe, promise, rule):
+    def spy(tprobe, promise, rule, group=None):
         seen.append(promise.copy())
-        return real(tprobe, promise, rule)
+        return real(tprobe, promise, rule, group)
 
     mp = pytest.MonkeyPatch()
     mp.setattr(cf, "budget_order", spy)
