@@ -20,10 +20,13 @@ from certroa.settings.base import Settings, ranged
 # hessian_pieces 2: Case III 44 %, Case II 94 %).  The cost of a
 # box-step grows with n (about 15 / 30 / 55 us at n = 2 / 4 / 6) and so do the flow times; at n >= 10 the
 # verifiers are skipped (certificates/budget.py), K is the SEP ellipsoid and flows are long: a coarse grid (16
-# roots a slice) and a small budget keep a 10-unit network's run affordable (it proves little there)
+# roots a slice) and a small budget keep a 10-unit network's run affordable (it proves little there).
+# `budget_order` (default "probe"): "progress" at n = 3-4, where the last round's budget covers most of its cells
+# (session 11, Case II: 94.08 % at 40 000 boxes and 2.62 M box-steps, against 94.06 % at 50 000 and 3.39 M in the
+# probe order); at n = 6 it starves the hard slice planes (Case III, three planes: 44.7 against 45.9 %)
 DEFAULTS_BY_DIMENSION = {
     1: {"grid": 8, "max_depth": 7, "max_boxes": 60_000},
-    3: {"grid": 8, "max_depth": 6, "max_boxes": 50_000},
+    3: {"grid": 8, "max_depth": 6, "max_boxes": 40_000, "budget_order": "progress"},
     5: {"grid": 8, "max_depth": 5, "max_boxes": 60_000},
     10: {"grid": 4, "max_depth": 2, "max_boxes": 3_000},
 }
@@ -68,7 +71,8 @@ class FlowSettings(Settings):
             budget_order: which cells of the round in which the box budget ends are integrated (`certify.budget_order`):
             "probe" (the shortest probe flows of the cells' centres first) or "progress" (the children of the
             parents whose enclosure survived the largest share of the parent's probe flow first) or "fair" (that
-            order within each slice plane / family, each cut at the same fraction of its cells).
+            order within each slice plane / family, each cut at the same fraction of its cells); None: by
+            dimension (`DEFAULTS_BY_DIMENSION`, "probe" where not named).
         off_plane: half-width of slice boxes in the other coordinates (> 0: proven sets have volume in n-D).
         point_width, point_depth: half-width of the first box around a requested point, and how many halvings
             are tried after it fails.
@@ -107,7 +111,7 @@ class FlowSettings(Settings):
     grid: int | None = ranged(None, ge=1)
     max_depth: int | None = ranged(None, ge=0)
     split_rule: Literal["all", "stretch"] = "all"
-    budget_order: Literal["probe", "progress", "fair"] = "probe"
+    budget_order: Literal["probe", "progress", "fair"] | None = None
     off_plane: float = ranged(1e-3, gt=0)
     point_width: float = ranged(0.02, gt=0)
     point_depth: int = ranged(3, ge=0)
@@ -136,7 +140,7 @@ class FlowSettings(Settings):
     @property
     def resolved(self) -> bool:
         return None not in (self.t_max, self.width_limit, self.domain, self.window, self.grid, self.max_depth,
-                            self.max_boxes)
+                            self.max_boxes, self.budget_order)
 
     def resolve(self, system) -> "FlowSettings":
         """A copy with every None that depends on the system filled in (class docstring)."""
@@ -152,7 +156,9 @@ class FlowSettings(Settings):
                        domain=self.domain if self.domain is not None else DOMAIN_PER_WINDOW * w,
                        grid=self.grid if self.grid is not None else by_n["grid"],
                        max_depth=self.max_depth if self.max_depth is not None else by_n["max_depth"],
-                       max_boxes=self.max_boxes if self.max_boxes is not None else by_n["max_boxes"])
+                       max_boxes=self.max_boxes if self.max_boxes is not None else by_n["max_boxes"],
+                       budget_order=self.budget_order if self.budget_order is not None else by_n.get(
+                           "budget_order", "probe"))
 
     def replace(self, **changes) -> "FlowSettings":
         """A checked copy with `changes`; a new order without a degree resolves the degree anew."""

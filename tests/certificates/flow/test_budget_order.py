@@ -118,3 +118,20 @@ def test_promise_is_the_parents_stop_time_over_its_probe_time(spiral):
     # every child's promise is a failed integrated root's share, or 0 (a root the probe skipped, split anyway)
     vals = np.unique(seen[0])
     assert np.isin(vals, np.append(share[failed], 0.0)).all() and (vals > 0).any()
+
+
+def test_budget_order_resolves_by_dimension_and_an_explicit_choice_wins():
+    from certroa.settings.flow import DEFAULTS_BY_DIMENSION
+
+    base = FlowSettings(window=1.0, t_max=5.0)
+
+    class Sys:
+        def __init__(self, n):
+            self.n = n
+
+    for n in (2, 4, 6, 10):
+        key = max(d for d in DEFAULTS_BY_DIMENSION if d <= n)
+        want = DEFAULTS_BY_DIMENSION[key].get("budget_order", "probe")
+        assert base.resolve(Sys(n)).budget_order == want
+    assert base.resolve(Sys(4)).budget_order == "progress" and base.resolve(Sys(6)).budget_order == "probe"
+    assert base.replace(budget_order="fair").resolve(Sys(4)).budget_order == "fair"
