@@ -67,12 +67,12 @@ class FlowSettings(Settings):
             max_depth: halvings of each axis below that (None: by dimension); split_rule: how a failed cell is
             split: "all" (every splittable axis at once, a quadtree on a plane, a 2^n-tree on the window box)
             or "stretch" (bisect the splittable axis whose image under the flow's linear part was longest: a
-            k-d tree, two children; it pays on window boxes in high n, where "all" makes 2^n children);
-            budget_order: which cells of the round in which the box budget ends are integrated (`certify.budget_order`):
-            "probe" (the shortest probe flows of the cells' centres first) or "progress" (the children of the
-            parents whose enclosure survived the largest share of the parent's probe flow first) or "fair" (that
-            order within each slice plane / family, each cut at the same fraction of its cells); None: by
-            dimension (`DEFAULTS_BY_DIMENSION`, "probe" where not named).
+            k-d tree, two children; it pays on window boxes in high n, where "all" makes 2^n children).
+        budget_order: which cells of the round in which the box budget ends are integrated
+            (`certify.budget_order`): "probe" (the shortest probe flows of the cells' centres first), "progress"
+            (the children of the parents whose enclosure survived the largest share of the parent's probe flow
+            first) or "fair" (that order within each slice plane / family, each cut at the same fraction of its
+            cells); None: by dimension (`DEFAULTS_BY_DIMENSION`, "probe" where not named).
         off_plane: half-width of slice boxes in the other coordinates (> 0: proven sets have volume in n-D).
         point_width, point_depth: half-width of the first box around a requested point, and how many halvings
             are tried after it fails.

@@ -219,10 +219,9 @@ def certify_flow(system, K, settings: FlowSettings | None = None, *, slices="all
             failed = np.ones(pending.m, bool)
             failed[todo[ok]] = False
             stretch = pending.hi - pending.lo                      # cells not integrated: their own edges
-            if todo.size:
-                stretch[todo] = res["stretch"]
             share = np.zeros(pending.m)                           # how far each integrated cell's flow got
             if todo.size:
+                stretch[todo] = res["stretch"]
                 share[todo] = res["t"] / np.maximum(tprobe[todo], 1e-12)
             kids, owner = _split(pending, failed, stretch, max_depth, settings.split_rule)
             ktime = probe(kids)

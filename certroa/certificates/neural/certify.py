@@ -21,7 +21,7 @@ Steps.
    record); otherwise a region of kind `reference`, status `refuted`/`inconclusive`, with the same evidence.
 
 The verifier proves `V > c` on the faces of the domain box D, so `{V <= c} ∩ D` is sound whatever c.  D is
-first a tight box around the sampled extent of `{V <= c}` (`level_box`, two margins) and `[-R, R]^n` only if
+first a tight box around the sampled extent of `{V <= c}` (`LevelRays`, two margins) and `[-R, R]^n` only if
 V > c cannot be proven on its faces: in 6-D most cells of `[-R, R]^n` lie far outside the set.  When the
 level is at most the guaranteed `c*` (evidence `inside_ball`), the set also lies in B_R (paper eq. base).
 The guaranteed c* (branch and bound on interval cells) is computed for
@@ -152,11 +152,6 @@ class LevelRays:
         if np.all(b >= self.R):
             return None
         return -b, b
-
-
-def level_box(cand, c: float, R: float, rng, margin: float, dirs: int = 4000, steps: int = 400):
-    """`LevelRays(cand, R, rng, dirs, steps).box(c, margin)`: one level's box (a search aid only)."""
-    return LevelRays(cand, R, rng, dirs, steps).box(c, margin)
 
 
 def resolve_exclusion(system, exclude, P: np.ndarray, s: NeuralSettings, executor=None):

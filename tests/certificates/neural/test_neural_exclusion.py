@@ -79,12 +79,12 @@ def test_certify_neural_default_path_excludes_the_quadratic_certificate_and_reve
 def test_tight_domain_box_is_proven_or_replaced(cases):
     # the stored Case I certificate at half its level (a set well inside [-R, R]^n, also proven): a box cut
     # through the set cannot be proven (V > c fails on its faces), so the verdict says domain_boundary;
-    # level_box's box contains the set and is proven; at the full level (the set touches the sphere) level_box
+    # LevelRays' box contains the set and is proven; at the full level (the set touches the sphere) LevelRays
     # gives none and _verify uses [-R, R]^n
     import certroa
     from certroa.certificates import VerifierSettings, verify_level
     from certroa.certificates.neural import NeuralCandidate
-    from certroa.certificates.neural.certify import LevelRays, _verify, level_box
+    from certroa.certificates.neural.certify import LevelRays, _verify
 
     system = cases["case1"]
     region = certroa.load_region(DATA / "neural_case1_R1.npz")
@@ -92,7 +92,7 @@ def test_tight_domain_box_is_proven_or_replaced(cases):
     E = sep_neighbourhood(system)
     vs = VerifierSettings(max_cells=300_000, roundoff=1e-9)
     rng = np.random.default_rng(0)
-    lo, hi = level_box(cand, c, R, rng, 1.2)
+    lo, hi = LevelRays(cand, R, rng).box(c, 1.2)
     assert np.all(hi < R)
     X = rng.uniform(-R, R, (200_000, 2))
     inside = X[cand.value(X) <= c]
@@ -101,6 +101,6 @@ def test_tight_domain_box_is_proven_or_replaced(cases):
     assert cut.status == "inconclusive" and cut.domain_boundary
     v, box = _verify(system, cand, c, E, R, vs, rays=LevelRays(cand, R, np.random.default_rng(0)))
     assert v.verified and not v.domain_boundary and np.all(box[1] < R)  # the tight box, proven
-    assert level_box(cand, region.c, R, rng, 1.2) is None
+    assert LevelRays(cand, R, rng).box(region.c, 1.2) is None
     v_full, box_full = _verify(system, cand, region.c, E, R, vs, rays=LevelRays(cand, R, np.random.default_rng(0)))
     assert v_full.verified and np.all(box_full[1] == R)
